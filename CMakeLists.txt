@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.22)
+project(tubemesh VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(TUBEMESH_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(TUBEMESH_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(TUBEMESH_BUILD_FUZZ "Build libFuzzer harnesses (needs clang)" OFF)
+
+# Every dependency comes from a Debian package (scripts/setup.sh installs them).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(CGAL 5.5 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(VTK 9.1 REQUIRED COMPONENTS
+  CommonCore CommonDataModel IOGeometry IOPLY IOXML IOLegacy FiltersVerdict)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+
+add_subdirectory(src/tubemesh)
+add_subdirectory(apps/tubemesh)
+
+if(TUBEMESH_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(TUBEMESH_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()
+if(TUBEMESH_BUILD_FUZZ)
+  add_subdirectory(fuzz)
+endif()

@@ -1,0 +1,186 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The command line: flags -> options -> library calls; exception type -> exit code.
+// Exit codes: 0 success, 1 internal error, 2 bad usage or invalid input, 3 not meshable.
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "tubemesh/core/error.h"
+#include "tubemesh/io/read_cells.h"
+#include "tubemesh/io/write_mesh.h"
+#include "tubemesh/pipeline/pipeline.h"
+#include "tubemesh/quality/scaled_jacobian.h"
+#include "tubemesh/synth/examples.h"
+
+namespace {
+
+using namespace tubemesh;
+
+int fail(int code, const std::string& what) {
+  std::fprintf(stderr, "tubemesh: error: %s\n", what.c_str());
+  return code;
+}
+
+struct MeshArgs {
+  std::string input;
+  std::string output = "tubemesh-out";
+  std::string stop_after;
+  PipelineOptions options;
+};
+
+struct ExampleArgs {
+  std::string name;
+  std::string output;
+  bool list = false;
+  synth::ExampleOptions options;
+};
+
+int run_mesh(const std::filesystem::path& input, const std::filesystem::path& output, PipelineOptions options,
+             const std::string& stop_after, Progress& progress) {
+  if (!stop_after.empty()) {
+    const auto stage = parse_stage(stop_after);
+    if (!stage) throw InvalidInputError("usage", "--stop-after: unknown stage '" + stop_after +
+                                                     "' (stages: repair centerline decomposition parameterization quad surface hex)");
+    options.stop_after = *stage;
+  }
+  run_pipeline(input, output, options, progress);
+  progress.note("results in " + output.string());
+  return 0;
+}
+
+/// Writes the example surface and, beside it, its true centerline as "<stem>.centerline.vtp".
+std::filesystem::path write_example(const std::string& name, const std::filesystem::path& output,
+                                    const synth::ExampleOptions& options, Progress& progress) {
+  progress.stage_started("example " + name);
+  const Stopwatch clock;
+  const synth::Example example = synth::make_example(name, options);
+  const auto centerline = output.parent_path() / (output.stem().string() + ".centerline.vtp");
+  write_surface(output, example.surface);
+  write_vtp(centerline, example.centerline);
+  progress.stage_finished("example " + name, clock.seconds());
+  progress.note("wrote " + output.string() + " (" + std::to_string(example.surface.triangles.size()) +
+                " triangles) and its true centerline " + centerline.string());
+  return output;
+}
+
+int run_example(const ExampleArgs& args, Progress& progress) {
+  if (args.list) {
+    for (const std::string& name : synth::example_names())
+      std::printf("%-14s %s\n", name.c_str(), synth::example_description(name).c_str());
+    return 0;
+  }
+  if (args.name.empty()) throw InvalidInputError("usage", "example: a NAME is required (see: tubemesh example --list)");
+  if (args.output.empty()) throw InvalidInputError("usage", "example: -o FILE is required (.stl, .obj or .vtp)");
+  write_example(args.name, args.output, args.options, progress);
+  return 0;
+}
+
+int run_demo(const std::filesystem::path& output, Progress& progress) {
+  std::error_code error;
+  std::filesystem::create_directories(output, error);
+  if (error) throw IoError("write", output.string() + ": cannot create output folder (" + error.message() + ")");
+  synth::ExampleOptions options;
+  const auto input = write_example("y", output / "demo_input.stl", options, progress);
+  return run_mesh(input, output, PipelineOptions{}, "", progress);
+}
+
+void print_summary(const char* kind, const QualitySummary& s) {
+  std::printf("%s: %zu cells, scaled Jacobian min %.6f median %.6f max %.6f, above 0.5: %.2f %%, inverted: %zu\n",
+              kind, s.count, s.min, s.median, s.max, 100.0 * s.fraction_above_half, s.inverted);
+}
+
+int run_quality(const std::filesystem::path& file) {
+  const CellMesh mesh = read_cell_mesh(file);
+  if (mesh.hexes.hexes.empty() && mesh.quads.quads.empty())
+    throw InvalidInputError("quality", file.string() + ": no hexahedra or quadrilaterals (" +
+                                           std::to_string(mesh.other_cells) + " other cells)");
+  if (!mesh.hexes.hexes.empty()) print_summary("hex", summarize(scaled_jacobians(mesh.hexes)));
+  if (!mesh.quads.quads.empty()) print_summary("quad", summarize(scaled_jacobians(mesh.quads)));
+  if (mesh.other_cells > 0) std::printf("other cells (not rated): %zu\n", mesh.other_cells);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"tubemesh: structured all-quad and all-hex meshes of tubular surfaces (vessel trees, pipes)", "tubemesh"};
+  app.set_version_flag("--version", std::string("tubemesh ") + TUBEMESH_VERSION);
+  app.require_subcommand(1);
+  bool quiet = false;
+  app.add_flag("-q,--quiet", quiet, "no progress lines on stderr");
+
+  MeshArgs mesh;
+  CLI::App* mesh_cmd = app.add_subcommand("mesh", "mesh a triangulated tubular surface");
+  mesh_cmd->add_option("INPUT", mesh.input, "surface file: .stl .obj .ply .off .vtp .vtk")->required();
+  mesh_cmd->add_option("-o,--output", mesh.output, "output folder")->capture_default_str();
+  mesh_cmd->add_option("--stop-after", mesh.stop_after,
+                       "last stage to run: repair centerline decomposition parameterization quad surface hex");
+  mesh_cmd->add_flag("--largest-component", mesh.options.repair.largest_component,
+                     "keep the largest connected component instead of refusing several");
+  mesh_cmd->add_option("--merge-tolerance", mesh.options.repair.merge_tolerance,
+                       "merge vertices closer than this, relative to the bounding-box diagonal")
+      ->capture_default_str()->check(CLI::Range(0.0, 0.01));
+  mesh_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");
+
+  ExampleArgs example;
+  CLI::App* example_cmd = app.add_subcommand("example", "write a built-in synthetic tube and its true centerline");
+  example_cmd->add_option("NAME", example.name, "example name (see --list)");
+  example_cmd->add_option("-o,--output", example.output, "surface file to write: .stl .obj .vtp");
+  example_cmd->add_flag("--list", example.list, "list the examples");
+  example_cmd->add_flag("--capped", example.options.capped, "flat caps instead of open ends");
+  example_cmd->add_option("--seed", example.options.seed, "random seed (random tree)")->capture_default_str();
+  example_cmd->add_option("--branches", example.options.branches, "number of branches (random tree)")
+      ->capture_default_str()->check(CLI::Range(1, 200));
+  example_cmd->add_option("--tortuosity", example.options.tortuosity, "0 straight .. 1 very tortuous (random tree)")
+      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+  example_cmd->add_option("--density", example.options.density, "triangle density factor")
+      ->capture_default_str()->check(CLI::Range(0.1, 10.0));
+  example_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");
+
+  std::string demo_output = "tubemesh-demo";
+  CLI::App* demo_cmd = app.add_subcommand("demo", "write a synthetic Y bifurcation and mesh it");
+  demo_cmd->add_option("-o,--output", demo_output, "output folder")->capture_default_str();
+  demo_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");
+
+  std::string quality_file;
+  CLI::App* quality_cmd = app.add_subcommand("quality", "scaled Jacobian summary of a .vtu, .vtp or .msh mesh");
+  quality_cmd->add_option("FILE", quality_file, "mesh file")->required();
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::string what = e.what();
+    return fail(2, "usage: " + what + " (see: tubemesh --help)");
+  }
+
+  Progress progress(quiet);
+  try {
+    if (mesh_cmd->parsed()) return run_mesh(mesh.input, mesh.output, mesh.options, mesh.stop_after, progress);
+    if (example_cmd->parsed()) return run_example(example, progress);
+    if (demo_cmd->parsed()) return run_demo(demo_output, progress);
+    if (quality_cmd->parsed()) return run_quality(quality_file);
+  } catch (const IoError& e) {
+    return fail(2, e.what());
+  } catch (const InvalidInputError& e) {
+    return fail(2, e.what());
+  } catch (const NotMeshableError& e) {
+    return fail(3, e.what());
+  } catch (const Error& e) {
+    return fail(1, e.what());
+  } catch (const std::bad_alloc&) {
+    return fail(1, "out of memory");
+  } catch (const std::exception& e) {
+    return fail(1, std::string("internal: ") + e.what());
+  } catch (...) {
+    return fail(1, "internal: unknown exception");
+  }
+  return fail(2, "usage: no command (see: tubemesh --help)");
+}

@@ -1,0 +1,1 @@
+# Benchmarks arrive with the stages they time (issue 3 on).

@@ -1,0 +1,26 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "tubemesh/core/types.h"
+
+namespace tubemesh {
+
+/// \brief Indexed all-quad surface mesh; corners counter-clockwise seen from outside.
+struct QuadMesh {
+  std::vector<Vec3> points;
+  std::vector<std::array<int, 4>> quads;
+  Attributes attributes;
+};
+
+/// \brief Indexed all-hex volume mesh in VTK node order (VTK_HEXAHEDRON = 12): corners 0-3 the
+/// bottom face counter-clockwise seen from the top face 4-7, corner 4 + k above corner k.
+struct HexMesh {
+  std::vector<Vec3> points;
+  std::vector<std::array<int, 8>> hexes;
+  Attributes attributes;
+};
+
+}  // namespace tubemesh

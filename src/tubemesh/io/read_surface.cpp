@@ -1,0 +1,241 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Surface readers.  VTK 9.1 reads STL, OBJ, PLY, VTP and legacy VTK (it knows every VTP
+// encoding: ASCII, base64, appended raw, zlib); CGAL reads OFF, which VTK lacks.  Before handing
+// a file to a reader we check what a reader would trust blindly (sizes, counts), so that a
+// truncated or hostile file is refused with a message instead of crashing or allocating wildly.
+#include "tubemesh/io/read_surface.h"
+
+#include <vtkCellArray.h>
+#include <vtkCommand.h>
+#include <vtkIdList.h>
+#include <vtkNew.h>
+#include <vtkOBJReader.h>
+#include <vtkPLYReader.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataReader.h>
+#include <vtkSTLReader.h>
+#include <vtkXMLPolyDataReader.h>
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/IO/OFF.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "tubemesh/core/error.h"
+#include "tubemesh/io/vtk_messages.h"
+
+namespace tubemesh {
+namespace {
+
+constexpr const char* kStage = "read";
+
+std::string lower_extension(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext;
+}
+
+std::string read_prefix(const std::filesystem::path& path, std::size_t count) {
+  std::ifstream in(path, std::ios::binary);
+  std::string prefix(count, '\0');
+  in.read(prefix.data(), static_cast<std::streamsize>(count));
+  prefix.resize(static_cast<std::size_t>(in.gcount()));
+  return prefix;
+}
+
+/// Binary STL is exactly 84 + 50 n bytes; anything else must be ASCII ("solid ... facet").
+void check_stl(const std::filesystem::path& path, std::uintmax_t size) {
+  const std::string head = read_prefix(path, 84);
+  if (head.size() == 84) {
+    std::uint32_t count = 0;
+    std::memcpy(&count, head.data() + 80, 4);
+    if (size == 84 + 50ULL * count) return;
+  }
+  const std::string text = read_prefix(path, 4096);
+  const bool ascii = text.rfind("solid", 0) == 0 && (text.find("facet") != std::string::npos || size < 4096);
+  if (ascii) return;
+  if (head.size() < 84)
+    throw IoError(kStage, path.string() + ": not an STL file: " + std::to_string(size) +
+                              " bytes, shorter than a binary STL header (84 bytes) and not ASCII STL");
+  std::uint32_t count = 0;
+  std::memcpy(&count, head.data() + 80, 4);
+  throw IoError(kStage, path.string() + ": truncated or corrupt binary STL: header announces " +
+                            std::to_string(count) + " triangles (" + std::to_string(84 + 50ULL * count) +
+                            " bytes), file has " + std::to_string(size) + " bytes");
+}
+
+/// OFF header counts must be plausible for the file size before CGAL reserves memory for them.
+void check_off(const std::filesystem::path& path, std::uintmax_t size) {
+  std::ifstream in(path);
+  std::string word;
+  in >> word;
+  if (word.find("OFF") == std::string::npos)
+    throw IoError(kStage, path.string() + ": not an OFF file (first word '" + word.substr(0, 20) + "')");
+  std::string line;
+  long long vertices = -1;
+  long long faces = -1;
+  while (std::getline(in, line)) {
+    const auto start = line.find_first_not_of(" \t\r");
+    if (start == std::string::npos || line[start] == '#') continue;
+    std::istringstream counts(line);
+    counts >> vertices >> faces;
+    break;
+  }
+  // Every vertex takes at least "0 0 0\n" (6 bytes), every face "3 0 1 2\n" (8 bytes).
+  if (vertices < 0 || faces < 0 || 6.0 * vertices + 8.0 * faces > static_cast<double>(size))
+    throw IoError(kStage, path.string() + ": malformed OFF header: " + std::to_string(vertices) +
+                              " vertices and " + std::to_string(faces) + " faces cannot fit in " +
+                              std::to_string(size) + " bytes");
+}
+
+PolygonSoup soup_from_polydata(vtkPolyData* data) {
+  PolygonSoup soup;
+  if (data == nullptr) return soup;
+  if (vtkPoints* points = data->GetPoints()) {
+    soup.points.resize(static_cast<std::size_t>(points->GetNumberOfPoints()));
+    for (vtkIdType i = 0; i < points->GetNumberOfPoints(); ++i) {
+      double p[3];
+      points->GetPoint(i, p);
+      soup.points[static_cast<std::size_t>(i)] = Vec3(p[0], p[1], p[2]);
+    }
+  }
+  const auto n_points = static_cast<vtkIdType>(soup.points.size());
+  auto copy_cell = [&](vtkIdType count, const vtkIdType* ids, std::vector<int>& out) {
+    out.clear();
+    for (vtkIdType k = 0; k < count; ++k) {
+      if (ids[k] < 0 || ids[k] >= n_points)
+        throw IoError(kStage, "cell refers to point " + std::to_string(ids[k]) + " but the file has " +
+                                  std::to_string(n_points) + " points");
+      out.push_back(static_cast<int>(ids[k]));
+    }
+  };
+  vtkIdType count = 0;
+  const vtkIdType* ids = nullptr;
+  std::vector<int> cell;
+  if (vtkCellArray* polys = data->GetPolys()) {
+    for (polys->InitTraversal(); polys->GetNextCell(count, ids);) {
+      copy_cell(count, ids, cell);
+      soup.polygons.push_back(cell);
+    }
+  }
+  if (vtkCellArray* strips = data->GetStrips()) {
+    // A strip (a b c d ...) is the triangles (a b c), (c b d), ... with alternating orientation.
+    for (strips->InitTraversal(); strips->GetNextCell(count, ids);) {
+      copy_cell(count, ids, cell);
+      for (std::size_t k = 2; k < cell.size(); ++k) {
+        if (k % 2 == 0) soup.polygons.push_back({cell[k - 2], cell[k - 1], cell[k]});
+        else soup.polygons.push_back({cell[k - 1], cell[k - 2], cell[k]});
+      }
+    }
+  }
+  soup.ignored_cells = static_cast<std::size_t>(data->GetNumberOfVerts() + data->GetNumberOfLines());
+  return soup;
+}
+
+template <typename Reader>
+PolygonSoup read_with_vtk(const std::filesystem::path& path, Reader* reader) {
+  take_vtk_message();  // drop anything an earlier reader left
+  reader->SetFileName(path.c_str());
+  reader->Update();
+  const std::string message = take_vtk_message();
+  if (reader->GetErrorCode() != 0 || !message.empty())
+    throw IoError(kStage, path.string() + ": " + (message.empty() ? "VTK reader failed" : message));
+  return soup_from_polydata(reader->GetOutput());
+}
+
+PolygonSoup read_off(const std::filesystem::path& path) {
+  using Point = CGAL::Exact_predicates_inexact_constructions_kernel::Point_3;
+  std::vector<Point> points;
+  std::vector<std::vector<std::size_t>> polygons;
+  std::ifstream in(path);
+  if (!CGAL::IO::read_OFF(in, points, polygons, CGAL::parameters::verbose(false)))
+    throw IoError(kStage, path.string() + ": malformed OFF file");
+  PolygonSoup soup;
+  for (const Point& p : points) soup.points.emplace_back(p.x(), p.y(), p.z());
+  for (const auto& polygon : polygons) {
+    std::vector<int> cell;
+    for (std::size_t v : polygon) {
+      if (v >= points.size())
+        throw IoError(kStage, path.string() + ": face refers to vertex " + std::to_string(v) +
+                                  " but the file has " + std::to_string(points.size()) + " vertices");
+      cell.push_back(static_cast<int>(v));
+    }
+    soup.polygons.push_back(std::move(cell));
+  }
+  return soup;
+}
+
+PolygonSoup read_by_extension(const std::filesystem::path& path, const std::string& ext,
+                              std::uintmax_t size) {
+  if (ext == ".stl") {
+    check_stl(path, size);
+    vtkNew<vtkSTLReader> reader;
+    return read_with_vtk(path, reader.Get());
+  }
+  if (ext == ".obj") {
+    vtkNew<vtkOBJReader> reader;
+    return read_with_vtk(path, reader.Get());
+  }
+  if (ext == ".ply") {
+    if (read_prefix(path, 3) != "ply") throw IoError(kStage, path.string() + ": not a PLY file (no 'ply' magic)");
+    vtkNew<vtkPLYReader> reader;
+    return read_with_vtk(path, reader.Get());
+  }
+  if (ext == ".vtp") {
+    vtkNew<vtkXMLPolyDataReader> reader;
+    return read_with_vtk(path, reader.Get());
+  }
+  if (ext == ".vtk") {
+    vtkNew<vtkPolyDataReader> reader;
+    reader->SetFileName(path.c_str());
+    if (!reader->IsFilePolyData())
+      throw IoError(kStage, path.string() + ": legacy VTK file does not hold POLYDATA");
+    return read_with_vtk(path, reader.Get());
+  }
+  if (ext == ".off") {
+    check_off(path, size);
+    return read_off(path);
+  }
+  std::string known;
+  for (const auto& e : readable_surface_extensions()) known += (known.empty() ? "" : " ") + e;
+  throw IoError(kStage, path.string() + ": unknown file extension '" + ext + "' (readable: " + known + ")");
+}
+
+}  // namespace
+
+std::vector<std::string> readable_surface_extensions() {
+  return {".stl", ".obj", ".ply", ".off", ".vtp", ".vtk"};
+}
+
+PolygonSoup read_polygon_soup(const std::filesystem::path& path) {
+  std::error_code error;
+  const auto status = std::filesystem::status(path, error);
+  if (error || !std::filesystem::exists(status)) throw IoError(kStage, path.string() + ": no such file");
+  if (!std::filesystem::is_regular_file(status)) throw IoError(kStage, path.string() + ": not a regular file");
+  if (!std::ifstream(path, std::ios::binary).good())
+    throw IoError(kStage, path.string() + ": cannot open for reading (permission denied?)");
+  const std::uintmax_t size = std::filesystem::file_size(path, error);
+  if (error || size == 0) throw IoError(kStage, path.string() + ": file is empty");
+
+  PolygonSoup soup;
+  try {
+    soup = read_by_extension(path, lower_extension(path), size);
+  } catch (const std::bad_alloc&) {
+    throw IoError(kStage, path.string() + ": file announces more data than memory can hold (corrupt?)");
+  } catch (const IoError&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw IoError(kStage, path.string() + ": " + e.what());
+  }
+  if (soup.polygons.empty())
+    throw IoError(kStage, path.string() + ": no polygons found (" + std::to_string(soup.points.size()) +
+                              " points); is the extension '" + lower_extension(path) + "' right?");
+  return soup;
+}
+
+}  // namespace tubemesh

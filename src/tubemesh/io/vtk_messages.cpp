@@ -1,0 +1,55 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tubemesh/io/vtk_messages.h"
+
+#include <vtkNew.h>
+#include <vtkObjectFactory.h>
+#include <vtkOutputWindow.h>
+
+#include <algorithm>
+#include <cctype>
+#include <mutex>
+
+namespace tubemesh {
+namespace {
+
+class CapturingOutputWindow : public vtkOutputWindow {
+public:
+  static CapturingOutputWindow* New();
+  vtkTypeMacro(CapturingOutputWindow, vtkOutputWindow);
+  void DisplayText(const char* text) override {
+    const std::lock_guard lock(mutex_);
+    if (text != nullptr && first_message_.empty()) first_message_ = text;
+  }
+  std::string take() {
+    const std::lock_guard lock(mutex_);
+    return std::exchange(first_message_, {});
+  }
+
+private:
+  std::mutex mutex_;
+  std::string first_message_;
+};
+vtkStandardNewMacro(CapturingOutputWindow)
+
+/// The first line of a VTK message, without VTK's "ERROR: In file, line N\nvtkClass (0x...): " prefix.
+std::string tidy(std::string text) {
+  if (const auto pos = text.find("): "); pos != std::string::npos) text = text.substr(pos + 3);
+  text.erase(std::remove(text.begin(), text.end(), '\r'), text.end());
+  std::replace(text.begin(), text.end(), '\n', ' ');
+  while (!text.empty() && std::isspace(static_cast<unsigned char>(text.back()))) text.pop_back();
+  return text;
+}
+
+}  // namespace
+
+std::string take_vtk_message() {
+  static vtkNew<CapturingOutputWindow> window;
+  static const bool installed = [] {
+    vtkOutputWindow::SetInstance(window);
+    return true;
+  }();
+  (void)installed;
+  return tidy(window->take());
+}
+
+}  // namespace tubemesh

@@ -1,0 +1,313 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Writers.  VTK XML is written with raw appended binary data (the fastest form VTK reads); the
+// files are checked by reading them back with VTK's own readers in the tests, and the .msh file
+// with the gmsh program, so our writers are tested by independent readers.
+#include "tubemesh/io/write_mesh.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "tubemesh/core/error.h"
+
+namespace tubemesh {
+namespace {
+
+constexpr const char* kStage = "write";
+
+/// Opens "<path>.part"; `commit()` checks the stream and renames it to `path`.
+class PartFile {
+public:
+  explicit PartFile(std::filesystem::path path) : path_(std::move(path)), part_(path_.string() + ".part") {
+    out_.open(part_, std::ios::binary | std::ios::trunc);
+    if (!out_) throw IoError(kStage, path_.string() + ": cannot open for writing");
+  }
+  PartFile(const PartFile&) = delete;
+  PartFile& operator=(const PartFile&) = delete;
+  ~PartFile() {
+    if (!committed_) {
+      out_.close();
+      std::error_code ignored;
+      std::filesystem::remove(part_, ignored);
+    }
+  }
+  std::ofstream& stream() { return out_; }
+  void commit() {
+    out_.close();
+    if (!out_) throw IoError(kStage, path_.string() + ": write failed (disk full?)");
+    std::error_code error;
+    std::filesystem::rename(part_, path_, error);
+    if (error) throw IoError(kStage, path_.string() + ": cannot rename from .part: " + error.message());
+    committed_ = true;
+  }
+
+private:
+  std::filesystem::path path_;
+  std::filesystem::path part_;
+  std::ofstream out_;
+  bool committed_ = false;
+};
+
+/// VTK XML file with raw appended arrays: each array is a UInt64 byte count and its bytes.
+class VtkXmlFile {
+public:
+  template <typename T>
+  void add(std::string& section, const std::string& name, const char* type, int components, const std::vector<T>& values) {
+    section += "        <DataArray type=\"" + std::string(type) + "\"" + (name.empty() ? "" : " Name=\"" + name + "\"") +
+               " NumberOfComponents=\"" + std::to_string(components) + "\" format=\"appended\" offset=\"" +
+               std::to_string(appended_.size()) + "\"/>\n";
+    const std::uint64_t bytes = values.size() * sizeof(T);
+    appended_.append(reinterpret_cast<const char*>(&bytes), sizeof bytes);
+    appended_.append(reinterpret_cast<const char*>(values.data()), bytes);
+  }
+  void add_fields(std::string& section, const std::vector<Field>& fields) {
+    for (const Field& field : fields) {
+      if (const auto* ints = std::get_if<std::vector<std::int32_t>>(&field.values)) add(section, field.name, "Int32", 1, *ints);
+      else add(section, field.name, "Float64", 1, std::get<std::vector<double>>(field.values));
+    }
+  }
+  void add_points(std::string& section, const std::vector<Vec3>& points) {
+    std::vector<double> xyz;
+    xyz.reserve(3 * points.size());
+    for (const Vec3& p : points) xyz.insert(xyz.end(), {p.x(), p.y(), p.z()});
+    add(section, "Points", "Float64", 3, xyz);
+  }
+  void write(const std::filesystem::path& path, const std::string& type, const std::string& piece_attributes,
+             const std::string& body) {
+    PartFile file(path);
+    auto& out = file.stream();
+    out << "<?xml version=\"1.0\"?>\n<VTKFile type=\"" << type
+        << "\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <" << type << ">\n    <Piece "
+        << piece_attributes << ">\n"
+        << body << "    </Piece>\n  </" << type << ">\n  <AppendedData encoding=\"raw\">\n   _";
+    out.write(appended_.data(), static_cast<std::streamsize>(appended_.size()));
+    out << "\n  </AppendedData>\n</VTKFile>\n";
+    file.commit();
+  }
+
+private:
+  std::string appended_;
+};
+
+void check_fields(const Attributes& attributes, std::size_t points, std::size_t cells, const std::filesystem::path& path) {
+  for (const Field& f : attributes.point_data)
+    ensure(f.size() == points, kStage, path.string() + ": point array " + f.name + " has " + std::to_string(f.size()) +
+                                           " values for " + std::to_string(points) + " points");
+  for (const Field& f : attributes.cell_data)
+    ensure(f.size() == cells, kStage, path.string() + ": cell array " + f.name + " has " + std::to_string(f.size()) +
+                                          " values for " + std::to_string(cells) + " cells");
+}
+
+template <std::size_t N>
+void write_polydata(const std::filesystem::path& path, const std::vector<Vec3>& points,
+                    const std::vector<std::array<int, N>>& cells, const Attributes& attributes, bool lines) {
+  check_fields(attributes, points.size(), cells.size(), path);
+  VtkXmlFile file;
+  std::string body = "      <PointData>\n";
+  file.add_fields(body, attributes.point_data);
+  body += "      </PointData>\n      <CellData>\n";
+  file.add_fields(body, attributes.cell_data);
+  body += "      </CellData>\n      <Points>\n";
+  file.add_points(body, points);
+  std::vector<std::int64_t> connectivity;
+  std::vector<std::int64_t> offsets;
+  for (const auto& cell : cells) {
+    connectivity.insert(connectivity.end(), cell.begin(), cell.end());
+    offsets.push_back(static_cast<std::int64_t>(connectivity.size()));
+  }
+  const std::string kind = lines ? "Lines" : "Polys";
+  body += "      </Points>\n      <" + kind + ">\n";
+  file.add(body, "connectivity", "Int64", 1, connectivity);
+  file.add(body, "offsets", "Int64", 1, offsets);
+  body += "      </" + kind + ">\n";
+  const std::string n = std::to_string(cells.size());
+  file.write(path, "PolyData",
+             "NumberOfPoints=\"" + std::to_string(points.size()) + "\" NumberOfVerts=\"0\" NumberOfLines=\"" +
+                 (lines ? n : "0") + "\" NumberOfStrips=\"0\" NumberOfPolys=\"" + (lines ? "0" : n) + "\"",
+             body);
+}
+
+void write_triangle_obj(std::ostream& out, const std::vector<Vec3>& points) {
+  out.precision(17);
+  out << "# written by tubemesh " << TUBEMESH_VERSION << "\n";
+  for (const Vec3& p : points) out << "v " << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+}
+
+std::string msh_group_name(const std::string& kind, int id) {
+  if (kind == "patch") return id == 0 ? "wall" : "end_" + std::to_string(id);
+  return "branch_" + std::to_string(id);
+}
+
+std::vector<int> int_field(const Attributes& attributes, const std::string& name, std::size_t count) {
+  for (const Field& f : attributes.cell_data)
+    if (f.name == name)
+      if (const auto* v = std::get_if<std::vector<std::int32_t>>(&f.values); v && v->size() == count)
+        return {v->begin(), v->end()};
+  return std::vector<int>(count, 0);
+}
+
+}  // namespace
+
+void write_vtp(const std::filesystem::path& path, const TriangleMesh& mesh) {
+  write_polydata(path, mesh.points, mesh.triangles, mesh.attributes, false);
+}
+
+void write_vtp(const std::filesystem::path& path, const QuadMesh& mesh) {
+  write_polydata(path, mesh.points, mesh.quads, mesh.attributes, false);
+}
+
+void write_vtp(const std::filesystem::path& path, const CenterlineGraph& centerline) {
+  std::vector<Vec3> points;
+  Attributes attributes;
+  std::vector<double> radius;
+  std::vector<std::int32_t> type;
+  for (const CenterlineNode& node : centerline.nodes) {
+    points.push_back(node.position);
+    radius.push_back(node.radius);
+    type.push_back(static_cast<std::int32_t>(node.type));
+  }
+  std::vector<std::int32_t> branch(centerline.edge_branch.begin(), centerline.edge_branch.end());
+  branch.resize(centerline.edges.size(), -1);
+  attributes.point_data = {{"Radius", radius}, {"NodeType", type}};
+  attributes.cell_data = {{"BranchId", branch}};
+  write_polydata(path, points, centerline.edges, attributes, true);
+}
+
+void write_vtu(const std::filesystem::path& path, const HexMesh& mesh) {
+  check_fields(mesh.attributes, mesh.points.size(), mesh.hexes.size(), path);
+  VtkXmlFile file;
+  std::string body = "      <PointData>\n";
+  file.add_fields(body, mesh.attributes.point_data);
+  body += "      </PointData>\n      <CellData>\n";
+  file.add_fields(body, mesh.attributes.cell_data);
+  body += "      </CellData>\n      <Points>\n";
+  file.add_points(body, mesh.points);
+  std::vector<std::int64_t> connectivity;
+  std::vector<std::int64_t> offsets;
+  connectivity.reserve(8 * mesh.hexes.size());
+  for (const auto& hex : mesh.hexes) {
+    connectivity.insert(connectivity.end(), hex.begin(), hex.end());
+    offsets.push_back(static_cast<std::int64_t>(connectivity.size()));
+  }
+  const std::vector<std::uint8_t> types(mesh.hexes.size(), 12);  // VTK_HEXAHEDRON
+  body += "      </Points>\n      <Cells>\n";
+  file.add(body, "connectivity", "Int64", 1, connectivity);
+  file.add(body, "offsets", "Int64", 1, offsets);
+  file.add(body, "types", "UInt8", 1, types);
+  body += "      </Cells>\n";
+  file.write(path, "UnstructuredGrid",
+             "NumberOfPoints=\"" + std::to_string(mesh.points.size()) + "\" NumberOfCells=\"" +
+                 std::to_string(mesh.hexes.size()) + "\"",
+             body);
+}
+
+void write_stl(const std::filesystem::path& path, const TriangleMesh& mesh) {
+  PartFile file(path);
+  auto& out = file.stream();
+  char header[80] = {};
+  std::snprintf(header, sizeof header, "binary STL written by tubemesh %s", TUBEMESH_VERSION);
+  out.write(header, 80);
+  const auto count = static_cast<std::uint32_t>(mesh.triangles.size());
+  out.write(reinterpret_cast<const char*>(&count), 4);
+  for (int f = 0; f < static_cast<int>(mesh.triangles.size()); ++f) {
+    float record[12];
+    const Vec3 n = triangle_area_normal(mesh, f).normalized();
+    for (int k = 0; k < 3; ++k) record[k] = static_cast<float>(n[k]);
+    for (int c = 0; c < 3; ++c)
+      for (int k = 0; k < 3; ++k) record[3 + 3 * c + k] = static_cast<float>(mesh.points[mesh.triangles[f][c]][k]);
+    out.write(reinterpret_cast<const char*>(record), sizeof record);
+    const std::uint16_t attribute = 0;
+    out.write(reinterpret_cast<const char*>(&attribute), 2);
+  }
+  file.commit();
+}
+
+void write_obj(const std::filesystem::path& path, const TriangleMesh& mesh) {
+  PartFile file(path);
+  write_triangle_obj(file.stream(), mesh.points);
+  for (const auto& t : mesh.triangles) file.stream() << "f " << t[0] + 1 << ' ' << t[1] + 1 << ' ' << t[2] + 1 << '\n';
+  file.commit();
+}
+
+void write_obj(const std::filesystem::path& path, const QuadMesh& mesh) {
+  PartFile file(path);
+  write_triangle_obj(file.stream(), mesh.points);
+  for (const auto& q : mesh.quads)
+    file.stream() << "f " << q[0] + 1 << ' ' << q[1] + 1 << ' ' << q[2] + 1 << ' ' << q[3] + 1 << '\n';
+  file.commit();
+}
+
+void write_surface(const std::filesystem::path& path, const TriangleMesh& mesh) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext == ".stl") return write_stl(path, mesh);
+  if (ext == ".obj") return write_obj(path, mesh);
+  if (ext == ".vtp") return write_vtp(path, mesh);
+  throw IoError(kStage, path.string() + ": cannot write surfaces with extension '" + ext + "' (writable: .stl .obj .vtp)");
+}
+
+void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary) {
+  const std::vector<int> branch = int_field(hexes.attributes, "BranchId", hexes.hexes.size());
+  const std::vector<int> patch = int_field(boundary.attributes, "PatchId", boundary.quads.size());
+  // One geometric entity (and physical group) per patch and per branch.
+  std::map<int, std::vector<std::size_t>> quads_of_patch;
+  std::map<int, std::vector<std::size_t>> hexes_of_branch;
+  for (std::size_t i = 0; i < patch.size(); ++i) quads_of_patch[patch[i]].push_back(i);
+  for (std::size_t i = 0; i < branch.size(); ++i) hexes_of_branch[branch[i]].push_back(i);
+
+  PartFile file(path);
+  auto& out = file.stream();
+  out.precision(17);
+  out << "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$PhysicalNames\n" << quads_of_patch.size() + hexes_of_branch.size() << '\n';
+  int tag = 1;
+  std::map<int, int> patch_tag;
+  std::map<int, int> branch_tag;
+  for (const auto& [id, quads] : quads_of_patch) {
+    patch_tag[id] = tag;
+    out << "2 " << tag++ << " \"" << msh_group_name("patch", id) << "\"\n";
+  }
+  for (const auto& [id, cells] : hexes_of_branch) {
+    branch_tag[id] = tag;
+    out << "3 " << tag++ << " \"" << msh_group_name("branch", id) << "\"\n";
+  }
+  out << "$EndPhysicalNames\n$Entities\n0 0 " << quads_of_patch.size() << ' ' << hexes_of_branch.size() << '\n';
+  const BoundingBox box = bounding_box(hexes.points);
+  const std::string bbox = std::to_string(box.min.x()) + ' ' + std::to_string(box.min.y()) + ' ' +
+                           std::to_string(box.min.z()) + ' ' + std::to_string(box.max.x()) + ' ' +
+                           std::to_string(box.max.y()) + ' ' + std::to_string(box.max.z());
+  for (const auto& [id, quads] : quads_of_patch) out << patch_tag[id] << ' ' << bbox << " 1 " << patch_tag[id] << " 0\n";
+  for (const auto& [id, cells] : hexes_of_branch) out << branch_tag[id] << ' ' << bbox << " 1 " << branch_tag[id] << " 0\n";
+  out << "$EndEntities\n";
+  // All nodes in the first volume entity: gmsh accepts nodes of any entity for any element.
+  const std::size_t n = hexes.points.size();
+  const int node_entity = hexes_of_branch.empty() ? 1 : branch_tag.begin()->second;
+  out << "$Nodes\n1 " << n << " 1 " << n << "\n3 " << node_entity << " 0 " << n << '\n';
+  for (std::size_t i = 1; i <= n; ++i) out << i << '\n';
+  for (const Vec3& p : hexes.points) out << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+  out << "$EndNodes\n$Elements\n" << quads_of_patch.size() + hexes_of_branch.size() << ' '
+      << boundary.quads.size() + hexes.hexes.size() << " 1 " << boundary.quads.size() + hexes.hexes.size() << '\n';
+  std::size_t element = 1;
+  for (const auto& [id, quads] : quads_of_patch) {
+    out << "2 " << patch_tag[id] << " 3 " << quads.size() << '\n';  // 3: 4-node quadrangle
+    for (std::size_t q : quads) {
+      out << element++;
+      for (int v : boundary.quads[q]) out << ' ' << v + 1;
+      out << '\n';
+    }
+  }
+  for (const auto& [id, cells] : hexes_of_branch) {
+    out << "3 " << branch_tag[id] << " 5 " << cells.size() << '\n';  // 5: 8-node hexahedron, VTK order
+    for (std::size_t c : cells) {
+      out << element++;
+      for (int v : hexes.hexes[c]) out << ' ' << v + 1;
+      out << '\n';
+    }
+  }
+  out << "$EndElements\n";
+  file.commit();
+}
+
+}  // namespace tubemesh

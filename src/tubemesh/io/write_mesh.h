@@ -1,0 +1,40 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <filesystem>
+
+#include "tubemesh/core/centerline_graph.h"
+#include "tubemesh/core/quad_mesh.h"
+#include "tubemesh/core/triangle_mesh.h"
+
+namespace tubemesh {
+
+// Every writer writes to "<path>.part" and renames it at the end, so a failed write never leaves
+// a file that looks finished.  All throw IoError (stage "write") when the file cannot be written.
+
+/// \brief VTK XML PolyData (.vtp) of triangles, with the mesh's point and cell data.
+void write_vtp(const std::filesystem::path& path, const TriangleMesh& mesh);
+/// \brief VTK XML PolyData (.vtp) of quads, with the mesh's point and cell data.
+void write_vtp(const std::filesystem::path& path, const QuadMesh& mesh);
+/// \brief VTK XML PolyData (.vtp) of the centerline: one polyline per edge, point data `Radius`
+/// and `NodeType`, cell data `BranchId`.
+void write_vtp(const std::filesystem::path& path, const CenterlineGraph& centerline);
+/// \brief VTK XML UnstructuredGrid (.vtu) of hexahedra (VTK type 12) with point and cell data.
+void write_vtu(const std::filesystem::path& path, const HexMesh& mesh);
+
+/// \brief Binary STL of the triangles.
+void write_stl(const std::filesystem::path& path, const TriangleMesh& mesh);
+/// \brief Wavefront OBJ of the triangles.
+void write_obj(const std::filesystem::path& path, const TriangleMesh& mesh);
+/// \brief Wavefront OBJ of the quads.
+void write_obj(const std::filesystem::path& path, const QuadMesh& mesh);
+/// \brief A triangle surface in the format its extension names (.stl, .obj, .vtp).
+void write_surface(const std::filesystem::path& path, const TriangleMesh& mesh);
+
+/// \brief Gmsh MSH 4.1 (ASCII) of a hex mesh and its boundary quads.  Hexes are grouped into one
+/// physical volume per `BranchId` (cell data of `hexes`, named "branch_<id>"); boundary quads into
+/// physical surfaces by `PatchId` (cell data of `boundary`): 0 "wall", k >= 1 "end_k".
+/// \pre both meshes share `hexes.points` (boundary quads index the hex mesh's points)
+void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary);
+
+}  // namespace tubemesh

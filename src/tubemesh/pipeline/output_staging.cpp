@@ -1,0 +1,46 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tubemesh/pipeline/output_staging.h"
+
+#include <unistd.h>
+
+#include <fstream>
+
+#include "tubemesh/core/error.h"
+
+namespace tubemesh {
+
+OutputStaging::OutputStaging(std::filesystem::path output_dir) : output_dir_(std::move(output_dir)) {
+  std::error_code error;
+  std::filesystem::create_directories(output_dir_, error);
+  if (error || !std::filesystem::is_directory(output_dir_))
+    throw IoError("write", output_dir_.string() + ": cannot create output folder" +
+                               (error ? " (" + error.message() + ")" : " (a file of that name exists)"));
+  staging_dir_ = output_dir_ / (".tubemesh-partial-" + std::to_string(::getpid()));
+  std::filesystem::remove_all(staging_dir_, error);
+  std::filesystem::create_directory(staging_dir_, error);
+  const auto probe = staging_dir_ / ".probe";
+  if (error || !std::ofstream(probe).good())
+    throw IoError("write", output_dir_.string() + ": output folder is not writable" +
+                               (error ? " (" + error.message() + ")" : ""));
+  std::filesystem::remove(probe, error);
+}
+
+OutputStaging::~OutputStaging() {
+  std::error_code ignored;
+  std::filesystem::remove_all(staging_dir_, ignored);
+}
+
+std::filesystem::path OutputStaging::file(const std::string& name) {
+  names_.push_back(name);
+  return staging_dir_ / name;
+}
+
+void OutputStaging::commit() {
+  for (const std::string& name : names_) {
+    std::error_code error;
+    std::filesystem::rename(staging_dir_ / name, output_dir_ / name, error);
+    if (error) throw IoError("write", (output_dir_ / name).string() + ": cannot move result into place: " + error.message());
+  }
+}
+
+}  // namespace tubemesh

@@ -1,0 +1,31 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace tubemesh {
+
+/// \brief A hidden folder inside OUTDIR where a run writes its files; `commit()` moves them into
+/// OUTDIR, and destruction without commit deletes them, so OUTDIR never holds half a result.
+class OutputStaging {
+public:
+  /// \throw IoError (stage "write") when OUTDIR cannot be created or written
+  explicit OutputStaging(std::filesystem::path output_dir);
+  OutputStaging(const OutputStaging&) = delete;
+  OutputStaging& operator=(const OutputStaging&) = delete;
+  ~OutputStaging();
+
+  /// \brief Where to write the file `name`; it is recorded for the commit.
+  std::filesystem::path file(const std::string& name);
+  /// \brief Moves every recorded file into OUTDIR, replacing older ones.
+  void commit();
+
+private:
+  std::filesystem::path output_dir_;
+  std::filesystem::path staging_dir_;
+  std::vector<std::string> names_;
+};
+
+}  // namespace tubemesh

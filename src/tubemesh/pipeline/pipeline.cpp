@@ -1,0 +1,100 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tubemesh/pipeline/pipeline.h"
+
+#include <fstream>
+
+#include "tubemesh/core/error.h"
+#include "tubemesh/io/read_surface.h"
+#include "tubemesh/io/write_mesh.h"
+#include "tubemesh/pipeline/output_staging.h"
+#include "tubemesh/pipeline/report.h"
+
+namespace tubemesh {
+namespace {
+
+const std::vector<std::pair<Stage, std::string>>& stage_names() {
+  static const std::vector<std::pair<Stage, std::string>> names = {
+      {Stage::repair, "repair"},     {Stage::centerline, "centerline"},
+      {Stage::decomposition, "decomposition"}, {Stage::parameterization, "parameterization"},
+      {Stage::quad, "quad"},         {Stage::surface, "surface"},
+      {Stage::hex, "hex"}};
+  return names;
+}
+
+/// The repaired surface with cell data `VesselEndId`: 0 on the wall, k on the triangles of cap k.
+TriangleMesh labelled_surface(const RepairResult& repaired) {
+  TriangleMesh mesh = repaired.mesh;
+  std::vector<std::int32_t> end_id(mesh.triangles.size(), 0);
+  for (std::size_t k = 0; k < repaired.ends.size(); ++k)
+    for (int f : repaired.ends[k].cap_triangles) end_id[f] = static_cast<std::int32_t>(k + 1);
+  mesh.attributes.cell_data.push_back({"VesselEndId", end_id});
+  return mesh;
+}
+
+void report_repairs(const RepairResult& repaired, Progress& progress) {
+  for (const RepairRecord& r : repaired.repairs) progress.warning("repair: " + r.detail + ": " + std::to_string(r.count));
+  std::size_t open = 0;
+  for (const VesselEnd& end : repaired.ends) open += end.kind == VesselEnd::Kind::open ? 1 : 0;
+  progress.note("repair: " + std::to_string(repaired.mesh.triangles.size()) + " triangles, " +
+                std::to_string(open) + " open end(s), " + std::to_string(repaired.ends.size() - open) +
+                " flat cap(s), genus " + std::to_string(repaired.genus));
+}
+
+}  // namespace
+
+std::vector<Stage> available_stages() { return {Stage::repair}; }
+
+std::string stage_name(Stage stage) {
+  for (const auto& [s, name] : stage_names())
+    if (s == stage) return name;
+  return "unknown";
+}
+
+std::optional<Stage> parse_stage(const std::string& name) {
+  for (const auto& [s, n] : stage_names())
+    if (n == name) return s;
+  return std::nullopt;
+}
+
+PipelineResult run_pipeline(const std::filesystem::path& input, const std::filesystem::path& output_dir,
+                            const PipelineOptions& options, Progress& progress) {
+  const std::vector<Stage> available = available_stages();
+  const Stage last = options.stop_after.value_or(available.back());
+  if (std::find(available.begin(), available.end(), last) == available.end())
+    throw InvalidInputError("mesh", "stage '" + stage_name(last) + "' is not implemented in this version; available: " +
+                                        stage_name(available.front()) + " to " + stage_name(available.back()));
+  OutputStaging staging(output_dir);
+  const Stopwatch total;
+  PipelineResult result;
+  Timings timings;
+
+  progress.stage_started("repair");
+  const Stopwatch repair_clock;
+  result.repaired = repair_surface(read_polygon_soup(input), options.repair);
+  timings.emplace_back("repair", repair_clock.seconds());
+  progress.stage_finished("repair", timings.back().second);
+  report_repairs(result.repaired, progress);
+  if (result.repaired.ends.empty())
+    throw NotMeshableError("repair", "no vessel end found (no open boundary loop and no flat cap): "
+                                     "not a tubular structure (closed surface of genus " +
+                                         std::to_string(result.repaired.genus) + ")");
+  // A vessel tree has at most about as many loops as ends (each anastomosis joins two vessels
+  // that lead somewhere); a surface with more handles than ends is a CAD part, not a network.
+  if (result.repaired.genus > static_cast<int>(result.repaired.ends.size()))
+    throw NotMeshableError("repair", "surface of genus " + std::to_string(result.repaired.genus) + " with only " +
+                                         std::to_string(result.repaired.ends.size()) +
+                                         " vessel end(s): more loops than ends, not a tubular structure");
+  write_vtp(staging.file("repaired.vtp"), labelled_surface(result.repaired));
+
+  timings.emplace_back("total", total.seconds());
+  result.report = make_report(input, result.repaired, timings, stage_name(last));
+  {
+    std::ofstream out(staging.file("report.json"));
+    out << result.report.dump(2) << '\n';
+    if (!out) throw IoError("write", (output_dir / "report.json").string() + ": write failed");
+  }
+  staging.commit();
+  return result;
+}
+
+}  // namespace tubemesh

@@ -1,0 +1,42 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "tubemesh/core/progress.h"
+#include "tubemesh/repair/repair.h"
+
+namespace tubemesh {
+
+/// \brief The stages of `tubemesh mesh`, in order.
+enum class Stage { repair, centerline, decomposition, parameterization, quad, surface, hex };
+
+/// \brief The stages this build implements, in order; `--stop-after` accepts these.
+[[nodiscard]] std::vector<Stage> available_stages();
+[[nodiscard]] std::string stage_name(Stage stage);
+/// \brief The stage called `name`, if any (available or not).
+[[nodiscard]] std::optional<Stage> parse_stage(const std::string& name);
+
+/// \brief User intent for a whole run.
+struct PipelineOptions {
+  RepairOptions repair;
+  std::optional<Stage> stop_after;  ///< default: the last available stage
+};
+
+struct PipelineResult {
+  RepairResult repaired;
+  nlohmann::json report;  ///< also written to OUTDIR/report.json
+};
+
+/// \brief Reads `input`, runs the stages up to `options.stop_after` and writes their files and
+/// report.json into `output_dir`.  Files are written to a hidden staging folder and moved into
+/// `output_dir` only when every stage succeeded, so a failure leaves no result behind.
+/// \throw IoError, InvalidInputError (exit code 2), NotMeshableError (3), other Error (1)
+PipelineResult run_pipeline(const std::filesystem::path& input, const std::filesystem::path& output_dir,
+                            const PipelineOptions& options, Progress& progress);
+
+}  // namespace tubemesh

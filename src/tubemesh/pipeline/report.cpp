@@ -1,0 +1,50 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tubemesh/pipeline/report.h"
+
+namespace tubemesh {
+namespace {
+
+nlohmann::json vector_json(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+nlohmann::json input_json(const std::filesystem::path& input, const RepairResult& repaired) {
+  nlohmann::json repairs = nlohmann::json::array();
+  for (const RepairRecord& r : repaired.repairs) repairs.push_back({{"kind", r.kind}, {"count", r.count}, {"detail", r.detail}});
+  nlohmann::json ends = nlohmann::json::array();
+  int open = 0;
+  int caps = 0;
+  for (const VesselEnd& end : repaired.ends) {
+    const bool is_open = end.kind == VesselEnd::Kind::open;
+    (is_open ? open : caps)++;
+    ends.push_back({{"kind", is_open ? "open" : "cap"},
+                    {"centre", vector_json(end.centre)},
+                    {"normal", vector_json(end.normal)},
+                    {"radius", end.radius},
+                    {"rim_vertices", end.rim.size()},
+                    {"cap_triangles", end.cap_triangles.size()}});
+  }
+  return {{"path", input.string()},
+          {"input_points", repaired.input_points},
+          {"input_polygons", repaired.input_polygons},
+          {"triangles", repaired.mesh.triangles.size()},
+          {"vertices", repaired.mesh.points.size()},
+          {"open_ends", open},
+          {"caps", caps},
+          {"genus", repaired.genus},
+          {"bbox_diagonal", repaired.bbox_diagonal},
+          {"repairs", repairs},
+          {"ends", ends}};
+}
+
+}  // namespace
+
+nlohmann::json make_report(const std::filesystem::path& input, const RepairResult& repaired, const Timings& timings,
+                           const std::string& last_stage) {
+  nlohmann::json timing = nlohmann::json::object();
+  for (const auto& [stage, seconds] : timings) timing[stage] = seconds;
+  return {{"version", TUBEMESH_VERSION},
+          {"stop_after", last_stage},
+          {"input", input_json(input, repaired)},
+          {"timings_s", timing}};
+}
+
+}  // namespace tubemesh

@@ -1,0 +1,47 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <cstddef>
+
+#include "tubemesh/core/quad_mesh.h"
+#include "tubemesh/core/triangle_mesh.h"
+
+namespace tubemesh {
+
+/// \brief How densely `symmetric_hausdorff` samples the two surfaces.
+struct DistanceOptions {
+  /// Sample spacing on every triangle, relative to the bounding-box diagonal of the reference.
+  double relative_spacing = 0.002;
+  /// Per direction; beyond it the spacing is coarsened until the samples fit (but every triangle
+  /// keeps its vertices, edge midpoints and centroid, so a huge mesh may still exceed it).
+  std::size_t max_samples = 2'000'000;
+};
+
+/// \brief Both one-sided distances and their maximum.
+struct DistanceResult {
+  double forward = 0.0;    ///< max over the samples of `mesh` of the distance to `reference`
+  double backward = 0.0;   ///< max over the samples of `reference` of the distance to `mesh`
+  double hausdorff = 0.0;  ///< max(forward, backward)
+  double relative = 0.0;   ///< hausdorff / bounding-box diagonal of `reference`
+};
+
+/// \brief Symmetric Hausdorff distance between two triangle surfaces, sampled densely.
+///
+/// Every triangle is sampled at its vertices, edge midpoints, centroid and on a barycentric grid
+/// of about `relative_spacing * diag(reference)` spacing; each sample's exact distance to the
+/// other surface comes from a CGAL AABB tree. The result is a lower bound of the true Hausdorff
+/// distance that converges to it as the spacing shrinks (error at most one spacing).
+/// \pre both meshes have points and triangles, indices in range, finite coordinates
+/// \throw InvalidInputError("quality", ...) when a mesh is empty or invalid, or when the
+///        reference's bounding box has a zero diagonal
+[[nodiscard]] DistanceResult symmetric_hausdorff(const TriangleMesh& mesh,
+                                                 const TriangleMesh& reference,
+                                                 const DistanceOptions& options = {});
+
+/// \brief Each quad split into two triangles along its shorter diagonal (0-2 on a tie).
+///
+/// Quad q gives triangles 2q and 2q + 1; the points and point data are copied unchanged.
+/// \throw InvalidInputError when a quad refers to a point index out of range
+[[nodiscard]] TriangleMesh triangulated(const QuadMesh& mesh);
+
+}  // namespace tubemesh

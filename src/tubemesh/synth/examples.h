@@ -1,0 +1,46 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "tubemesh/core/centerline_graph.h"
+#include "tubemesh/core/triangle_mesh.h"
+
+/// Synthetic tubular surfaces with known centerlines: the fixtures of every stage and the demo input.
+///
+/// Each surface is the zero set of a smooth-min blend of tapered tubes (and spheres), meshed by
+/// CGAL Mesh_3 into irregular triangles like a segmentation mesh, then cut at every vessel end by
+/// the plane through the end node normal to the centerline, optionally closed by flat caps.
+namespace tubemesh::synth {
+
+/// \brief What to generate; scale-free, all defaults usable.
+struct ExampleOptions {
+  bool capped = false;      ///< flat caps instead of open ends (every example)
+  unsigned seed = 1;        ///< random tree shape, cap interior points
+  int branches = 12;        ///< `random` only: exact number of centerline branches (1 or >= 3)
+  double tortuosity = 0.3;  ///< `random` only: wiggle amplitude, 0 (straight) to 1
+  double density = 1.0;     ///< triangle edge length ~ 0.3 r / density
+};
+
+/// \brief A synthetic surface and its true centerline.
+struct Example {
+  TriangleMesh surface;        ///< one component, manifold, outward normals
+  CenterlineGraph centerline;  ///< nodes every ~r/2, branch ids 0..B-1, vertex_to_node empty
+  int vessel_ends = 0;         ///< open boundary loops (or flat caps when capped)
+  int blind_ends = 0;          ///< centerline ends inside a closed dome
+};
+
+/// \brief Names accepted by make_example, in a stable order.
+[[nodiscard]] std::vector<std::string> example_names();
+
+/// \brief One line describing the example.
+/// \throw InvalidInputError for an unknown name
+[[nodiscard]] std::string example_description(const std::string& name);
+
+/// \brief Generates the named example.
+/// \throw InvalidInputError ("example") for an unknown name or invalid options
+/// \throw NotMeshableError ("example") when a random tree cannot be grown without collisions
+[[nodiscard]] Example make_example(const std::string& name, const ExampleOptions& options = {});
+
+}  // namespace tubemesh::synth

@@ -1,0 +1,13 @@
+# One GoogleTest program; every tests/*_test.cpp is a stage's suite.
+file(GLOB TUBEMESH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
+add_executable(tubemesh_tests ${TUBEMESH_TEST_SOURCES} test_support.cpp)
+target_include_directories(tubemesh_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(tubemesh_tests PRIVATE tubemesh GTest::gtest_main CGAL::CGAL
+  VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOGeometry VTK::IOLegacy VTK::FiltersVerdict)
+target_compile_definitions(tubemesh_tests PRIVATE
+  TUBEMESH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data/real"
+  TUBEMESH_CLI="$<TARGET_FILE:tubemesh_cli>"
+  TUBEMESH_TEST_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+add_dependencies(tubemesh_tests tubemesh_cli)
+include(GoogleTest)
+gtest_discover_tests(tubemesh_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -1,0 +1,597 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Quality stage: scaled Jacobians checked cell by cell against the installed vtkMeshQuality,
+// exact values on known shapes, Hausdorff distances on shapes with known answers, summaries.
+#include <gtest/gtest.h>
+#include <vtkCellData.h>
+#include <vtkCellType.h>
+#include <vtkDataArray.h>
+#include <vtkDataSet.h>
+#include <vtkMeshQuality.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkSmartPointer.h>
+#include <vtkUnstructuredGrid.h>
+
+#include <Eigen/Geometry>
+#include <array>
+#include <cmath>
+#include <iostream>
+#include <limits>
+#include <random>
+#include <vector>
+
+#include "tubemesh/core/error.h"
+#include "tubemesh/quality/distance.h"
+#include "tubemesh/quality/scaled_jacobian.h"
+
+namespace tubemesh {
+namespace {
+
+using Hex = std::array<Vec3, 8>;
+using Quad = std::array<Vec3, 4>;
+
+// ---------------------------------------------------------------------------------------------
+// vtkMeshQuality as the judge
+
+template <std::size_t N>
+std::vector<double> vtk_quality(const std::vector<std::array<Vec3, N>>& cells) {
+  auto points = vtkSmartPointer<vtkPoints>::New();
+  points->SetDataTypeToDouble();  // the default float points would round the corners
+  std::vector<vtkIdType> ids(N);
+  vtkSmartPointer<vtkDataSet> data;
+  auto quality = vtkSmartPointer<vtkMeshQuality>::New();
+  if constexpr (N == 8) {
+    auto grid = vtkSmartPointer<vtkUnstructuredGrid>::New();
+    grid->Allocate(static_cast<vtkIdType>(cells.size()));
+    for (const auto& cell : cells) {
+      for (std::size_t k = 0; k < N; ++k) ids[k] = points->InsertNextPoint(cell[k].data());
+      grid->InsertNextCell(VTK_HEXAHEDRON, static_cast<vtkIdType>(N), ids.data());
+    }
+    grid->SetPoints(points);
+    data = grid;
+    quality->SetHexQualityMeasureToScaledJacobian();
+  } else {
+    auto poly = vtkSmartPointer<vtkPolyData>::New();
+    poly->AllocateEstimate(static_cast<vtkIdType>(cells.size()), 4);
+    for (const auto& cell : cells) {
+      for (std::size_t k = 0; k < N; ++k) ids[k] = points->InsertNextPoint(cell[k].data());
+      poly->InsertNextCell(VTK_QUAD, static_cast<vtkIdType>(N), ids.data());
+    }
+    poly->SetPoints(points);
+    data = poly;
+    quality->SetQuadQualityMeasureToScaledJacobian();
+  }
+  quality->SetInputData(data);
+  quality->Update();
+  vtkDataArray* values = quality->GetOutput()->GetCellData()->GetArray("Quality");
+  EXPECT_NE(values, nullptr);
+  std::vector<double> out;
+  if (values == nullptr) return out;
+  for (vtkIdType i = 0; i < values->GetNumberOfTuples(); ++i) out.push_back(values->GetTuple1(i));
+  return out;
+}
+
+struct Comparison {
+  std::size_t compared = 0;
+  std::size_t bit_identical = 0;
+  double max_difference = 0.0;
+};
+
+template <std::size_t N, typename Measure>
+Comparison compare_with_vtk(const std::vector<std::array<Vec3, N>>& cells, Measure ours) {
+  const std::vector<double> theirs = vtk_quality(cells);
+  Comparison c;
+  EXPECT_EQ(theirs.size(), cells.size());
+  if (theirs.size() != cells.size()) return c;
+  for (std::size_t i = 0; i < cells.size(); ++i) {
+    const double mine = ours(cells[i]);
+    const double difference = std::abs(mine - theirs[i]);  // 1e30 - 1e30 is 0 as well
+    ++c.compared;
+    if (mine == theirs[i]) ++c.bit_identical;
+    c.max_difference = std::max(c.max_difference, difference);
+    EXPECT_LT(difference, 1e-9) << "cell " << i << ": ours " << mine << ", vtk " << theirs[i];
+  }
+  return c;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Random cells
+
+const Hex kUnitCube = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0),
+                       Vec3(0, 0, 1), Vec3(1, 0, 1), Vec3(1, 1, 1), Vec3(0, 1, 1)};
+const Quad kUnitSquare = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0)};
+
+class CellFactory {
+public:
+  explicit CellFactory(std::uint64_t seed) : rng_(seed) {}
+
+  double uniform(double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng_);
+  }
+  int index(int n) { return std::uniform_int_distribution<int>(0, n - 1)(rng_); }
+  Vec3 noise(double amplitude) {
+    return {uniform(-amplitude, amplitude), uniform(-amplitude, amplitude),
+            uniform(-amplitude, amplitude)};
+  }
+  Eigen::Matrix3d rotation() {
+    Eigen::Quaterniond q(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
+    return q.normalized().toRotationMatrix();
+  }
+  // A random similarity (rotation, scale over six decades, translation) applied to all corners.
+  template <std::size_t N>
+  std::array<Vec3, N> placed(std::array<Vec3, N> cell) {
+    const Eigen::Matrix3d r = rotation();
+    const double scale = std::pow(10.0, uniform(-3, 3));
+    const Vec3 shift = noise(100.0);
+    for (Vec3& p : cell) p = scale * (r * p) + shift;
+    return cell;
+  }
+
+  Hex perturbed_cube(double amplitude) {
+    Hex h = kUnitCube;
+    for (Vec3& p : h) p += noise(amplitude);
+    return placed(h);
+  }
+  Hex strongly_distorted() {
+    Hex h = kUnitCube;
+    Eigen::Matrix3d a;
+    for (int i = 0; i < 9; ++i) a(i / 3, i % 3) = uniform(-1, 1);
+    for (Vec3& p : h) p = a * p + noise(0.45);
+    return placed(h);
+  }
+  Hex corner_through_opposite_face() {
+    Hex h = kUnitCube;
+    const int k = index(8);
+    const Vec3 centre(0.5, 0.5, 0.5);
+    h[static_cast<std::size_t>(k)] += uniform(1.2, 2.5) * (centre - h[static_cast<std::size_t>(k)]);
+    for (Vec3& p : h) p += noise(0.05);
+    return placed(h);
+  }
+  Hex mirrored() {
+    Hex h = perturbed_cube(0.15);
+    for (Vec3& p : h) p.x() = -p.x();
+    return h;
+  }
+  Hex near_degenerate() {
+    Hex h = kUnitCube;
+    for (Vec3& p : h) p += noise(1e-3);
+    switch (index(3)) {
+      case 0:  // nearly flat
+        for (std::size_t k = 4; k < 8; ++k) h[k].z() = std::pow(10.0, uniform(-12, -3));
+        break;
+      case 1: {  // one edge nearly collapsed
+        const double gap = std::pow(10.0, uniform(-14, -4));
+        h[1] = h[0] + Vec3(gap, 0, 0);
+        break;
+      }
+      default:  // one face nearly collapsed to a point
+        for (std::size_t k = 4; k < 8; ++k) h[k] = Vec3(0.5, 0.5, 1) + noise(1e-9);
+    }
+    return placed(h);
+  }
+  Hex collapsed() {
+    Hex h = perturbed_cube(0.2);
+    switch (index(4)) {
+      case 0: {  // two corners coincide exactly (an edge or a diagonal)
+        const int a = index(8);
+        int b = index(8);
+        if (b == a) b = (a + 1) % 8;
+        h[static_cast<std::size_t>(b)] = h[static_cast<std::size_t>(a)];
+        break;
+      }
+      case 1:  // top face collapsed: a pyramid
+        for (std::size_t k = 5; k < 8; ++k) h[k] = h[4];
+        break;
+      case 2:  // everything on one plane
+        for (Vec3& p : h) p.z() = 0.0;
+        break;
+      default:  // all corners coincide
+        for (Vec3& p : h) p = h[0];
+    }
+    return h;
+  }
+  // Corners near the 1e-30 threshold of Verdict, where the result flips to 1e30.
+  Hex at_threshold() {
+    Hex h = kUnitCube;
+    const double scale = 1e-15 * std::pow(10.0, uniform(-0.3, 0.3));
+    for (Vec3& p : h) p = scale * (p + noise(0.3));
+    return h;
+  }
+  Hex random_points() {
+    Hex h;
+    for (Vec3& p : h) p = noise(1.0);
+    return h;
+  }
+
+  Quad square_like(double in_plane, double out_of_plane) {
+    Quad q = kUnitSquare;
+    for (Vec3& p : q)
+      p += Vec3(uniform(-in_plane, in_plane), uniform(-in_plane, in_plane),
+                uniform(-out_of_plane, out_of_plane));
+    return placed(q);
+  }
+  Quad concave() {
+    Quad q = kUnitSquare;
+    const int k = index(4);
+    q[static_cast<std::size_t>(k)] =
+        Vec3(0.5, 0.5, 0) +
+        uniform(0.0, 0.4) * (kUnitSquare[static_cast<std::size_t>(k)] - Vec3(0.5, 0.5, 0)) +
+        noise(0.05);
+    return placed(q);
+  }
+  Quad inverted() {
+    Quad q = square_like(0.2, 0.1);
+    const int k = index(4);
+    std::swap(q[static_cast<std::size_t>(k)], q[static_cast<std::size_t>((k + 1) % 4)]);  // bow tie
+    return q;
+  }
+  Quad collapsed_edge() {
+    Quad q = square_like(0.3, 0.2);
+    switch (index(5)) {
+      case 0:  // Verdict's triangle branch
+        q[3] = q[2];
+        break;
+      case 1:  // triangle branch with a degenerate triangle
+        q[3] = q[2];
+        q[1] = q[0];
+        break;
+      case 2:  // zero-length edge elsewhere: 0
+        q[1] = q[0];
+        break;
+      case 3:  // nearly collapsed edge
+        q[2] = q[1] + noise(1e-13);
+        break;
+      default:  // "almost" collapsed: the offset vanishes in rounding, so exactly collapsed
+        q[3] = q[2] + noise(1e-300);
+        break;
+    }
+    return q;
+  }
+  Quad flat_line() {
+    Quad q;
+    const Vec3 d = noise(1.0);
+    for (Vec3& p : q) p = uniform(-1, 1) * d;
+    return q;
+  }
+  Quad quad_at_threshold() {
+    Quad q = kUnitSquare;
+    const double scale = 1e-30 * std::pow(10.0, uniform(-0.5, 0.5));
+    for (Vec3& p : q) p = scale * (p + noise(0.3));
+    return q;
+  }
+  Quad random_quad() {
+    Quad q;
+    for (Vec3& p : q) p = noise(1.0);
+    return q;
+  }
+
+private:
+  std::mt19937_64 rng_;
+};
+
+std::vector<Hex> random_hexes() {
+  CellFactory f(20240611);
+  std::vector<Hex> cells;
+  for (int i = 0; i < 200; ++i) {
+    cells.push_back(f.perturbed_cube(0.1));
+    cells.push_back(f.strongly_distorted());
+    cells.push_back(f.corner_through_opposite_face());
+    cells.push_back(f.mirrored());
+    cells.push_back(f.near_degenerate());
+    cells.push_back(f.collapsed());
+    cells.push_back(f.at_threshold());
+    cells.push_back(f.random_points());
+  }
+  return cells;
+}
+
+std::vector<Quad> random_quads() {
+  CellFactory f(977);
+  std::vector<Quad> cells;
+  for (int i = 0; i < 200; ++i) {
+    cells.push_back(f.square_like(0.2, 0.0));
+    cells.push_back(f.square_like(0.3, 0.4));
+    cells.push_back(f.concave());
+    cells.push_back(f.inverted());
+    cells.push_back(f.collapsed_edge());
+    cells.push_back(f.flat_line());
+    cells.push_back(f.quad_at_threshold());
+    cells.push_back(f.random_quad());
+  }
+  return cells;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+TEST(QualityScaledJacobian, HexMatchesVtkMeshQualityOnRandomCells) {
+  const std::vector<Hex> cells = random_hexes();
+  const Comparison c = compare_with_vtk(cells, [](const Hex& h) { return hex_scaled_jacobian(h); });
+  EXPECT_GE(c.compared, 1000u);
+  std::cout << "[ hex  ] compared " << c.compared << " cells with vtkMeshQuality, "
+            << c.bit_identical << " bit-identical, max |difference| " << c.max_difference << "\n";
+  // The sample must reach every branch: inverted, degenerate (1e30) and regular cells.
+  std::size_t inverted = 0, degenerate = 0, good = 0;
+  for (const Hex& h : cells) {
+    const double v = hex_scaled_jacobian(h);
+    inverted += v <= 0.0;
+    degenerate += v == kVerdictDegenerate;
+    good += v > 0.5 && v <= 1.0;
+  }
+  EXPECT_GT(inverted, 200u);
+  EXPECT_GT(degenerate, 100u);
+  EXPECT_GT(good, 200u);
+}
+
+TEST(QualityScaledJacobian, QuadMatchesVtkMeshQualityOnRandomCells) {
+  const std::vector<Quad> cells = random_quads();
+  const Comparison c =
+      compare_with_vtk(cells, [](const Quad& q) { return quad_scaled_jacobian(q); });
+  EXPECT_GE(c.compared, 1000u);
+  std::cout << "[ quad ] compared " << c.compared << " cells with vtkMeshQuality, "
+            << c.bit_identical << " bit-identical, max |difference| " << c.max_difference << "\n";
+  std::size_t inverted = 0, zero = 0, good = 0;
+  for (const Quad& q : cells) {
+    const double v = quad_scaled_jacobian(q);
+    inverted += v < 0.0;
+    zero += v == 0.0;
+    good += v > 0.5;
+  }
+  EXPECT_GT(inverted, 100u);
+  EXPECT_GT(zero, 100u);
+  EXPECT_GT(good, 200u);
+}
+
+TEST(QualityScaledJacobian, HexExactValues) {
+  EXPECT_DOUBLE_EQ(hex_scaled_jacobian(kUnitCube), 1.0);
+  // x += s z keeps the volume and tilts the vertical edges: 1 / sqrt(1 + s^2) at every corner.
+  for (double s : {0.5, 1.0, 3.0}) {
+    Hex sheared = kUnitCube;
+    for (std::size_t k = 4; k < 8; ++k) sheared[k].x() += s;
+    EXPECT_NEAR(hex_scaled_jacobian(sheared), 1.0 / std::sqrt(1.0 + s * s), 1e-15) << s;
+  }
+  // A box of any size and aspect is 1; mirrored, -1.
+  Hex box = kUnitCube;
+  for (Vec3& p : box) p = p.cwiseProduct(Vec3(3.0, 0.01, 200.0));
+  EXPECT_NEAR(hex_scaled_jacobian(box), 1.0, 1e-15);
+  for (Vec3& p : box) p.y() = -p.y();
+  EXPECT_NEAR(hex_scaled_jacobian(box), -1.0, 1e-15);
+}
+
+TEST(QualityScaledJacobian, HexVerdictDegenerateCases) {
+  // Coincident corners: Verdict gives 1e30 (not 0), even though other corners are fine.
+  Hex h = kUnitCube;
+  h[6] = h[7];
+  EXPECT_EQ(hex_scaled_jacobian(h), kVerdictDegenerate);
+  // Top face turned against the bottom so that the centre's vertical axis sums to zero while all
+  // 12 edges keep their length: only the centre Jacobian sees it, and it answers 1e30.
+  Hex twisted = kUnitCube;
+  twisted[4] += Vec3(0.25, 0.125, -0.5);
+  twisted[5] += Vec3(-0.125, 0.25, -1.5);
+  twisted[6] += Vec3(-0.25, -0.125, -0.5);
+  twisted[7] += Vec3(0.125, -0.25, -1.5);
+  const Vec3 axis = twisted[4] + twisted[5] + twisted[6] + twisted[7] - twisted[0] - twisted[1] -
+                    twisted[2] - twisted[3];
+  ASSERT_EQ(axis.squaredNorm(), 0.0);
+  EXPECT_EQ(hex_scaled_jacobian(twisted), kVerdictDegenerate);
+  EXPECT_EQ(vtk_quality(std::vector<Hex>{twisted}).at(0), kVerdictDegenerate);
+}
+
+TEST(QualityScaledJacobian, QuadExactValues) {
+  EXPECT_DOUBLE_EQ(quad_scaled_jacobian(kUnitSquare), 1.0);
+  // A rhombus with a 60 degree angle: sin 60.
+  const Quad rhombus = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1.5, std::sqrt(0.75), 0),
+                        Vec3(0.5, std::sqrt(0.75), 0)};
+  EXPECT_NEAR(quad_scaled_jacobian(rhombus), std::sqrt(0.75), 1e-15);
+  // Corner 3 on corner 2: Verdict measures the triangle 0-1-2; equilateral gives 1.
+  const Quad triangle = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0.5, std::sqrt(0.75), 0),
+                         Vec3(0.5, std::sqrt(0.75), 0)};
+  EXPECT_NEAR(quad_scaled_jacobian(triangle), 1.0, 1e-15);
+  // Any other zero-length edge gives 0.
+  Quad collapsed = kUnitSquare;
+  collapsed[1] = collapsed[0];
+  EXPECT_EQ(quad_scaled_jacobian(collapsed), 0.0);
+  // A symmetric bow tie has no centre normal ((e0 - e2) x (e1 - e3) = 0): Verdict says 0.
+  const Quad bow_tie = {kUnitSquare[0], kUnitSquare[2], kUnitSquare[1], kUnitSquare[3]};
+  EXPECT_EQ(quad_scaled_jacobian(bow_tie), 0.0);
+  // An uneven one is inverted at corners 2 and 3, worst at 3: (1, 0) x (-1, -1) / (1 * sqrt 2).
+  const Quad uneven = {Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(0, 1, 0), Vec3(1, 1, 0)};
+  EXPECT_NEAR(quad_scaled_jacobian(uneven), -1.0 / std::sqrt(2.0), 1e-15);
+  EXPECT_EQ(vtk_quality(std::vector<Quad>{bow_tie, uneven}),
+            (std::vector<double>{quad_scaled_jacobian(bow_tie), quad_scaled_jacobian(uneven)}));
+}
+
+TEST(QualityScaledJacobian, WholeMeshesInParallel) {
+  const std::vector<Hex> cells = random_hexes();
+  HexMesh hexes;
+  for (const Hex& h : cells) {
+    std::array<int, 8> ids{};
+    for (std::size_t k = 0; k < 8; ++k) {
+      ids[k] = static_cast<int>(hexes.points.size());
+      hexes.points.push_back(h[k]);
+    }
+    hexes.hexes.push_back(ids);
+  }
+  const std::vector<double> values = scaled_jacobians(hexes);
+  ASSERT_EQ(values.size(), cells.size());
+  for (std::size_t i = 0; i < cells.size(); ++i)
+    EXPECT_EQ(values[i], hex_scaled_jacobian(cells[i]));
+
+  QuadMesh quads;
+  quads.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0),
+                  Vec3(0, 1, 0), Vec3(2, 0, 0), Vec3(2, 1, 0)};
+  quads.quads = {{0, 1, 2, 3}, {1, 4, 5, 2}};
+  const std::vector<double> q = scaled_jacobians(quads);
+  ASSERT_EQ(q.size(), 2u);
+  EXPECT_DOUBLE_EQ(q[0], 1.0);
+  EXPECT_DOUBLE_EQ(q[1], 1.0);
+
+  quads.quads.push_back({0, 1, 2, 6});
+  EXPECT_THROW((void)scaled_jacobians(quads), InvalidInputError);
+  hexes.hexes.push_back({0, 1, 2, 3, 4, 5, 6, -1});
+  EXPECT_THROW((void)scaled_jacobians(hexes), InvalidInputError);
+}
+
+TEST(QualitySummary, KnownVectors) {
+  const QualitySummary even = summarize({0.9, -0.2, 0.6, 0.4, 1.0, 0.0});
+  EXPECT_EQ(even.count, 6u);
+  EXPECT_DOUBLE_EQ(even.min, -0.2);
+  EXPECT_DOUBLE_EQ(even.max, 1.0);
+  EXPECT_DOUBLE_EQ(even.median, 0.5);
+  EXPECT_DOUBLE_EQ(even.fraction_above_half, 0.5);
+  EXPECT_EQ(even.inverted, 2u);
+
+  const QualitySummary odd = summarize({0.7, 0.5, 0.3});
+  EXPECT_EQ(odd.count, 3u);
+  EXPECT_DOUBLE_EQ(odd.median, 0.5);
+  EXPECT_DOUBLE_EQ(odd.fraction_above_half, 1.0 / 3.0);  // 0.5 itself is not above half
+  EXPECT_EQ(odd.inverted, 0u);
+
+  const QualitySummary empty = summarize({});
+  EXPECT_EQ(empty.count, 0u);
+  EXPECT_EQ(empty.min, 0.0);
+  EXPECT_EQ(empty.median, 0.0);
+  EXPECT_EQ(empty.max, 0.0);
+  EXPECT_EQ(empty.fraction_above_half, 0.0);
+  EXPECT_EQ(empty.inverted, 0u);
+
+  EXPECT_THROW((void)summarize({0.5, std::numeric_limits<double>::quiet_NaN()}), InvalidInputError);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Distances
+
+// Latitude-longitude sphere: closed, every vertex on the sphere.
+TriangleMesh uv_sphere(double radius, int rings, int segments) {
+  constexpr double kPi = 3.14159265358979323846;
+  TriangleMesh m;
+  m.points.emplace_back(0, 0, radius);
+  for (int i = 1; i < rings; ++i) {
+    const double theta = kPi * i / rings;
+    for (int j = 0; j < segments; ++j) {
+      const double phi = 2 * kPi * j / segments;
+      m.points.emplace_back(radius * std::sin(theta) * std::cos(phi),
+                            radius * std::sin(theta) * std::sin(phi), radius * std::cos(theta));
+    }
+  }
+  m.points.emplace_back(0, 0, -radius);
+  const int south = static_cast<int>(m.points.size()) - 1;
+  const auto at = [&](int ring, int j) { return 1 + (ring - 1) * segments + (j % segments); };
+  for (int j = 0; j < segments; ++j) m.triangles.push_back({0, at(1, j), at(1, j + 1)});
+  for (int i = 1; i + 1 < rings; ++i) {
+    for (int j = 0; j < segments; ++j) {
+      m.triangles.push_back({at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+      m.triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+    }
+  }
+  for (int j = 0; j < segments; ++j)
+    m.triangles.push_back({south, at(rings - 1, j + 1), at(rings - 1, j)});
+  return m;
+}
+
+TEST(QualityDistance, ConcentricSpheresAreRadiusDifferenceApart) {
+  const TriangleMesh inner = uv_sphere(1.0, 96, 192);
+  const TriangleMesh outer = uv_sphere(1.1, 96, 192);
+  const DistanceResult d = symmetric_hausdorff(inner, outer);
+  EXPECT_NEAR(d.hausdorff, 0.1, 0.001);
+  EXPECT_NEAR(d.forward, 0.1, 0.001);
+  EXPECT_NEAR(d.backward, 0.1, 0.001);
+  EXPECT_DOUBLE_EQ(d.hausdorff, std::max(d.forward, d.backward));
+  EXPECT_NEAR(d.relative, d.hausdorff / (2.2 * std::sqrt(3.0)), 1e-9);
+
+  // A sample cap far below the default still gives the answer (vertices are always sampled).
+  DistanceOptions coarse;
+  coarse.max_samples = 20000;
+  EXPECT_NEAR(symmetric_hausdorff(inner, outer, coarse).hausdorff, 0.1, 0.001);
+}
+
+TEST(QualityDistance, MeshAgainstItselfIsZero) {
+  const TriangleMesh sphere = uv_sphere(2.0, 40, 80);
+  const DistanceResult d = symmetric_hausdorff(sphere, sphere);
+  EXPECT_LT(d.hausdorff, 1e-12);
+  EXPECT_LT(d.relative, 1e-12);
+}
+
+TEST(QualityDistance, OneVertexMovedByD) {
+  const TriangleMesh reference = uv_sphere(1.0, 40, 80);
+  TriangleMesh moved = reference;
+  const double d = 0.05;
+  Vec3& p = moved.points[1 + 19 * 80 + 7];  // a vertex on the equator
+  p += d * p.normalized();
+  // The sphere's hull lies behind the tangent plane at every vertex: the moved vertex is exactly
+  // d from the reference, and no reference point is farther than d from the moved mesh.
+  const DistanceResult r = symmetric_hausdorff(moved, reference);
+  EXPECT_NEAR(r.forward, d, 1e-12);
+  EXPECT_LE(r.backward, d + 1e-12);
+  EXPECT_NEAR(r.hausdorff, d, 1e-12);
+}
+
+TEST(QualityDistance, SamplesFaceInteriorsNotOnlyVertices) {
+  // Flat unit square (two triangles) against the same square as a pyramid with apex height 0.1:
+  // the square's vertices all lie on the pyramid, yet its centre is 0.05 / sqrt(0.26) away.
+  TriangleMesh flat;
+  flat.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0)};
+  flat.triangles = {{0, 1, 2}, {0, 2, 3}};
+  TriangleMesh pyramid;
+  pyramid.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0),
+                    Vec3(0.5, 0.5, 0.1)};
+  pyramid.triangles = {{0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {3, 0, 4}};
+  const DistanceResult r = symmetric_hausdorff(flat, pyramid);
+  EXPECT_NEAR(r.forward, 0.05 / std::sqrt(0.26), 1e-12);
+  EXPECT_NEAR(r.backward, 0.1, 1e-12);
+  EXPECT_NEAR(r.hausdorff, 0.1, 1e-12);
+}
+
+TEST(QualityDistance, DegenerateReferenceTrianglesAreHarmless) {
+  TriangleMesh flat;
+  flat.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0), Vec3(0.5, 0, 0)};
+  flat.triangles = {{0, 1, 2}, {0, 2, 3}, {0, 4, 1}, {2, 2, 2}};  // a sliver and a point
+  TriangleMesh lifted = flat;
+  for (Vec3& p : lifted.points) p.z() = 0.01;
+  const DistanceResult r = symmetric_hausdorff(lifted, flat);
+  EXPECT_NEAR(r.hausdorff, 0.01, 1e-12);
+}
+
+TEST(QualityDistance, RejectsEmptyAndInvalidMeshes) {
+  const TriangleMesh sphere = uv_sphere(1.0, 8, 16);
+  EXPECT_THROW((void)symmetric_hausdorff(TriangleMesh{}, sphere), InvalidInputError);
+  EXPECT_THROW((void)symmetric_hausdorff(sphere, TriangleMesh{}), InvalidInputError);
+  TriangleMesh broken = sphere;
+  broken.triangles.push_back({0, 1, 9999});
+  EXPECT_THROW((void)symmetric_hausdorff(broken, sphere), InvalidInputError);
+  broken = sphere;
+  broken.points[3].x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW((void)symmetric_hausdorff(sphere, broken), InvalidInputError);
+  try {
+    (void)symmetric_hausdorff(sphere, TriangleMesh{});
+  } catch (const Error& e) {
+    EXPECT_EQ(e.stage(), "quality");
+  }
+}
+
+TEST(QualityDistance, TriangulatedSplitsAlongTheShorterDiagonal) {
+  QuadMesh quads;
+  // Quad 0: diagonal 1-3 is shorter; quad 1: diagonal 0-2 is shorter.
+  quads.points = {Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(3, 1, 0), Vec3(1, 1, 0),
+                  Vec3(0, 3, 0), Vec3(1, 3, 0), Vec3(0, 4, 0), Vec3(-1, 4, 0)};
+  quads.quads = {{0, 1, 2, 3}, {4, 5, 6, 7}};
+  const TriangleMesh t = triangulated(quads);
+  ASSERT_EQ(t.triangles.size(), 4u);
+  EXPECT_EQ(t.points.size(), quads.points.size());
+  EXPECT_EQ(t.triangles[0], (std::array<int, 3>{0, 1, 3}));
+  EXPECT_EQ(t.triangles[1], (std::array<int, 3>{1, 2, 3}));
+  EXPECT_EQ(t.triangles[2], (std::array<int, 3>{4, 5, 6}));
+  EXPECT_EQ(t.triangles[3], (std::array<int, 3>{4, 6, 7}));
+  double area = 0.0;
+  for (const auto& tri : t.triangles) {
+    const Vec3& a = t.points[static_cast<std::size_t>(tri[0])];
+    area += 0.5 * (t.points[static_cast<std::size_t>(tri[1])] - a)
+                      .cross(t.points[static_cast<std::size_t>(tri[2])] - a)
+                      .z();
+  }
+  EXPECT_NEAR(area, 2.0 + 1.0, 1e-12);  // counter-clockwise triangles, area kept
+  quads.quads.push_back({0, 1, 2, 8});
+  EXPECT_THROW((void)triangulated(quads), InvalidInputError);
+}
+
+}  // namespace
+}  // namespace tubemesh

@@ -1,0 +1,48 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "test_support.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+namespace tubemesh::testing {
+
+std::filesystem::path real_data_dir() {
+  const std::filesystem::path dir = TUBEMESH_SHARED_DATA;
+  return std::filesystem::exists(dir / "MANIFEST.tsv") ? dir : std::filesystem::path{};
+}
+
+std::filesystem::path fresh_temp_dir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("tubemesh_test_" + name);
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+CommandResult run_cli(const std::string& arguments) {
+  static int counter = 0;
+  const auto dir = std::filesystem::temp_directory_path();
+  const auto out = dir / ("tubemesh_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter) + ".out");
+  const auto err = dir / ("tubemesh_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".err");
+  const std::string command = std::string("'") + TUBEMESH_CLI + "' " + arguments + " >'" + out.string() +
+                              "' 2>'" + err.string() + "' </dev/null";
+  const int status = std::system(command.c_str());
+  auto slurp = [](const std::filesystem::path& p) {
+    std::ifstream in(p);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+  };
+  CommandResult result;
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  result.stdout_text = slurp(out);
+  result.stderr_text = slurp(err);
+  std::filesystem::remove(out);
+  std::filesystem::remove(err);
+  return result;
+}
+
+}  // namespace tubemesh::testing

@@ -1,0 +1,32 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace tubemesh::testing {
+
+/// \brief `../shared/data/real` beside the checkout, or empty when absent (a user's fresh clone).
+std::filesystem::path real_data_dir();
+
+/// \brief A fresh empty temporary folder for one test.
+std::filesystem::path fresh_temp_dir(const std::string& name);
+
+/// \brief Result of running the command-line tool.
+struct CommandResult {
+  int exit_code = -1;
+  std::string stdout_text;
+  std::string stderr_text;
+};
+
+/// \brief Runs the built `tubemesh` program with `arguments` (shell-quoted by the caller).
+CommandResult run_cli(const std::string& arguments);
+
+}  // namespace tubemesh::testing
+
+/// Skips the current test with a message when the shared real data is absent.
+#define TUBEMESH_REQUIRE_REAL_DATA()                                                  \
+  do {                                                                                \
+    if (tubemesh::testing::real_data_dir().empty())                                   \
+      GTEST_SKIP() << "../shared/data/real is absent: real-data checks skipped";      \
+  } while (0)
