@@ -4,6 +4,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -20,6 +21,29 @@ std::filesystem::path fresh_temp_dir(const std::string& name) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+TriangleMesh open_cylinder(int rings, int segments, double radius, double length) {
+  TriangleMesh mesh;
+  for (int i = 0; i < rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      const double angle = 2.0 * 3.14159265358979323846 * (j + 0.5 * (i % 2)) / segments;
+      mesh.points.emplace_back(radius * std::cos(angle), radius * std::sin(angle), length * i / (rings - 1));
+    }
+  auto id = [&](int i, int j) { return i * segments + (j % segments); };
+  for (int i = 0; i + 1 < rings; ++i)
+    for (int j = 0; j < segments; ++j) {
+      mesh.triangles.push_back({id(i, j), id(i, j + 1), id(i + 1, j)});
+      mesh.triangles.push_back({id(i, j + 1), id(i + 1, j + 1), id(i + 1, j)});
+    }
+  return mesh;
+}
+
+PolygonSoup soup_of(const TriangleMesh& mesh) {
+  PolygonSoup soup;
+  soup.points = mesh.points;
+  for (const auto& t : mesh.triangles) soup.polygons.push_back({t[0], t[1], t[2]});
+  return soup;
 }
 
 CommandResult run_cli(const std::string& arguments) {

@@ -4,6 +4,9 @@
 #include <filesystem>
 #include <string>
 
+#include "tubemesh/core/triangle_mesh.h"
+#include "tubemesh/io/polygon_soup.h"
+
 namespace tubemesh::testing {
 
 /// \brief `../shared/data/real` beside the checkout, or empty when absent (a user's fresh clone).
@@ -11,6 +14,13 @@ std::filesystem::path real_data_dir();
 
 /// \brief A fresh empty temporary folder for one test.
 std::filesystem::path fresh_temp_dir(const std::string& name);
+
+/// \brief An open cylinder of radius `radius` along z from 0 to `length`, `rings` x `segments`
+/// vertices, triangles oriented outward (a small fixture for readers and repair).
+TriangleMesh open_cylinder(int rings = 12, int segments = 16, double radius = 1.0, double length = 4.0);
+
+/// \brief The mesh as a polygon soup (one polygon per triangle).
+PolygonSoup soup_of(const TriangleMesh& mesh);
 
 /// \brief Result of running the command-line tool.
 struct CommandResult {

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tubemesh/io/vtk_messages.h"
 
+#include <vtkLogger.h>
 #include <vtkNew.h>
 #include <vtkObjectFactory.h>
 #include <vtkOutputWindow.h>
@@ -46,6 +47,7 @@ std::string take_vtk_message() {
   static vtkNew<CapturingOutputWindow> window;
   static const bool installed = [] {
     vtkOutputWindow::SetInstance(window);
+    vtkLogger::SetStderrVerbosity(vtkLogger::VERBOSITY_OFF);  // VTK 9 also logs errors directly
     return true;
   }();
   (void)installed;

@@ -130,25 +130,23 @@ void TubeField::build_grid() {
 
 void TubeField::add_seeds(const TubeBranch& branch) {
   // Mesh_3's default seeds are random rays from the bounding-sphere centre, which miss thin
-  // branches of a large tree; crossing segments every ~r on each branch find all of them.
+  // branches of a large tree.  One ray every ~r/2 along each branch, turned by the golden angle
+  // from ray to ray: never four seeds on one circle, which would be degenerate (coplanar)
+  // tetrahedra and send Mesh_3 into exact arithmetic.
+  constexpr double kGoldenAngle = 2.399963229728653;
   const std::size_t n = branch.points.size();
   double walked = 0.0;
   int count = 0;
   for (std::size_t i = 1; i + 1 < n; ++i) {
     walked += (branch.points[i] - branch.points[i - 1]).norm();
-    if (walked < branch.radii[i]) continue;
+    if (walked < 0.5 * branch.radii[i]) continue;
     walked = 0.0;
     const Vec3 t = (branch.points[i + 1] - branch.points[i - 1]).normalized();
     const Vec3 u = any_perpendicular(t);
-    // Four directions per station, turned from station to station: Mesh_3 needs a well spread
-    // (non-coplanar) sample to find its first restricted facets.
-    const double offset = 0.7 * count++;
-    for (int k = 0; k < 4; ++k) {
-      const double angle = offset + 0.5 * M_PI * k;
-      const Vec3 direction = std::cos(angle) * u + std::sin(angle) * t.cross(u);
-      const Vec3 outside = branch.points[i] + 3.0 * branch.radii[i] * direction;
-      if (sample(outside).value > 0.0) seeds_.emplace_back(branch.points[i], outside);
-    }
+    const double angle = kGoldenAngle * count++;
+    const Vec3 direction = std::cos(angle) * u + std::sin(angle) * t.cross(u);
+    const Vec3 outside = branch.points[i] + 3.0 * branch.radii[i] * direction;
+    if (sample(outside).value > 0.0) seeds_.emplace_back(branch.points[i], outside);
   }
 }
 

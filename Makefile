@@ -1,0 +1,34 @@
+# The two commands of the README:  make demo  and  make test.
+BUILD ?= build
+JOBS ?= 2
+CMAKE_FLAGS ?=
+
+.PHONY: setup build demo test format check-format fuzz clean
+
+setup:
+	scripts/setup.sh
+
+build: setup
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
+	cmake --build $(BUILD) -j$(JOBS)
+
+demo: build
+	$(BUILD)/tubemesh demo -o tubemesh-demo
+
+test: build
+	ctest --test-dir $(BUILD) -j$(JOBS) --output-on-failure
+
+format:
+	clang-format -i $$(git ls-files '*.cpp' '*.h')
+
+check-format: setup
+	clang-format --dry-run --Werror $$(git ls-files '*.cpp' '*.h')
+
+fuzz:
+	scripts/setup.sh --fuzz
+	cmake -S . -B build-fuzz -G Ninja -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DTUBEMESH_BUILD_FUZZ=ON -DTUBEMESH_BUILD_TESTS=OFF -DTUBEMESH_BUILD_BENCH=OFF
+	cmake --build build-fuzz -j$(JOBS)
+
+clean:
+	rm -rf $(BUILD) build-fuzz tubemesh-demo
