@@ -193,8 +193,11 @@ PolygonSoup read_by_extension(const std::filesystem::path& path, const std::stri
   if (ext == ".vtk") {
     vtkNew<vtkPolyDataReader> reader;
     reader->SetFileName(path.c_str());
-    if (!reader->IsFilePolyData())
-      throw IoError(kStage, path.string() + ": legacy VTK file does not hold POLYDATA");
+    take_vtk_message();
+    if (!reader->IsFilePolyData()) {
+      const std::string message = take_vtk_message();
+      throw IoError(kStage, path.string() + ": not a legacy VTK PolyData file" + (message.empty() ? "" : ": " + message));
+    }
     return read_with_vtk(path, reader.Get());
   }
   if (ext == ".off") {

@@ -32,12 +32,16 @@ private:
 };
 vtkStandardNewMacro(CapturingOutputWindow)
 
-/// The first line of a VTK message, without VTK's "ERROR: In file, line N\nvtkClass (0x...): " prefix.
+/// A VTK message as one printable line, without VTK's "ERROR: In file, line N\nvtkClass (0x...): " prefix.
 std::string tidy(std::string text) {
   if (const auto pos = text.find("): "); pos != std::string::npos) text = text.substr(pos + 3);
   text.erase(std::remove(text.begin(), text.end(), '\r'), text.end());
   std::replace(text.begin(), text.end(), '\n', ' ');
   while (!text.empty() && std::isspace(static_cast<unsigned char>(text.back()))) text.pop_back();
+  // A message may quote the file's bytes; keep the error one printable line.
+  for (char& c : text)
+    if (!std::isprint(static_cast<unsigned char>(c))) c = '?';
+  if (text.size() > 200) text = text.substr(0, 200) + "...";
   return text;
 }
 

@@ -162,7 +162,7 @@ bool TreeGrower::try_split(int parent, int count) {
     std::vector<TubeBranch> children;
     for (std::size_t i = 0; i < radii.size(); ++i) {
       // Long enough that the cut and the next junction sit well clear of this junction's blend.
-      const double length = std::max(random_.uniform(6.0, 10.0) * radii[i], 4.0 * r);
+      const double length = std::max(random_.uniform(5.0, 8.0) * radii[i], 4.0 * r);
       children.push_back(wiggly_branch(junction, directions[i], length, radii[i]));
     }
     if (!clear(children, parent)) continue;

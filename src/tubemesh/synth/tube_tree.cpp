@@ -3,8 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <chrono>
-#include <cstdio>
 
 #include "tubemesh/core/error.h"
 #include "tubemesh/synth/end_cut.h"
@@ -114,12 +112,8 @@ std::vector<EndPlane> end_planes(const TubeTree& tree) {
 
 Example build_example(const TubeTree& tree, const ExampleOptions& options) {
   Example example;
-  auto t0 = std::chrono::steady_clock::now();
   const TubeField field(tree);
-  auto t1 = std::chrono::steady_clock::now();
   example.surface = mesh_implicit_surface(field, options.density);
-  auto t2 = std::chrono::steady_clock::now();
-  std::fprintf(stderr, "field %.2f mesh %.2f seeds %zu\n", std::chrono::duration<double>(t1-t0).count(), std::chrono::duration<double>(t2-t1).count(), field.seeds().size());
   if (enclosed_volume(example.surface) < 0.0)
     for (auto& t : example.surface.triangles) std::swap(t[1], t[2]);
   const std::vector<EndPlane> planes = end_planes(tree);

@@ -1,0 +1,198 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The command line as a user meets it: exit codes, one error line, nothing half-written.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "test_support.h"
+#include "tubemesh/io/write_mesh.h"
+
+namespace tubemesh {
+namespace {
+
+using testing::fresh_temp_dir;
+using testing::run_cli;
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  return lines;
+}
+
+std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+void write_off(const std::filesystem::path& path, const TriangleMesh& mesh) {
+  std::ofstream out(path);
+  out.precision(17);
+  out << "OFF\n" << mesh.points.size() << ' ' << mesh.triangles.size() << " 0\n";
+  for (const Vec3& p : mesh.points) out << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+  for (const auto& t : mesh.triangles) out << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+}
+
+TEST(Cli, HelpAndVersion) {
+  const auto help = run_cli("--help");
+  EXPECT_EQ(help.exit_code, 0);
+  for (const char* command : {"mesh", "example", "demo", "quality"})
+    EXPECT_NE(help.stdout_text.find(command), std::string::npos) << command;
+  const auto version = run_cli("--version");
+  EXPECT_EQ(version.exit_code, 0);
+  EXPECT_NE(version.stdout_text.find(TUBEMESH_VERSION), std::string::npos);
+}
+
+TEST(Cli, UsageErrorsExitWithTwoAndOneLine) {
+  for (const char* args : {"", "frobnicate", "mesh", "mesh a.stl --no-such-flag", "example", "quality"}) {
+    const auto r = run_cli(args);
+    EXPECT_EQ(r.exit_code, 2) << args;
+    const auto lines = lines_of(r.stderr_text);
+    ASSERT_EQ(lines.size(), 1u) << args << ": " << r.stderr_text;
+    EXPECT_EQ(lines[0].rfind("tubemesh: error: ", 0), 0u) << lines[0];
+  }
+}
+
+class CliBadInput : public ::testing::Test {
+protected:
+  std::filesystem::path dir_ = fresh_temp_dir("cli_bad");
+  std::filesystem::path write(const std::string& name, const std::string& bytes) {
+    std::ofstream(dir_ / name, std::ios::binary) << bytes;
+    return dir_ / name;
+  }
+  /// Runs `mesh` quietly and checks: the exit code, exactly one error line naming `expected`,
+  /// and no result left in the output folder.
+  void expect_refused(const std::filesystem::path& input, int code, const std::string& expected) {
+    const auto out = dir_ / ("out_" + input.filename().string());
+    const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(out) + " --stop-after repair -q");
+    EXPECT_EQ(r.exit_code, code) << input << ": " << r.stderr_text;
+    const auto lines = lines_of(r.stderr_text);
+    ASSERT_EQ(lines.size(), 1u) << input << ": " << r.stderr_text;
+    EXPECT_EQ(lines[0].rfind("tubemesh: error: ", 0), 0u) << lines[0];
+    EXPECT_NE(lines[0].find(expected), std::string::npos) << lines[0];
+    if (std::filesystem::exists(out)) EXPECT_TRUE(std::filesystem::is_empty(out)) << out << " holds a result";
+  }
+};
+
+TEST_F(CliBadInput, EachGivesExitCodeTwoAndOneLine) {
+  std::string stl(80, ' ');
+  const std::uint32_t claimed = 500;
+  stl += std::string(reinterpret_cast<const char*>(&claimed), 4) + std::string(100, '\0');
+  expect_refused(write("empty.stl", ""), 2, "empty");
+  expect_refused(write("truncated.stl", stl), 2, "truncated");
+  std::string random;
+  for (int i = 0; i < 4096; ++i) random += static_cast<char>((i * 7919 + 13) % 251);
+  for (const char* ext : {".stl", ".ply", ".vtp", ".vtk", ".obj", ".off"})
+    expect_refused(write(std::string("random") + ext, random), 2, "read: ");
+  expect_refused(write("surface.xyz", "v 0 0 0\n"), 2, "unknown file extension");
+  expect_refused(write("stl_named.obj", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+                                        "vertex 0 1 0\nendloop\nendfacet\nendsolid x\n"),
+                 2, "read: ");
+  expect_refused(write("nan.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex nan 0 0\nvertex 1 0 0\n"
+                                  "vertex 0 1 0\nendloop\nendfacet\nendsolid x\n"),
+                 2, "");
+  expect_refused(write("triangle.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"), 2, "triangle");
+  expect_refused(dir_ / "does_not_exist.stl", 2, "no such file");
+  expect_refused(dir_, 2, "not a regular file");
+
+  TriangleMesh tube = testing::open_cylinder();
+  tube.points.emplace_back(0.0, 0.0, 9.0);
+  tube.triangles.push_back({tube.triangles[0][1], tube.triangles[0][2], static_cast<int>(tube.points.size() - 1)});
+  write_off(dir_ / "nonmanifold.off", tube);
+  expect_refused(dir_ / "nonmanifold.off", 2, "non-manifold edge");
+
+  TriangleMesh two = testing::open_cylinder();
+  const TriangleMesh other = testing::open_cylinder(6, 8, 0.5, 2.0);
+  const int offset = static_cast<int>(two.points.size());
+  for (const Vec3& p : other.points) two.points.push_back(p + Vec3(4.0, 0.0, 0.0));
+  for (const auto& t : other.triangles) two.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+  write_off(dir_ / "two.off", two);
+  expect_refused(dir_ / "two.off", 2, "2 connected components");
+  const auto r = run_cli("mesh " + quoted(dir_ / "two.off") + " -o " + quoted(dir_ / "largest") +
+                         " --stop-after repair -q --largest-component");
+  EXPECT_EQ(r.exit_code, 0) << r.stderr_text;
+
+  TriangleMesh starved = testing::open_cylinder();
+  for (Vec3& p : starved.points) p = p * 1e-2 + Vec3::Constant(1e8);
+  write_off(dir_ / "starved.off", starved);
+  expect_refused(dir_ / "starved.off", 2, "precision");
+}
+
+TEST_F(CliBadInput, ScaledTubesAreMeshedTheSame) {
+  for (const double scale : {1e-6, 1.0, 1e8}) {
+    TriangleMesh tube = testing::open_cylinder();
+    for (Vec3& p : tube.points) p *= scale;
+    const auto input = dir_ / ("scaled_" + std::to_string(scale) + ".off");
+    write_off(input, tube);
+    const auto out = dir_ / ("scaled_out_" + std::to_string(scale));
+    const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(out) + " --stop-after repair -q");
+    ASSERT_EQ(r.exit_code, 0) << scale << ": " << r.stderr_text;
+    std::ifstream in(out / "report.json");
+    const auto report = nlohmann::json::parse(in);
+    EXPECT_EQ(report["input"]["open_ends"], 2) << scale;
+    EXPECT_EQ(report["input"]["repairs"].size(), 0u) << scale;
+  }
+}
+
+TEST_F(CliBadInput, UnwritableOutputFolderExitsWithTwo) {
+  const auto input = dir_ / "tube.off";
+  write_off(input, testing::open_cylinder());
+  const auto blocker = write("a_file", "x");
+  const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(blocker / "sub") + " -q");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(lines_of(r.stderr_text).size(), 1u) << r.stderr_text;
+  EXPECT_NE(r.stderr_text.find("cannot create output folder"), std::string::npos) << r.stderr_text;
+}
+
+TEST_F(CliBadInput, UnimplementedStageIsAUsageError) {
+  const auto input = dir_ / "tube.off";
+  write_off(input, testing::open_cylinder());
+  const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(dir_ / "o") + " --stop-after hex -q");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.stderr_text.find("not implemented"), std::string::npos) << r.stderr_text;
+  const auto unknown = run_cli("mesh " + quoted(input) + " -o " + quoted(dir_ / "o") + " --stop-after nothing -q");
+  EXPECT_EQ(unknown.exit_code, 2);
+  EXPECT_NE(unknown.stderr_text.find("unknown stage"), std::string::npos) << unknown.stderr_text;
+}
+
+TEST(Cli, MeshWritesReportAndLabelledSurfaceWithTimings) {
+  const auto dir = fresh_temp_dir("cli_mesh");
+  const auto input = dir / "tube.off";
+  write_off(input, testing::open_cylinder());
+  const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "out") + " --stop-after repair");
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  EXPECT_NE(r.stderr_text.find("repair done in"), std::string::npos) << "progress expected on stderr";
+  std::ifstream in(dir / "out" / "report.json");
+  const auto report = nlohmann::json::parse(in);
+  EXPECT_EQ(report["version"], TUBEMESH_VERSION);
+  for (const char* key : {"path", "triangles", "vertices", "open_ends", "caps", "bbox_diagonal", "repairs"})
+    EXPECT_TRUE(report["input"].contains(key)) << key;
+  EXPECT_GE(report["timings_s"]["repair"].get<double>(), 0.0);
+  EXPECT_GE(report["timings_s"]["total"].get<double>(), report["timings_s"]["repair"].get<double>());
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "repaired.vtp"));
+  for (const auto& entry : std::filesystem::directory_iterator(dir / "out"))
+    EXPECT_NE(entry.path().filename().string().rfind(".tubemesh-partial", 0), 0u) << "staging folder left behind";
+  const auto quiet = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "out") + " --stop-after repair -q");
+  EXPECT_EQ(quiet.exit_code, 0);
+  EXPECT_TRUE(quiet.stderr_text.empty()) << quiet.stderr_text;
+}
+
+TEST(Cli, QualityOfAHexAndQuadFile) {
+  const auto dir = fresh_temp_dir("cli_quality");
+  HexMesh cube;
+  for (int i = 0; i < 8; ++i) cube.points.emplace_back(i & 1, (i >> 1) & 1, (i >> 2) & 1);
+  cube.hexes.push_back({0, 1, 3, 2, 4, 5, 7, 6});
+  write_vtu(dir / "cube.vtu", cube);
+  const auto r = run_cli("quality " + quoted(dir / "cube.vtu"));
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  EXPECT_NE(r.stdout_text.find("hex: 1 cells, scaled Jacobian min 1.000000 median 1.000000 max 1.000000"),
+            std::string::npos)
+      << r.stdout_text;
+  EXPECT_NE(r.stdout_text.find("inverted: 0"), std::string::npos) << r.stdout_text;
+  cube.hexes[0] = {0, 2, 3, 1, 4, 6, 7, 5};  // mirrored: inverted
+  write_vtu(dir / "inverted.vtu", cube);
+  EXPECT_NE(run_cli("quality " + quoted(dir / "inverted.vtu")).stdout_text.find("inverted: 1"), std::string::npos);
+  EXPECT_EQ(run_cli("quality " + quoted(dir / "missing.vtu")).exit_code, 2);
+}
+
+}  // namespace
+}  // namespace tubemesh
