@@ -74,22 +74,26 @@ std::vector<int> tip_region(const TriangleMesh& mesh, const TriangleAdjacency& a
     }
     return any;
   };
+  // Start at the apex of the rounded tip (the extension's end, 1.5 r + r beyond the plane): other
+  // branches may come closer to the end node than 4 r, but never that close to the apex.
+  const Vec3 apex = plane.centre + 2.5 * plane.radius * plane.normal;
   int start = -1;
-  double start_s = 0.0;
+  double start_distance = std::numeric_limits<double>::infinity();
   for (int f = 0; f < static_cast<int>(mesh.triangles.size()); ++f) {
-    double s = 0.0;
     bool local = true;
+    Vec3 centroid = Vec3::Zero();
     for (int v : mesh.triangles[static_cast<std::size_t>(f)]) {
-      const auto it = side.find(v);
-      if (it == side.end()) local = false;
-      else s += it->second;
+      local = local && side.count(v) > 0;
+      centroid += mesh.points[static_cast<std::size_t>(v)] / 3.0;
     }
-    if (local && s > start_s) {
+    if (local && (centroid - apex).norm() < start_distance) {
       start = f;
-      start_s = s;
+      start_distance = (centroid - apex).norm();
     }
   }
-  if (start < 0) throw InternalError("example", "no surface beyond the end plane at " + format_position(plane.centre));
+  bool start_local = true;
+  if (start < 0 || !beyond(start, start_local))
+    throw InternalError("example", "no surface beyond the end plane at " + format_position(plane.centre));
   std::vector<int> region{start};
   std::vector<bool> seen(mesh.triangles.size(), false);
   seen[static_cast<std::size_t>(start)] = true;

@@ -70,10 +70,11 @@ TubeTree bent() {
 }
 
 TubeTree tortuous() {
-  // Curvature radius stays above ~2 r, so the swept tube never folds.
+  // Curvature radius stays above ~2 r, so the swept tube never folds; whole half-periods end both
+  // sines at zero curvature, so the ends are straight where they are cut.
   auto curve = [](double t) -> Vec3 {
     const double x = 20.0 * t;
-    return {x, 1.5 * std::sin(0.15 * M_PI * x), 1.0 * std::sin(0.2 * M_PI * x + 0.7) - std::sin(0.7)};
+    return {x, 1.5 * std::sin(0.15 * M_PI * x), 1.0 * std::sin(0.2 * M_PI * x)};
   };
   TubeTree tree;
   const int a = add_key(tree, curve(0.0), NodeType::vessel_end);
@@ -143,6 +144,7 @@ TubeTree aneurysm() {
   tree.branches.push_back(detail::curve_branch(line(Vec3::Zero(), Vec3(8.0, 0.0, 0.0)), 1.0, 1.0, junction, outlet));
   tree.branches.push_back(detail::curve_branch(line(Vec3::Zero(), dome), 1.0, 1.5, junction, blind));
   tree.branches.back().in_surface = false;
+  tree.branches[0].surface_group = tree.branches[1].surface_group = 0;  // one straight tube, no bulge at x = 0
   tree.spheres.push_back({dome, 1.5});
   return tree;
 }

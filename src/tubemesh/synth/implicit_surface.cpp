@@ -14,6 +14,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <map>
 
 #include "tubemesh/core/error.h"
 
@@ -39,9 +40,11 @@ Vec3 any_perpendicular(const Vec3& t) {
 
 TubeField::TubeField(const TubeTree& tree) {
   min_radius_ = std::numeric_limits<double>::infinity();
+  std::map<int, std::vector<Segment>> groups;
   for (const TubeBranch& branch : tree.branches) {
     if (!branch.in_surface) continue;
-    std::vector<Segment> segments;
+    std::vector<Segment> own;
+    std::vector<Segment>& segments = branch.surface_group >= 0 ? groups[branch.surface_group] : own;
     const std::size_t n = branch.points.size();
     for (std::size_t i = 0; i + 1 < n; ++i)
       segments.push_back({branch.points[i], branch.points[i + 1], branch.radii[i], branch.radii[i + 1]});
@@ -53,8 +56,9 @@ TubeField::TubeField(const TubeTree& tree) {
       segments.push_back({end, end + kExtension * r * end_tangent(branch, key), r, r});
     }
     for (double r : branch.radii) min_radius_ = std::min(min_radius_, r);
-    add_shape(std::move(segments));
+    if (branch.surface_group < 0) add_shape(std::move(own));
   }
+  for (auto& [group, segments] : groups) add_shape(std::move(segments));
   for (const Sphere& sphere : tree.spheres) {
     add_shape({{sphere.centre, sphere.centre, sphere.radius, sphere.radius}});
     min_radius_ = std::min(min_radius_, sphere.radius);
@@ -152,18 +156,9 @@ void TubeField::add_seeds(const TubeBranch& branch) {
 
 TubeField::Sample TubeField::shape_sample(const Shape& shape, const ChunkRef* begin, const ChunkRef* end,
                                           const Vec3& p) const {
-  // Lower bounds first, then the chunks in increasing bound until the bound passes the best value.
-  std::array<std::pair<double, int>, 32> order{};
-  std::size_t count = 0;
-  for (const ChunkRef* ref = begin; ref != end && count < order.size(); ++ref) {
-    const Chunk& chunk = shape.chunks[static_cast<std::size_t>(ref->chunk)];
-    order[count++] = {(p - chunk.centre).norm() - chunk.reach, ref->chunk};
-  }
-  std::sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(count));
   Sample best{std::numeric_limits<double>::infinity(), 0.0};
-  for (std::size_t c = 0; c < count; ++c) {
-    if (order[c].first >= best.value) break;
-    const Chunk& chunk = shape.chunks[static_cast<std::size_t>(order[c].second)];
+  auto visit = [&](int c) {
+    const Chunk& chunk = shape.chunks[static_cast<std::size_t>(c)];
     for (std::size_t i = chunk.begin; i < chunk.end; ++i) {
       const Segment& g = shape.segments[i];
       const Vec3 ab = g.b - g.a;
@@ -173,7 +168,19 @@ TubeField::Sample TubeField::shape_sample(const Shape& shape, const ChunkRef* be
       const double value = (p - (g.a + t * ab)).norm() - radius;
       if (value < best.value) best = {value, radius};
     }
+  };
+  // Chunks in increasing lower bound until the bound passes the best value; a cell listing more
+  // chunks of one shape than fit the buffer (never seen) has the rest visited unconditionally.
+  std::array<std::pair<double, int>, 32> order{};
+  std::size_t count = 0;
+  const ChunkRef* ref = begin;
+  for (; ref != end && count < order.size(); ++ref) {
+    const Chunk& chunk = shape.chunks[static_cast<std::size_t>(ref->chunk)];
+    order[count++] = {(p - chunk.centre).norm() - chunk.reach, ref->chunk};
   }
+  for (; ref != end; ++ref) visit(ref->chunk);
+  std::sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(count));
+  for (std::size_t c = 0; c < count && order[c].first < best.value; ++c) visit(order[c].second);
   return best;
 }
 

@@ -105,14 +105,15 @@ std::vector<Vec3> TreeGrower::child_directions(const Vec3& d, double parent, con
 }
 
 TubeBranch TreeGrower::wiggly_branch(const Vec3& start, const Vec3& direction, double length, double radius) {
-  // Offsets sin(pi s) sin(k pi s) vanish with their slope at both ends: the branching angle and the
-  // end tangent stay those chosen, the middle wiggles with amplitude ~ tortuosity x length / 5.
+  // Offsets sin^2(pi t) sin(k pi t) vanish with their slope and curvature at both ends: the
+  // branching angle stays the chosen one and the centerline is straight where it is cut; the
+  // middle wiggles with amplitude ~ tortuosity x length / 5.
   const Vec3 e1 = perpendicular(direction, 0.0), e2 = direction.cross(e1);
   std::array<double, 4> a{};
   for (double& x : a) x = random_.uniform(-0.2, 0.2) * options_.tortuosity * length;
   auto curve = [=](double t) -> Vec3 {
     const double base = std::sin(M_PI * t);
-    const double w1 = base * base, w2 = base * std::sin(2.0 * M_PI * t);
+    const double w1 = base * base * base, w2 = base * base * std::sin(2.0 * M_PI * t);
     return start + t * length * direction + (a[0] * w1 + a[1] * w2) * e1 + (a[2] * w1 + a[3] * w2) * e2;
   };
   return curve_branch(curve, radius, radius, -1, -1);

@@ -26,6 +26,24 @@ int segments_for_spacing(const std::vector<Vec3>& polyline, double spacing) {
 
 }  // namespace
 
+namespace {
+
+// Point (and radius) at arc length `target` of a polyline with arc lengths `s`.
+std::pair<Vec3, double> point_at(const std::vector<Vec3>& polyline, const std::vector<double>& radii,
+                                 const std::vector<double>& s, double target, std::size_t& j) {
+  while (j + 2 < s.size() && s[j + 1] < target) ++j;
+  const double span = s[j + 1] - s[j];
+  const double t = span > 0.0 ? std::clamp((target - s[j]) / span, 0.0, 1.0) : 0.0;
+  return {(1.0 - t) * polyline[j] + t * polyline[j + 1], (1.0 - t) * radii[j] + t * radii[j + 1]};
+}
+
+// Centerline node count along a branch: spacing ~ r / 2 of its thinnest point.
+int centerline_segments(const TubeBranch& branch) {
+  return segments_for_spacing(branch.points, 0.5 * *std::min_element(branch.radii.begin(), branch.radii.end()));
+}
+
+}  // namespace
+
 void resample_polyline(const std::vector<Vec3>& polyline, const std::vector<double>& radii, int segments,
                        std::vector<Vec3>& points_out, std::vector<double>& radii_out) {
   const std::vector<double> s = arc_lengths(polyline);
@@ -33,12 +51,9 @@ void resample_polyline(const std::vector<Vec3>& polyline, const std::vector<doub
   radii_out.clear();
   std::size_t j = 0;
   for (int i = 0; i <= segments; ++i) {
-    const double target = s.back() * i / segments;
-    while (j + 2 < s.size() && s[j + 1] < target) ++j;
-    const double span = s[j + 1] - s[j];
-    const double t = span > 0.0 ? std::clamp((target - s[j]) / span, 0.0, 1.0) : 0.0;
-    points_out.push_back((1.0 - t) * polyline[j] + t * polyline[j + 1]);
-    radii_out.push_back((1.0 - t) * radii[j] + t * radii[j + 1]);
+    const auto [p, r] = point_at(polyline, radii, s, s.back() * i / segments, j);
+    points_out.push_back(p);
+    radii_out.push_back(r);
   }
   // Exact end positions: the key nodes are shared with other branches.
   points_out.front() = polyline.front();
@@ -64,9 +79,17 @@ TubeBranch curve_branch(const std::function<Vec3(double)>& curve, double r0, dou
 }
 
 Vec3 end_tangent(const TubeBranch& branch, int key) {
-  const auto& p = branch.points;
-  if (key == branch.to) return (p[p.size() - 1] - p[p.size() - 2]).normalized();
-  return (p[0] - p[1]).normalized();
+  // Along the centerline's end edge (same arithmetic as resample_polyline), so that the cut plane
+  // is exactly normal to the true centerline where it ends.
+  const std::vector<double> s = arc_lengths(branch.points);
+  const int n = centerline_segments(branch);
+  std::size_t j = 0;
+  if (key == branch.to) {
+    const Vec3 before = point_at(branch.points, branch.radii, s, s.back() * (n - 1) / n, j).first;
+    return (branch.points.back() - before).normalized();
+  }
+  const Vec3 after = point_at(branch.points, branch.radii, s, s.back() * 1 / n, j).first;
+  return (branch.points.front() - after).normalized();
 }
 
 CenterlineGraph true_centerline(const TubeTree& tree) {
@@ -79,11 +102,9 @@ CenterlineGraph true_centerline(const TubeTree& tree) {
       double& radius = graph.nodes[static_cast<std::size_t>(key)].radius;
       radius = std::max(radius, r);
     }
-    const double r_min = *std::min_element(branch.radii.begin(), branch.radii.end());
     std::vector<Vec3> points;
     std::vector<double> radii;
-    resample_polyline(branch.points, branch.radii, segments_for_spacing(branch.points, 0.5 * r_min), points,
-                      radii);
+    resample_polyline(branch.points, branch.radii, centerline_segments(branch), points, radii);
     int previous = branch.from;
     for (std::size_t i = 1; i + 1 < points.size(); ++i) {
       graph.nodes.push_back({points[i], radii[i], NodeType::regular});

@@ -23,6 +23,9 @@ struct TubeBranch {
   int from = -1;
   int to = -1;
   bool in_surface = true;  ///< false for a centerline-only branch (the aneurysm stub)
+  /// Branches sharing a group >= 0 are one shape (hard min, no smooth-min bulge where they meet):
+  /// a straight vessel split by a side branch.
+  int surface_group = -1;
 };
 
 /// \brief A saccular bulge, blended with the tubes.
