@@ -17,7 +17,8 @@ std::filesystem::path real_data_dir() {
 }
 
 std::filesystem::path fresh_temp_dir(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / ("tubemesh_test_" + name);
+  // The process id keeps tests that ctest runs in parallel out of each other's folders.
+  const auto dir = std::filesystem::temp_directory_path() / ("tubemesh_test_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;

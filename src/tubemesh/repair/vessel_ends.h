@@ -13,7 +13,7 @@ struct VesselEndOptions {
   double flatness_angle = 30.0;   ///< every cap face normal within this of the cap normal
   double flatness = 0.12;         ///< max distance to the cap plane, x cap diameter
   double max_area_fraction = 0.25;  ///< a cap is a small part of the whole surface
-  double rim_turning_angle = 35.0;  ///< mean angle between the cap and the wall just outside it
+  double rim_turning_angle = 38.5;  ///< mean angle between the cap and the wall just outside it
   double max_elongation = 2.2;      ///< rim perimeter^2 / (4 pi area): 1 for a circle
 };
 
