@@ -42,7 +42,7 @@ void report_repairs(const RepairResult& repaired, Progress& progress) {
 
 }  // namespace
 
-std::vector<Stage> available_stages() { return {Stage::repair}; }
+std::vector<Stage> available_stages() { return {Stage::repair, Stage::centerline}; }
 
 std::string stage_name(Stage stage) {
   for (const auto& [s, name] : stage_names())
@@ -85,9 +85,22 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
                                          std::to_string(result.repaired.ends.size()) +
                                          " vessel end(s): more loops than ends, not a tubular structure");
   write_vtp(staging.file("repaired.vtp"), labelled_surface(result.repaired));
+  result.report = {{"version", TUBEMESH_VERSION}, {"stop_after", stage_name(last)},
+                   {"input", input_report(input, result.repaired)}};
+
+  if (last >= Stage::centerline) {
+    progress.stage_started("centerline");
+    const Stopwatch clock;
+    result.centerline = extract_centerline(result.repaired, options.centerline);
+    timings.emplace_back("centerline", clock.seconds());
+    progress.stage_finished("centerline", timings.back().second);
+    write_vtp(staging.file("centerline.vtp"), result.centerline->graph);
+    result.report["centerline"] = centerline_report(*result.centerline);
+    progress.note("centerline: " + result.report["centerline"].dump());
+  }
 
   timings.emplace_back("total", total.seconds());
-  result.report = make_report(input, result.repaired, timings, stage_name(last));
+  result.report["timings_s"] = timings_report(timings);
   {
     std::ofstream out(staging.file("report.json"));
     out << result.report.dump(2) << '\n';

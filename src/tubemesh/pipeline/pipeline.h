@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "tubemesh/centerline/centerline.h"
 #include "tubemesh/core/progress.h"
 #include "tubemesh/repair/repair.h"
 
@@ -24,11 +25,13 @@ enum class Stage { repair, centerline, decomposition, parameterization, quad, su
 /// \brief User intent for a whole run.
 struct PipelineOptions {
   RepairOptions repair;
+  CenterlineOptions centerline;
   std::optional<Stage> stop_after;  ///< default: the last available stage
 };
 
 struct PipelineResult {
   RepairResult repaired;
+  std::optional<CenterlineResult> centerline;
   nlohmann::json report;  ///< also written to OUTDIR/report.json
 };
 

@@ -6,7 +6,9 @@ namespace {
 
 nlohmann::json vector_json(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
 
-nlohmann::json input_json(const std::filesystem::path& input, const RepairResult& repaired) {
+}  // namespace
+
+nlohmann::json input_report(const std::filesystem::path& input, const RepairResult& repaired) {
   nlohmann::json repairs = nlohmann::json::array();
   for (const RepairRecord& r : repaired.repairs) repairs.push_back({{"kind", r.kind}, {"count", r.count}, {"detail", r.detail}});
   nlohmann::json ends = nlohmann::json::array();
@@ -35,16 +37,24 @@ nlohmann::json input_json(const std::filesystem::path& input, const RepairResult
           {"ends", ends}};
 }
 
-}  // namespace
+nlohmann::json centerline_report(const CenterlineResult& centerline) {
+  const CenterlineGraph& graph = centerline.graph;
+  nlohmann::json valences = nlohmann::json::object();
+  for (const auto& [valence, count] : centerline.junction_valences) valences[std::to_string(valence)] = count;
+  return {{"branches", centerline.branches.size()},
+          {"junctions", node_count(graph, NodeType::junction)},
+          {"ends", node_count(graph, NodeType::vessel_end)},
+          {"blind_ends", node_count(graph, NodeType::blind_end)},
+          {"loops", loop_count(graph)},
+          {"junction_valences", valences},
+          {"nodes", graph.nodes.size()},
+          {"raw_skeleton_ends", centerline.raw_skeleton_ends}};
+}
 
-nlohmann::json make_report(const std::filesystem::path& input, const RepairResult& repaired, const Timings& timings,
-                           const std::string& last_stage) {
+nlohmann::json timings_report(const Timings& timings) {
   nlohmann::json timing = nlohmann::json::object();
   for (const auto& [stage, seconds] : timings) timing[stage] = seconds;
-  return {{"version", TUBEMESH_VERSION},
-          {"stop_after", last_stage},
-          {"input", input_json(input, repaired)},
-          {"timings_s", timing}};
+  return timing;
 }
 
 }  // namespace tubemesh

@@ -7,6 +7,7 @@
 #include <utility>
 #include <vector>
 
+#include "tubemesh/centerline/centerline.h"
 #include "tubemesh/repair/repair.h"
 
 namespace tubemesh {
@@ -14,8 +15,13 @@ namespace tubemesh {
 /// \brief Seconds per stage, in run order; "total" last.
 using Timings = std::vector<std::pair<std::string, double>>;
 
-/// \brief The report.json document (DESIGN.md "Contracts") for the stages run so far.
-[[nodiscard]] nlohmann::json make_report(const std::filesystem::path& input, const RepairResult& repaired,
-                                         const Timings& timings, const std::string& last_stage);
+/// \brief The `input` block of report.json: counts, repairs, vessel ends.
+[[nodiscard]] nlohmann::json input_report(const std::filesystem::path& input, const RepairResult& repaired);
+
+/// \brief The `centerline` block of report.json.
+[[nodiscard]] nlohmann::json centerline_report(const CenterlineResult& centerline);
+
+/// \brief The `timings_s` block of report.json.
+[[nodiscard]] nlohmann::json timings_report(const Timings& timings);
 
 }  // namespace tubemesh

@@ -1,0 +1,42 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <map>
+#include <vector>
+
+#include "tubemesh/core/centerline_graph.h"
+#include "tubemesh/repair/repair.h"
+
+namespace tubemesh {
+
+/// \brief User intent for centerline extraction; lengths are relative to the local radius.
+struct CenterlineOptions {
+  double twig_length = 2.5;     ///< a dead end shorter than this x radius is a skeleton artefact
+  double junction_merge = 1.0;  ///< junctions closer than this x radius become one n-furcation
+};
+
+/// \brief One branch: the chain of nodes between two non-regular nodes.
+struct CenterlineBranch {
+  std::vector<int> nodes;     ///< in order, from one end or junction to the other
+  std::vector<Vec3> tangents;  ///< unit tangent at every node, along the node order
+  double length = 0.0;
+};
+
+struct CenterlineResult {
+  CenterlineGraph graph;  ///< with `vertex_to_node` covering every vertex of the surface
+  std::vector<CenterlineBranch> branches;  ///< indexed by BranchId
+  std::vector<int> end_node_of_vessel_end;  ///< node of each vessel end of the repaired surface
+  std::map<int, int> junction_valences;     ///< valence -> number of junctions
+  int raw_skeleton_ends = 0;                ///< ends of the skeleton before the graph was made right
+};
+
+/// \brief Centerline of a repaired tubular surface: CGAL's mean-curvature-flow skeleton of the
+/// surface with its open ends closed, then made right: one end node at the centre of every vessel
+/// end, dead-end twigs pruned (a long one is kept as a blind end inside a dome), junctions closer
+/// than their radius merged, loops kept.
+/// \cite Tagliasacchi et al. 2012, Mean curvature skeletons; Au et al. 2008
+/// \pre `surface` comes from repair_surface (one manifold, outward-oriented component)
+/// \throw NotMeshableError (stage "centerline") when the surface has no tubular structure
+[[nodiscard]] CenterlineResult extract_centerline(const RepairResult& surface, const CenterlineOptions& options = {});
+
+}  // namespace tubemesh

@@ -1,0 +1,100 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Centerline topology on synthetic tubes with known answers and on the real models.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+#include "test_support.h"
+#include "tubemesh/centerline/centerline.h"
+#include "tubemesh/core/error.h"
+#include "tubemesh/io/read_surface.h"
+#include "tubemesh/synth/examples.h"
+
+namespace tubemesh {
+namespace {
+
+struct Expected {
+  const char* example;
+  int branches;
+  int junctions;
+  int ends;
+  int loops;
+  int max_valence;
+};
+
+RepairResult repaired(const synth::Example& example) { return repair_surface(testing::soup_of(example.surface)); }
+
+int max_valence(const CenterlineResult& result) {
+  return result.junction_valences.empty() ? 0 : result.junction_valences.rbegin()->first;
+}
+
+TEST(Centerline, TopologyOfTheSyntheticExamples) {
+  for (const Expected& e : {Expected{"cylinder", 1, 0, 2, 0, 0}, Expected{"bent", 1, 0, 2, 0, 0},
+                            Expected{"tortuous", 1, 0, 2, 0, 0}, Expected{"y", 3, 1, 3, 0, 3},
+                            Expected{"trifurcation", 4, 1, 4, 0, 4}, Expected{"quadfurcation", 5, 1, 5, 0, 5},
+                            Expected{"loop", 4, 2, 2, 1, 3}, Expected{"capped", 3, 1, 3, 0, 3}}) {
+    SCOPED_TRACE(e.example);
+    const CenterlineResult c = extract_centerline(repaired(synth::make_example(e.example)));
+    EXPECT_EQ(static_cast<int>(c.branches.size()), e.branches);
+    EXPECT_EQ(node_count(c.graph, NodeType::junction), e.junctions);
+    EXPECT_EQ(node_count(c.graph, NodeType::vessel_end), e.ends);
+    EXPECT_EQ(loop_count(c.graph), e.loops);
+    EXPECT_EQ(max_valence(c), e.max_valence);
+  }
+}
+
+TEST(Centerline, EveryVertexMapsToANodeAndEveryEndToItsCentre) {
+  const RepairResult surface = repaired(synth::make_example("y"));
+  const CenterlineResult c = extract_centerline(surface);
+  ASSERT_EQ(c.graph.vertex_to_node.size(), surface.mesh.points.size());
+  for (int node : c.graph.vertex_to_node) EXPECT_GE(node, 0);
+  ASSERT_EQ(c.end_node_of_vessel_end.size(), surface.ends.size());
+  for (std::size_t k = 0; k < surface.ends.size(); ++k)
+    EXPECT_LT((c.graph.nodes[c.end_node_of_vessel_end[k]].position - surface.ends[k].centre).norm(), 1e-12);
+  for (const CenterlineBranch& b : c.branches) {
+    EXPECT_GT(b.length, 0.0);
+    EXPECT_EQ(b.tangents.size(), b.nodes.size());
+  }
+}
+
+TEST(Centerline, RandomTreesHaveTheirTrueTopology) {
+  for (unsigned seed = 1; seed <= 4; ++seed) {
+    synth::ExampleOptions options;
+    options.seed = seed;
+    options.branches = 11 + 4 * static_cast<int>(seed);
+    const synth::Example example = synth::make_example("random", options);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const CenterlineResult c = extract_centerline(repaired(example));
+    EXPECT_EQ(static_cast<int>(c.branches.size()), options.branches);
+    EXPECT_EQ(node_count(c.graph, NodeType::vessel_end), example.vessel_ends);
+    EXPECT_EQ(node_count(c.graph, NodeType::junction), node_count(example.centerline, NodeType::junction));
+  }
+}
+
+TEST(Centerline, RealModelsHaveOneEndPerVesselEnd) {
+  TUBEMESH_REQUIRE_REAL_DATA();
+  // Branch counts counted by eye on the models; loops from the manifest's genus.
+  const std::vector<std::tuple<const char*, int, int>> models = {
+      {"gmsh_carotid.stl", 3, 0}, {"gmsh_bypass.stl", 4, 1}, {"gmsh_bypass_v2012a.stl", 4, 1},
+      {"vmtk_aorta-surface.stl", 3, 0}, {"vmtk_aorta-surface-open-ends.stl", 3, 0}, {"sv_demo_aorta_iliac.vtp", 3, 0},
+      {"openfoam_torus.obj", 1, 0}, {"openfoam_pipeWall.obj", 1, 0}, {"gmsh_cerebral.stl", -1, 0},
+      {"gmsh_aorta2.stl", -1, 0}, {"xray_phantom_coronary_TRI3_coarse.stl", -1, 0}};
+  for (const auto& [file, branches, loops] : models) {
+    SCOPED_TRACE(file);
+    const RepairResult surface = repair_surface(read_polygon_soup(testing::real_data_dir() / file));
+    const CenterlineResult c = extract_centerline(surface);
+    EXPECT_EQ(node_count(c.graph, NodeType::vessel_end), static_cast<int>(surface.ends.size()));
+    EXPECT_EQ(loop_count(c.graph), loops);
+    if (branches >= 0) EXPECT_EQ(static_cast<int>(c.branches.size()), branches);
+  }
+}
+
+TEST(Centerline, AClosedBlobIsNotTubular) {
+  RepairResult blob;  // no vessel end at all
+  blob.mesh = testing::open_cylinder();
+  EXPECT_THROW((void)extract_centerline(blob), NotMeshableError);
+}
+
+}  // namespace
+}  // namespace tubemesh
