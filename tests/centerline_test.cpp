@@ -23,17 +23,19 @@ struct Expected {
   int max_valence;
 };
 
-RepairResult repaired(const synth::Example& example) { return repair_surface(testing::soup_of(example.surface)); }
+RepairResult repaired(const synth::Example& example) {
+  return repair_surface(testing::soup_of(example.surface));
+}
 
 int max_valence(const CenterlineResult& result) {
   return result.junction_valences.empty() ? 0 : result.junction_valences.rbegin()->first;
 }
 
 TEST(Centerline, TopologyOfTheSyntheticExamples) {
-  for (const Expected& e : {Expected{"cylinder", 1, 0, 2, 0, 0}, Expected{"bent", 1, 0, 2, 0, 0},
-                            Expected{"tortuous", 1, 0, 2, 0, 0}, Expected{"y", 3, 1, 3, 0, 3},
-                            Expected{"trifurcation", 4, 1, 4, 0, 4}, Expected{"quadfurcation", 5, 1, 5, 0, 5},
-                            Expected{"loop", 4, 2, 2, 1, 3}, Expected{"capped", 3, 1, 3, 0, 3}}) {
+  for (const Expected& e :
+       {Expected{"cylinder", 1, 0, 2, 0, 0}, Expected{"bent", 1, 0, 2, 0, 0}, Expected{"tortuous", 1, 0, 2, 0, 0},
+        Expected{"y", 3, 1, 3, 0, 3}, Expected{"trifurcation", 4, 1, 4, 0, 4}, Expected{"quadfurcation", 5, 1, 5, 0, 5},
+        Expected{"loop", 4, 2, 2, 1, 3}, Expected{"capped", 3, 1, 3, 0, 3}}) {
     SCOPED_TRACE(e.example);
     const CenterlineResult c = extract_centerline(repaired(synth::make_example(e.example)));
     EXPECT_EQ(static_cast<int>(c.branches.size()), e.branches);
@@ -75,11 +77,17 @@ TEST(Centerline, RandomTreesHaveTheirTrueTopology) {
 TEST(Centerline, RealModelsHaveOneEndPerVesselEnd) {
   TUBEMESH_REQUIRE_REAL_DATA();
   // Branch counts counted by eye on the models; loops from the manifest's genus.
-  const std::vector<std::tuple<const char*, int, int>> models = {
-      {"gmsh_carotid.stl", 3, 0}, {"gmsh_bypass.stl", 4, 1}, {"gmsh_bypass_v2012a.stl", 4, 1},
-      {"vmtk_aorta-surface.stl", 3, 0}, {"vmtk_aorta-surface-open-ends.stl", 3, 0}, {"sv_demo_aorta_iliac.vtp", 3, 0},
-      {"openfoam_torus.obj", 1, 0}, {"openfoam_pipeWall.obj", 1, 0}, {"gmsh_cerebral.stl", -1, 0},
-      {"gmsh_aorta2.stl", -1, 0}, {"xray_phantom_coronary_TRI3_coarse.stl", -1, 0}};
+  const std::vector<std::tuple<const char*, int, int>> models = {{"gmsh_carotid.stl", 3, 0},
+                                                                 {"gmsh_bypass.stl", 4, 1},
+                                                                 {"gmsh_bypass_v2012a.stl", 4, 1},
+                                                                 {"vmtk_aorta-surface.stl", 3, 0},
+                                                                 {"vmtk_aorta-surface-open-ends.stl", 3, 0},
+                                                                 {"sv_demo_aorta_iliac.vtp", 3, 0},
+                                                                 {"openfoam_torus.obj", 1, 0},
+                                                                 {"openfoam_pipeWall.obj", 1, 0},
+                                                                 {"gmsh_cerebral.stl", -1, 0},
+                                                                 {"gmsh_aorta2.stl", -1, 0},
+                                                                 {"xray_phantom_coronary_TRI3_coarse.stl", -1, 0}};
   for (const auto& [file, branches, loops] : models) {
     SCOPED_TRACE(file);
     const RepairResult surface = repair_surface(read_polygon_soup(testing::real_data_dir() / file));

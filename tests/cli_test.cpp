@@ -22,7 +22,9 @@ std::vector<std::string> lines_of(const std::string& text) {
   return lines;
 }
 
-std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+std::string quoted(const std::filesystem::path& p) {
+  return "'" + p.string() + "'";
+}
 
 void write_off(const std::filesystem::path& path, const TriangleMesh& mesh) {
   std::ofstream out(path);
@@ -53,7 +55,7 @@ TEST(Cli, UsageErrorsExitWithTwoAndOneLine) {
 }
 
 class CliBadInput : public ::testing::Test {
-protected:
+ protected:
   std::filesystem::path dir_ = fresh_temp_dir("cli_bad");
   std::filesystem::path write(const std::string& name, const std::string& bytes) {
     std::ofstream(dir_ / name, std::ios::binary) << bytes;
@@ -84,11 +86,13 @@ TEST_F(CliBadInput, EachGivesExitCodeTwoAndOneLine) {
   for (const char* ext : {".stl", ".ply", ".vtp", ".vtk", ".obj", ".off"})
     expect_refused(write(std::string("random") + ext, random), 2, "read: ");
   expect_refused(write("surface.xyz", "v 0 0 0\n"), 2, "unknown file extension");
-  expect_refused(write("stl_named.obj", "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
-                                        "vertex 0 1 0\nendloop\nendfacet\nendsolid x\n"),
+  expect_refused(write("stl_named.obj",
+                       "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+                       "vertex 0 1 0\nendloop\nendfacet\nendsolid x\n"),
                  2, "read: ");
-  expect_refused(write("nan.stl", "solid x\nfacet normal 0 0 1\nouter loop\nvertex nan 0 0\nvertex 1 0 0\n"
-                                  "vertex 0 1 0\nendloop\nendfacet\nendsolid x\n"),
+  expect_refused(write("nan.stl",
+                       "solid x\nfacet normal 0 0 1\nouter loop\nvertex nan 0 0\nvertex 1 0 0\n"
+                       "vertex 0 1 0\nendloop\nendfacet\nendsolid x\n"),
                  2, "");
   expect_refused(write("triangle.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n"), 2, "triangle");
   expect_refused(dir_ / "does_not_exist.stl", 2, "no such file");

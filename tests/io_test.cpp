@@ -56,7 +56,7 @@ void expect_same_surface(const PolygonSoup& soup, const TriangleMesh& mesh, doub
 }
 
 class ReadSurface : public ::testing::Test {
-protected:
+ protected:
   std::filesystem::path dir_ = testing::fresh_temp_dir("io_read");
   TriangleMesh mesh_ = testing::open_cylinder(5, 8, 1.5, 3.0);
 };
@@ -68,15 +68,18 @@ TEST_F(ReadSurface, VtpInEveryEncoding) {
     int mode;
     bool zlib;
   };
-  for (const Variant v : {Variant{"ascii", vtkXMLWriter::Ascii, false}, Variant{"binary", vtkXMLWriter::Binary, false},
-                          Variant{"appended", vtkXMLWriter::Appended, false}, Variant{"zlib", vtkXMLWriter::Appended, true}}) {
+  for (const Variant v :
+       {Variant{"ascii", vtkXMLWriter::Ascii, false}, Variant{"binary", vtkXMLWriter::Binary, false},
+        Variant{"appended", vtkXMLWriter::Appended, false}, Variant{"zlib", vtkXMLWriter::Appended, true}}) {
     const auto path = dir_ / (std::string(v.name) + ".vtp");
     vtkNew<vtkXMLPolyDataWriter> writer;
     writer->SetInputData(data);
     writer->SetFileName(path.c_str());
     writer->SetDataMode(v.mode);
-    if (v.zlib) writer->SetCompressorTypeToZLib();
-    else writer->SetCompressorTypeToNone();
+    if (v.zlib)
+      writer->SetCompressorTypeToZLib();
+    else
+      writer->SetCompressorTypeToNone();
     ASSERT_EQ(writer->Write(), 1);
     SCOPED_TRACE(v.name);
     expect_same_surface(read_polygon_soup(path), mesh_, 1e-12);
@@ -119,7 +122,8 @@ TEST_F(ReadSurface, LegacyVtk) {
 }
 
 TEST_F(ReadSurface, ObjWithQuadsAndTextureIndices) {
-  const std::string vertices = "# unit square tube\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n";
+  const std::string vertices =
+      "# unit square tube\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 0 1\nv 1 0 1\nv 1 1 1\nv 0 1 1\n";
   const auto plain = dir_ / "plain.obj";
   std::ofstream(plain) << vertices << "f 1 2 6 5\nf 2 3 7 6\nf 3 4 8 7\nf 4 1 5 8\n";
   const auto textured = dir_ / "textured.obj";
@@ -226,8 +230,10 @@ TEST(WriteMesh, StlAndObjReadBack) {
 TEST(WriteMesh, CenterlineVtpHasRadiusNodeTypeAndBranchId) {
   const auto dir = testing::fresh_temp_dir("io_write_centerline");
   CenterlineGraph graph;
-  graph.nodes = {{Vec3(0, 0, 0), 1.0, NodeType::vessel_end}, {Vec3(0, 0, 1), 0.9, NodeType::junction},
-                 {Vec3(1, 0, 2), 0.5, NodeType::vessel_end}, {Vec3(-1, 0, 2), 0.6, NodeType::blind_end}};
+  graph.nodes = {{Vec3(0, 0, 0), 1.0, NodeType::vessel_end},
+                 {Vec3(0, 0, 1), 0.9, NodeType::junction},
+                 {Vec3(1, 0, 2), 0.5, NodeType::vessel_end},
+                 {Vec3(-1, 0, 2), 0.6, NodeType::blind_end}};
   graph.edges = {{0, 1}, {1, 2}, {1, 3}};
   graph.edge_branch = {0, 1, 2};
   write_vtp(dir / "centerline.vtp", graph);
@@ -300,8 +306,8 @@ TEST(WriteMesh, MshIsReadByGmshWithPhysicalGroups) {
   write_msh(msh, hexes, boundary);
   const auto vtk = dir / "from_gmsh.vtk";
   const auto log = dir / "gmsh.log";
-  const std::string command = "gmsh -v 2 '" + msh.string() + "' -0 -o '" + vtk.string() + "' -format vtk > '" +
-                              log.string() + "' 2>&1";
+  const std::string command =
+      "gmsh -v 2 '" + msh.string() + "' -0 -o '" + vtk.string() + "' -format vtk > '" + log.string() + "' 2>&1";
   ASSERT_EQ(std::system(command.c_str()), 0);
   std::ifstream in(log);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -102,16 +102,13 @@ const Hex kUnitCube = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0
 const Quad kUnitSquare = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0)};
 
 class CellFactory {
-public:
+ public:
   explicit CellFactory(std::uint64_t seed) : rng_(seed) {}
 
-  double uniform(double lo, double hi) {
-    return std::uniform_real_distribution<double>(lo, hi)(rng_);
-  }
+  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng_); }
   int index(int n) { return std::uniform_int_distribution<int>(0, n - 1)(rng_); }
   Vec3 noise(double amplitude) {
-    return {uniform(-amplitude, amplitude), uniform(-amplitude, amplitude),
-            uniform(-amplitude, amplitude)};
+    return {uniform(-amplitude, amplitude), uniform(-amplitude, amplitude), uniform(-amplitude, amplitude)};
   }
   Eigen::Matrix3d rotation() {
     Eigen::Quaterniond q(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
@@ -206,16 +203,14 @@ public:
   Quad square_like(double in_plane, double out_of_plane) {
     Quad q = kUnitSquare;
     for (Vec3& p : q)
-      p += Vec3(uniform(-in_plane, in_plane), uniform(-in_plane, in_plane),
-                uniform(-out_of_plane, out_of_plane));
+      p += Vec3(uniform(-in_plane, in_plane), uniform(-in_plane, in_plane), uniform(-out_of_plane, out_of_plane));
     return placed(q);
   }
   Quad concave() {
     Quad q = kUnitSquare;
     const int k = index(4);
     q[static_cast<std::size_t>(k)] =
-        Vec3(0.5, 0.5, 0) +
-        uniform(0.0, 0.4) * (kUnitSquare[static_cast<std::size_t>(k)] - Vec3(0.5, 0.5, 0)) +
+        Vec3(0.5, 0.5, 0) + uniform(0.0, 0.4) * (kUnitSquare[static_cast<std::size_t>(k)] - Vec3(0.5, 0.5, 0)) +
         noise(0.05);
     return placed(q);
   }
@@ -265,7 +260,7 @@ public:
     return q;
   }
 
-private:
+ private:
   std::mt19937_64 rng_;
 };
 
@@ -307,8 +302,8 @@ TEST(QualityScaledJacobian, HexMatchesVtkMeshQualityOnRandomCells) {
   const std::vector<Hex> cells = random_hexes();
   const Comparison c = compare_with_vtk(cells, [](const Hex& h) { return hex_scaled_jacobian(h); });
   EXPECT_GE(c.compared, 1000u);
-  std::cout << "[ hex  ] compared " << c.compared << " cells with vtkMeshQuality, "
-            << c.bit_identical << " bit-identical, max |difference| " << c.max_difference << "\n";
+  std::cout << "[ hex  ] compared " << c.compared << " cells with vtkMeshQuality, " << c.bit_identical
+            << " bit-identical, max |difference| " << c.max_difference << "\n";
   // The sample must reach every branch: inverted, degenerate (1e30) and regular cells.
   std::size_t inverted = 0, degenerate = 0, good = 0;
   for (const Hex& h : cells) {
@@ -324,11 +319,10 @@ TEST(QualityScaledJacobian, HexMatchesVtkMeshQualityOnRandomCells) {
 
 TEST(QualityScaledJacobian, QuadMatchesVtkMeshQualityOnRandomCells) {
   const std::vector<Quad> cells = random_quads();
-  const Comparison c =
-      compare_with_vtk(cells, [](const Quad& q) { return quad_scaled_jacobian(q); });
+  const Comparison c = compare_with_vtk(cells, [](const Quad& q) { return quad_scaled_jacobian(q); });
   EXPECT_GE(c.compared, 1000u);
-  std::cout << "[ quad ] compared " << c.compared << " cells with vtkMeshQuality, "
-            << c.bit_identical << " bit-identical, max |difference| " << c.max_difference << "\n";
+  std::cout << "[ quad ] compared " << c.compared << " cells with vtkMeshQuality, " << c.bit_identical
+            << " bit-identical, max |difference| " << c.max_difference << "\n";
   std::size_t inverted = 0, zero = 0, good = 0;
   for (const Quad& q : cells) {
     const double v = quad_scaled_jacobian(q);
@@ -369,8 +363,8 @@ TEST(QualityScaledJacobian, HexVerdictDegenerateCases) {
   twisted[5] += Vec3(-0.125, 0.25, -1.5);
   twisted[6] += Vec3(-0.25, -0.125, -0.5);
   twisted[7] += Vec3(0.125, -0.25, -1.5);
-  const Vec3 axis = twisted[4] + twisted[5] + twisted[6] + twisted[7] - twisted[0] - twisted[1] -
-                    twisted[2] - twisted[3];
+  const Vec3 axis =
+      twisted[4] + twisted[5] + twisted[6] + twisted[7] - twisted[0] - twisted[1] - twisted[2] - twisted[3];
   ASSERT_EQ(axis.squaredNorm(), 0.0);
   EXPECT_EQ(hex_scaled_jacobian(twisted), kVerdictDegenerate);
   EXPECT_EQ(vtk_quality(std::vector<Hex>{twisted}).at(0), kVerdictDegenerate);
@@ -379,12 +373,10 @@ TEST(QualityScaledJacobian, HexVerdictDegenerateCases) {
 TEST(QualityScaledJacobian, QuadExactValues) {
   EXPECT_DOUBLE_EQ(quad_scaled_jacobian(kUnitSquare), 1.0);
   // A rhombus with a 60 degree angle: sin 60.
-  const Quad rhombus = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1.5, std::sqrt(0.75), 0),
-                        Vec3(0.5, std::sqrt(0.75), 0)};
+  const Quad rhombus = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1.5, std::sqrt(0.75), 0), Vec3(0.5, std::sqrt(0.75), 0)};
   EXPECT_NEAR(quad_scaled_jacobian(rhombus), std::sqrt(0.75), 1e-15);
   // Corner 3 on corner 2: Verdict measures the triangle 0-1-2; equilateral gives 1.
-  const Quad triangle = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0.5, std::sqrt(0.75), 0),
-                         Vec3(0.5, std::sqrt(0.75), 0)};
+  const Quad triangle = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0.5, std::sqrt(0.75), 0), Vec3(0.5, std::sqrt(0.75), 0)};
   EXPECT_NEAR(quad_scaled_jacobian(triangle), 1.0, 1e-15);
   // Any other zero-length edge gives 0.
   Quad collapsed = kUnitSquare;
@@ -413,12 +405,10 @@ TEST(QualityScaledJacobian, WholeMeshesInParallel) {
   }
   const std::vector<double> values = scaled_jacobians(hexes);
   ASSERT_EQ(values.size(), cells.size());
-  for (std::size_t i = 0; i < cells.size(); ++i)
-    EXPECT_EQ(values[i], hex_scaled_jacobian(cells[i]));
+  for (std::size_t i = 0; i < cells.size(); ++i) EXPECT_EQ(values[i], hex_scaled_jacobian(cells[i]));
 
   QuadMesh quads;
-  quads.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0),
-                  Vec3(0, 1, 0), Vec3(2, 0, 0), Vec3(2, 1, 0)};
+  quads.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0), Vec3(2, 0, 0), Vec3(2, 1, 0)};
   quads.quads = {{0, 1, 2, 3}, {1, 4, 5, 2}};
   const std::vector<double> q = scaled_jacobians(quads);
   ASSERT_EQ(q.size(), 2u);
@@ -469,8 +459,8 @@ TriangleMesh uv_sphere(double radius, int rings, int segments) {
     const double theta = kPi * i / rings;
     for (int j = 0; j < segments; ++j) {
       const double phi = 2 * kPi * j / segments;
-      m.points.emplace_back(radius * std::sin(theta) * std::cos(phi),
-                            radius * std::sin(theta) * std::sin(phi), radius * std::cos(theta));
+      m.points.emplace_back(radius * std::sin(theta) * std::cos(phi), radius * std::sin(theta) * std::sin(phi),
+                            radius * std::cos(theta));
     }
   }
   m.points.emplace_back(0, 0, -radius);
@@ -483,8 +473,7 @@ TriangleMesh uv_sphere(double radius, int rings, int segments) {
       m.triangles.push_back({at(i, j), at(i + 1, j + 1), at(i, j + 1)});
     }
   }
-  for (int j = 0; j < segments; ++j)
-    m.triangles.push_back({south, at(rings - 1, j + 1), at(rings - 1, j)});
+  for (int j = 0; j < segments; ++j) m.triangles.push_back({south, at(rings - 1, j + 1), at(rings - 1, j)});
   return m;
 }
 
@@ -532,8 +521,7 @@ TEST(QualityDistance, SamplesFaceInteriorsNotOnlyVertices) {
   flat.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0)};
   flat.triangles = {{0, 1, 2}, {0, 2, 3}};
   TriangleMesh pyramid;
-  pyramid.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0),
-                    Vec3(0.5, 0.5, 0.1)};
+  pyramid.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0), Vec3(0.5, 0.5, 0.1)};
   pyramid.triangles = {{0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {3, 0, 4}};
   const DistanceResult r = symmetric_hausdorff(flat, pyramid);
   EXPECT_NEAR(r.forward, 0.05 / std::sqrt(0.26), 1e-12);
@@ -584,9 +572,8 @@ TEST(QualityDistance, TriangulatedSplitsAlongTheShorterDiagonal) {
   double area = 0.0;
   for (const auto& tri : t.triangles) {
     const Vec3& a = t.points[static_cast<std::size_t>(tri[0])];
-    area += 0.5 * (t.points[static_cast<std::size_t>(tri[1])] - a)
-                      .cross(t.points[static_cast<std::size_t>(tri[2])] - a)
-                      .z();
+    area += 0.5 *
+            (t.points[static_cast<std::size_t>(tri[1])] - a).cross(t.points[static_cast<std::size_t>(tri[2])] - a).z();
   }
   EXPECT_NEAR(area, 2.0 + 1.0, 1e-12);  // counter-clockwise triangles, area kept
   quads.quads.push_back({0, 1, 2, 8});

@@ -15,7 +15,8 @@ using testing::open_cylinder;
 using testing::soup_of;
 
 int count_kind(const RepairResult& r, VesselEnd::Kind kind) {
-  return static_cast<int>(std::count_if(r.ends.begin(), r.ends.end(), [&](const VesselEnd& e) { return e.kind == kind; }));
+  return static_cast<int>(
+      std::count_if(r.ends.begin(), r.ends.end(), [&](const VesselEnd& e) { return e.kind == kind; }));
 }
 
 const RepairRecord* find_repair(const RepairResult& r, const std::string& kind) {

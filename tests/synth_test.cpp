@@ -81,8 +81,8 @@ std::vector<EndFrame> vessel_end_frames(const CenterlineGraph& g) {
   for (std::size_t i = 0; i < g.nodes.size(); ++i) {
     if (g.nodes[i].type != NodeType::vessel_end) continue;
     const Vec3& c = g.nodes[i].position;
-    frames.push_back({c, (c - g.nodes[static_cast<std::size_t>(neighbours[i].front())].position).normalized(),
-                      g.nodes[i].radius});
+    frames.push_back(
+        {c, (c - g.nodes[static_cast<std::size_t>(neighbours[i].front())].position).normalized(), g.nodes[i].radius});
   }
   return frames;
 }
@@ -107,7 +107,8 @@ int non_manifold_vertices(const TriangleMesh& mesh, const TriangleAdjacency& adj
   std::vector<int> parent(adjacency.opposite.size());
   std::iota(parent.begin(), parent.end(), 0);
   auto find = [&](int x) {
-    while (parent[static_cast<std::size_t>(x)] != x) x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
+    while (parent[static_cast<std::size_t>(x)] != x)
+      x = parent[static_cast<std::size_t>(x)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(x)])];
     return x;
   };
   for (int h = 0; h < static_cast<int>(adjacency.opposite.size()); ++h) {
@@ -147,8 +148,8 @@ std::vector<Case> all_cases() {
     o.capped = true;
     cases.push_back({name, o});
   }
-  for (auto [branches, seed, capped] : {std::tuple{5, 1u, false}, {5, 2u, false}, {5, 3u, true}, {20, 1u, false},
-                                        {20, 2u, true}, {40, 1u, false}}) {
+  for (auto [branches, seed, capped] :
+       {std::tuple{5, 1u, false}, {5, 2u, false}, {5, 3u, true}, {20, 1u, false}, {20, 2u, true}, {40, 1u, false}}) {
     ExampleOptions o;
     o.branches = branches;
     o.seed = seed;
@@ -159,7 +160,7 @@ std::vector<Case> all_cases() {
 }
 
 class SynthExample : public ::testing::TestWithParam<Case> {
-protected:
+ protected:
   const Example& example() const { return cached_example(GetParam().name, GetParam().options); }
   bool capped() const { return GetParam().options.capped || GetParam().name == "capped"; }
 };
@@ -244,8 +245,10 @@ TEST_P(SynthExample, NothingBeyondTheCutsAndCapsArePlanarDiscs) {
         }
       }
       if (near && on_plane) {
-        const Vec3 n = (e.surface.points[static_cast<std::size_t>(t[1])] - e.surface.points[static_cast<std::size_t>(t[0])])
-                           .cross(e.surface.points[static_cast<std::size_t>(t[2])] - e.surface.points[static_cast<std::size_t>(t[0])]);
+        const Vec3 n =
+            (e.surface.points[static_cast<std::size_t>(t[1])] - e.surface.points[static_cast<std::size_t>(t[0])])
+                .cross(e.surface.points[static_cast<std::size_t>(t[2])] -
+                       e.surface.points[static_cast<std::size_t>(t[0])]);
         EXPECT_GT(n.dot(end.normal), 0.0) << "cap triangle facing inward";
         cap_area += 0.5 * n.norm();
       }
@@ -297,10 +300,16 @@ TEST_P(SynthExample, CenterlineIsAWellFormedBranchGraph) {
   for (std::size_t i = 0; i < g.nodes.size(); ++i) {
     const std::size_t degree = neighbours[i].size();
     switch (g.nodes[i].type) {
-      case NodeType::regular: EXPECT_EQ(degree, 2u); break;
+      case NodeType::regular:
+        EXPECT_EQ(degree, 2u);
+        break;
       case NodeType::vessel_end:
-      case NodeType::blind_end: EXPECT_EQ(degree, 1u); break;
-      case NodeType::junction: EXPECT_GE(degree, 3u); break;
+      case NodeType::blind_end:
+        EXPECT_EQ(degree, 1u);
+        break;
+      case NodeType::junction:
+        EXPECT_GE(degree, 3u);
+        break;
     }
     EXPECT_GT(g.nodes[i].radius, 0.0);
   }
@@ -326,7 +335,8 @@ TEST_P(SynthExample, TrianglesAreIrregularAndSizedByRadius) {
   std::map<int, int> valence_histogram;
   std::vector<int> valence(mesh.points.size(), 0);
   const TriangleAdjacency adjacency = triangle_adjacency(mesh);
-  for (std::size_t h = 0; h < adjacency.opposite.size(); ++h) ++valence[static_cast<std::size_t>(halfedge_vertices(mesh, static_cast<int>(h))[0])];
+  for (std::size_t h = 0; h < adjacency.opposite.size(); ++h)
+    ++valence[static_cast<std::size_t>(halfedge_vertices(mesh, static_cast<int>(h))[0])];
   for (int v : valence) ++valence_histogram[v];
   EXPECT_GE(valence_histogram.size(), 4u);
   EXPECT_LT(valence_histogram[6], static_cast<int>(0.7 * static_cast<double>(mesh.points.size())));
@@ -340,7 +350,8 @@ TEST_P(SynthExample, TrianglesAreIrregularAndSizedByRadius) {
       const double d = (n.position - mid).norm();
       if (d < best) best = d, radius = n.radius;
     }
-    ratio.push_back((mesh.points[static_cast<std::size_t>(a)] - mesh.points[static_cast<std::size_t>(b)]).norm() / radius);
+    ratio.push_back((mesh.points[static_cast<std::size_t>(a)] - mesh.points[static_cast<std::size_t>(b)]).norm() /
+                    radius);
   }
   const double mean = std::accumulate(ratio.begin(), ratio.end(), 0.0) / static_cast<double>(ratio.size());
   double variance = 0.0;
@@ -361,10 +372,9 @@ struct Expected {
 
 TEST(SynthCenterline, CountsPerExample) {
   const std::map<std::string, Expected> expected{
-      {"cylinder", {1, 0, 2, 0, 0, 0}},     {"bent", {1, 0, 2, 0, 0, 0}},  {"tortuous", {1, 0, 2, 0, 0, 0}},
-      {"y", {3, 1, 3, 0, 0, 3}},            {"trifurcation", {4, 1, 4, 0, 0, 4}},
-      {"quadfurcation", {5, 1, 5, 0, 0, 5}}, {"loop", {4, 2, 2, 0, 1, 3}},  {"aneurysm", {3, 1, 2, 1, 0, 3}},
-      {"capped", {3, 1, 3, 0, 0, 3}}};
+      {"cylinder", {1, 0, 2, 0, 0, 0}}, {"bent", {1, 0, 2, 0, 0, 0}},         {"tortuous", {1, 0, 2, 0, 0, 0}},
+      {"y", {3, 1, 3, 0, 0, 3}},        {"trifurcation", {4, 1, 4, 0, 0, 4}}, {"quadfurcation", {5, 1, 5, 0, 0, 5}},
+      {"loop", {4, 2, 2, 0, 1, 3}},     {"aneurysm", {3, 1, 2, 1, 0, 3}},     {"capped", {3, 1, 3, 0, 0, 3}}};
   for (const auto& [name, x] : expected) {
     SCOPED_TRACE(name);
     const Example& e = cached_example(name, {});
@@ -436,11 +446,14 @@ RandomTreeFacts random_tree_facts(const CenterlineGraph& g) {
     std::vector<double> r;
     for (int n : neighbours[i]) r.push_back(g.nodes[static_cast<std::size_t>(n)].radius);
     std::sort(r.rbegin(), r.rend());
-    if (r.size() == 4) ++facts.degree4_junctions;
-    else if (r.size() != 3) ++facts.other_bad_junctions;
+    if (r.size() == 4)
+      ++facts.degree4_junctions;
+    else if (r.size() != 3)
+      ++facts.other_bad_junctions;
     double children = 0.0;
     for (std::size_t k = 1; k < r.size(); ++k) children += std::pow(r[k], 3);
-    facts.worst_murray_error = std::max(facts.worst_murray_error, std::abs(std::pow(r[0], 3) - children) / std::pow(r[0], 3));
+    facts.worst_murray_error =
+        std::max(facts.worst_murray_error, std::abs(std::pow(r[0], 3) - children) / std::pow(r[0], 3));
     facts.most_unequal_split = std::min(facts.most_unequal_split, r.back() / r[1]);
   }
   return facts;
@@ -479,7 +492,8 @@ TEST(SynthRandom, NonAdjacentBranchesKeepTheirDistance) {
     for (std::size_t k = 0; k < g.edges.size(); ++k) {
       for (int v : g.edges[k]) {
         nodes[static_cast<std::size_t>(g.edge_branch[k])].push_back(v);
-        if (g.nodes[static_cast<std::size_t>(v)].type != NodeType::regular) keys[static_cast<std::size_t>(g.edge_branch[k])].insert(v);
+        if (g.nodes[static_cast<std::size_t>(v)].type != NodeType::regular)
+          keys[static_cast<std::size_t>(g.edge_branch[k])].insert(v);
       }
     }
     double worst = std::numeric_limits<double>::infinity();
@@ -529,7 +543,8 @@ TEST(SynthRandom, TortuosityBendsBranches) {
     for (const auto& [branch, ids] : chain) {
       std::vector<Vec3> ends;
       for (int v : ids)
-        if (g.nodes[static_cast<std::size_t>(v)].type != NodeType::regular) ends.push_back(g.nodes[static_cast<std::size_t>(v)].position);
+        if (g.nodes[static_cast<std::size_t>(v)].type != NodeType::regular)
+          ends.push_back(g.nodes[static_cast<std::size_t>(v)].position);
       const Vec3 axis = (ends[1] - ends[0]).normalized();
       for (int v : ids) {
         const Vec3 d = g.nodes[static_cast<std::size_t>(v)].position - ends[0];
@@ -564,8 +579,8 @@ TEST(SynthRandom, SixtyBranchesStayModerate) {
 TEST(SynthOptions, NamesAndDescriptions) {
   const auto names = synth::example_names();
   EXPECT_EQ(names.size(), 10u);
-  for (const char* name : {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop",
-                                  "aneurysm", "capped", "random"}) {
+  for (const char* name :
+       {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop", "aneurysm", "capped", "random"}) {
     EXPECT_NE(std::find(names.begin(), names.end(), name), names.end()) << name;
     EXPECT_FALSE(synth::example_description(name).empty());
   }

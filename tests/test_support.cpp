@@ -18,7 +18,8 @@ std::filesystem::path real_data_dir() {
 
 std::filesystem::path fresh_temp_dir(const std::string& name) {
   // The process id keeps tests that ctest runs in parallel out of each other's folders.
-  const auto dir = std::filesystem::temp_directory_path() / ("tubemesh_test_" + name + "_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("tubemesh_test_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
@@ -52,8 +53,8 @@ CommandResult run_cli(const std::string& arguments) {
   const auto dir = std::filesystem::temp_directory_path();
   const auto out = dir / ("tubemesh_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter) + ".out");
   const auto err = dir / ("tubemesh_cli_" + std::to_string(::getpid()) + "_" + std::to_string(counter++) + ".err");
-  const std::string command = std::string("'") + TUBEMESH_CLI + "' " + arguments + " >'" + out.string() +
-                              "' 2>'" + err.string() + "' </dev/null";
+  const std::string command = std::string("'") + TUBEMESH_CLI + "' " + arguments + " >'" + out.string() + "' 2>'" +
+                              err.string() + "' </dev/null";
   const int status = std::system(command.c_str());
   auto slurp = [](const std::filesystem::path& p) {
     std::ifstream in(p);

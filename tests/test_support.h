@@ -35,8 +35,8 @@ CommandResult run_cli(const std::string& arguments);
 }  // namespace tubemesh::testing
 
 /// Skips the current test with a message when the shared real data is absent.
-#define TUBEMESH_REQUIRE_REAL_DATA()                                                  \
-  do {                                                                                \
-    if (tubemesh::testing::real_data_dir().empty())                                   \
-      GTEST_SKIP() << "../shared/data/real is absent: real-data checks skipped";      \
+#define TUBEMESH_REQUIRE_REAL_DATA()                                             \
+  do {                                                                           \
+    if (tubemesh::testing::real_data_dir().empty())                              \
+      GTEST_SKIP() << "../shared/data/real is absent: real-data checks skipped"; \
   } while (0)

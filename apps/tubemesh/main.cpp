@@ -41,8 +41,10 @@ int run_mesh(const std::filesystem::path& input, const std::filesystem::path& ou
              const std::string& stop_after, Progress& progress) {
   if (!stop_after.empty()) {
     const auto stage = parse_stage(stop_after);
-    if (!stage) throw InvalidInputError("usage", "--stop-after: unknown stage '" + stop_after +
-                                                     "' (stages: repair centerline decomposition parameterization quad surface hex)");
+    if (!stage)
+      throw InvalidInputError("usage",
+                              "--stop-after: unknown stage '" + stop_after +
+                                  "' (stages: repair centerline decomposition parameterization quad surface hex)");
     options.stop_after = *stage;
   }
   run_pipeline(input, output, options, progress);
@@ -87,8 +89,8 @@ int run_demo(const std::filesystem::path& output, Progress& progress) {
 }
 
 void print_summary(const char* kind, const QualitySummary& s) {
-  std::printf("%s: %zu cells, scaled Jacobian min %.6f median %.6f max %.6f, above 0.5: %.2f %%, inverted: %zu\n",
-              kind, s.count, s.min, s.median, s.max, 100.0 * s.fraction_above_half, s.inverted);
+  std::printf("%s: %zu cells, scaled Jacobian min %.6f median %.6f max %.6f, above 0.5: %.2f %%, inverted: %zu\n", kind,
+              s.count, s.min, s.median, s.max, 100.0 * s.fraction_above_half, s.inverted);
 }
 
 int run_quality(const std::filesystem::path& file) {
@@ -105,7 +107,8 @@ int run_quality(const std::filesystem::path& file) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"tubemesh: structured all-quad and all-hex meshes of tubular surfaces (vessel trees, pipes)", "tubemesh"};
+  CLI::App app{"tubemesh: structured all-quad and all-hex meshes of tubular surfaces (vessel trees, pipes)",
+               "tubemesh"};
   app.set_version_flag("--version", std::string("tubemesh ") + TUBEMESH_VERSION);
   app.require_subcommand(1);
   bool quiet = false;
@@ -119,9 +122,11 @@ int main(int argc, char** argv) {
                        "last stage to run: repair centerline decomposition parameterization quad surface hex");
   mesh_cmd->add_flag("--largest-component", mesh.options.repair.largest_component,
                      "keep the largest connected component instead of refusing several");
-  mesh_cmd->add_option("--merge-tolerance", mesh.options.repair.merge_tolerance,
-                       "merge vertices closer than this, relative to the bounding-box diagonal")
-      ->capture_default_str()->check(CLI::Range(0.0, 0.01));
+  mesh_cmd
+      ->add_option("--merge-tolerance", mesh.options.repair.merge_tolerance,
+                   "merge vertices closer than this, relative to the bounding-box diagonal")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.01));
   mesh_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");
 
   ExampleArgs example;
@@ -132,11 +137,14 @@ int main(int argc, char** argv) {
   example_cmd->add_flag("--capped", example.options.capped, "flat caps instead of open ends");
   example_cmd->add_option("--seed", example.options.seed, "random seed (random tree)")->capture_default_str();
   example_cmd->add_option("--branches", example.options.branches, "number of branches (random tree)")
-      ->capture_default_str()->check(CLI::Range(1, 200));
+      ->capture_default_str()
+      ->check(CLI::Range(1, 200));
   example_cmd->add_option("--tortuosity", example.options.tortuosity, "0 straight .. 1 very tortuous (random tree)")
-      ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
   example_cmd->add_option("--density", example.options.density, "triangle density factor")
-      ->capture_default_str()->check(CLI::Range(0.1, 10.0));
+      ->capture_default_str()
+      ->check(CLI::Range(0.1, 10.0));
   example_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");
 
   std::string demo_output = "tubemesh-demo";

@@ -99,7 +99,8 @@ WorkGraph raw_skeleton(const RepairResult& surface, int& raw_ends) {
   raw_ends = 0;
   for (int v = 0; v < static_cast<int>(graph.nodes.size()); ++v) raw_ends += graph.degree(v) == 1;
   if (graph.nodes.size() < 2)
-    throw NotMeshableError(kStage, "no tubular structure: the surface contracts to a point (a closed blob, not a tube)");
+    throw NotMeshableError(kStage,
+                           "no tubular structure: the surface contracts to a point (a closed blob, not a tube)");
   return graph;
 }
 
@@ -212,7 +213,7 @@ void merge_close_junctions(WorkGraph& graph, const RepairResult& surface, double
         while (graph.degree(current) == 2 && graph.nodes[current].vessel_end < 0) {
           chain.push_back(current);
           const int next = *graph.neighbours[current].begin() == previous ? *graph.neighbours[current].rbegin()
-                                                                           : *graph.neighbours[current].begin();
+                                                                          : *graph.neighbours[current].begin();
           length += (graph.nodes[next].position - graph.nodes[current].position).norm();
           previous = current;
           current = next;
@@ -234,7 +235,8 @@ void merge_close_junctions(WorkGraph& graph, const RepairResult& surface, double
 
 /// Chains of edges between non-regular nodes, each a branch; a cycle without any non-regular
 /// node (a ring) is one branch too.
-std::vector<CenterlineBranch> trace_branches(const CenterlineGraph& graph, const std::vector<std::vector<int>>& adjacent) {
+std::vector<CenterlineBranch> trace_branches(const CenterlineGraph& graph,
+                                             const std::vector<std::vector<int>>& adjacent) {
   std::set<std::pair<int, int>> used;
   std::vector<CenterlineBranch> branches;
   auto regular = [&](int v) { return graph.nodes[v].type == NodeType::regular; };
@@ -330,8 +332,7 @@ void build_result(const WorkGraph& work, const RepairResult& surface, Centerline
 }  // namespace
 
 CenterlineResult extract_centerline(const RepairResult& surface, const CenterlineOptions& options) {
-  if (surface.ends.empty())
-    throw NotMeshableError(kStage, "no tubular structure: the surface has no vessel end");
+  if (surface.ends.empty()) throw NotMeshableError(kStage, "no tubular structure: the surface has no vessel end");
   CenterlineResult result;
   WorkGraph graph = raw_skeleton(surface, result.raw_skeleton_ends);
   attach_vessel_ends(graph, surface);

@@ -17,14 +17,14 @@ struct CenterlineOptions {
 
 /// \brief One branch: the chain of nodes between two non-regular nodes.
 struct CenterlineBranch {
-  std::vector<int> nodes;     ///< in order, from one end or junction to the other
+  std::vector<int> nodes;      ///< in order, from one end or junction to the other
   std::vector<Vec3> tangents;  ///< unit tangent at every node, along the node order
   double length = 0.0;
 };
 
 struct CenterlineResult {
-  CenterlineGraph graph;  ///< with `vertex_to_node` covering every vertex of the surface
-  std::vector<CenterlineBranch> branches;  ///< indexed by BranchId
+  CenterlineGraph graph;                    ///< with `vertex_to_node` covering every vertex of the surface
+  std::vector<CenterlineBranch> branches;   ///< indexed by BranchId
   std::vector<int> end_node_of_vessel_end;  ///< node of each vessel end of the repaired surface
   std::map<int, int> junction_valences;     ///< valence -> number of junctions
   int raw_skeleton_ends = 0;                ///< ends of the skeleton before the graph was made right

@@ -11,13 +11,13 @@ namespace tubemesh {
 /// The message names the stage, the problem and where it is (counts, indices, positions);
 /// `what()` gives "<stage>: <message>", the form the command line prints after "error: ".
 class Error : public std::runtime_error {
-public:
+ public:
   Error(std::string stage, const std::string& message)
       : std::runtime_error(stage + ": " + message), stage_(std::move(stage)) {}
   /// \brief The pipeline stage that raised the error ("read", "repair", "centerline", ...).
   [[nodiscard]] const std::string& stage() const { return stage_; }
 
-private:
+ private:
   std::string stage_;
 };
 

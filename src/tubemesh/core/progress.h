@@ -8,7 +8,7 @@ namespace tubemesh {
 
 /// \brief Progress lines on stderr ("tubemesh: repair ... 0.12 s"); silent when `quiet`.
 class Progress {
-public:
+ public:
   explicit Progress(bool quiet = false) : quiet_(quiet) {}
   void stage_started(const std::string& stage);
   void stage_finished(const std::string& stage, double seconds);
@@ -18,19 +18,19 @@ public:
   void warning(const std::string& text);
   [[nodiscard]] bool quiet() const { return quiet_; }
 
-private:
+ private:
   bool quiet_;
 };
 
 /// \brief Wall-clock stopwatch in seconds.
 class Stopwatch {
-public:
+ public:
   Stopwatch() : start_(std::chrono::steady_clock::now()) {}
   [[nodiscard]] double seconds() const {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   }
 
-private:
+ private:
   std::chrono::steady_clock::time_point start_;
 };
 

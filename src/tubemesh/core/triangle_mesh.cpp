@@ -69,8 +69,7 @@ int triangle_components(const TriangleMesh& mesh, const TriangleAdjacency& adjac
   return count;
 }
 
-std::vector<std::vector<int>> boundary_loops(const TriangleMesh& mesh,
-                                             const TriangleAdjacency& adjacency) {
+std::vector<std::vector<int>> boundary_loops(const TriangleMesh& mesh, const TriangleAdjacency& adjacency) {
   // Outgoing boundary half-edge per vertex; follow start -> end until the loop closes.
   std::unordered_map<int, int> outgoing;
   for (std::size_t h = 0; h < adjacency.opposite.size(); ++h) {
@@ -105,8 +104,7 @@ Vec3 triangle_area_normal(const TriangleMesh& mesh, int f) {
 
 double surface_area(const TriangleMesh& mesh) {
   double area = 0.0;
-  for (int f = 0; f < static_cast<int>(mesh.triangles.size()); ++f)
-    area += 0.5 * triangle_area_normal(mesh, f).norm();
+  for (int f = 0; f < static_cast<int>(mesh.triangles.size()); ++f) area += 0.5 * triangle_area_normal(mesh, f).norm();
   return area;
 }
 

@@ -10,8 +10,8 @@ namespace tubemesh {
 
 /// \brief The hexahedra and quadrilaterals of a volume or surface mesh file.
 struct CellMesh {
-  HexMesh hexes;            ///< points shared with `quads`
-  QuadMesh quads;           ///< same points as `hexes`
+  HexMesh hexes;                ///< points shared with `quads`
+  QuadMesh quads;               ///< same points as `hexes`
   std::size_t other_cells = 0;  ///< cells that are neither (triangles, lines, ...)
 };
 

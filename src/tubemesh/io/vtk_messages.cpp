@@ -14,7 +14,7 @@ namespace tubemesh {
 namespace {
 
 class CapturingOutputWindow : public vtkOutputWindow {
-public:
+ public:
   static CapturingOutputWindow* New();
   vtkTypeMacro(CapturingOutputWindow, vtkOutputWindow);
   void DisplayText(const char* text) override {
@@ -26,14 +26,14 @@ public:
     return std::exchange(first_message_, {});
   }
 
-private:
+ private:
   std::mutex mutex_;
   std::string first_message_;
 };
 vtkStandardNewMacro(CapturingOutputWindow)
 
-/// A VTK message as one printable line, without VTK's "ERROR: In file, line N\nvtkClass (0x...): " prefix.
-std::string tidy(std::string text) {
+    /// A VTK message as one printable line, without VTK's "ERROR: In file, line N\nvtkClass (0x...): " prefix.
+    std::string tidy(std::string text) {
   if (const auto pos = text.find("): "); pos != std::string::npos) text = text.substr(pos + 3);
   text.erase(std::remove(text.begin(), text.end(), '\r'), text.end());
   std::replace(text.begin(), text.end(), '\n', ' ');

@@ -20,7 +20,7 @@ constexpr const char* kStage = "write";
 
 /// Opens "<path>.part"; `commit()` checks the stream and renames it to `path`.
 class PartFile {
-public:
+ public:
   explicit PartFile(std::filesystem::path path) : path_(std::move(path)), part_(path_.string() + ".part") {
     out_.open(part_, std::ios::binary | std::ios::trunc);
     if (!out_) throw IoError(kStage, path_.string() + ": cannot open for writing");
@@ -44,7 +44,7 @@ public:
     committed_ = true;
   }
 
-private:
+ private:
   std::filesystem::path path_;
   std::filesystem::path part_;
   std::ofstream out_;
@@ -53,20 +53,23 @@ private:
 
 /// VTK XML file with raw appended arrays: each array is a UInt64 byte count and its bytes.
 class VtkXmlFile {
-public:
+ public:
   template <typename T>
-  void add(std::string& section, const std::string& name, const char* type, int components, const std::vector<T>& values) {
-    section += "        <DataArray type=\"" + std::string(type) + "\"" + (name.empty() ? "" : " Name=\"" + name + "\"") +
-               " NumberOfComponents=\"" + std::to_string(components) + "\" format=\"appended\" offset=\"" +
-               std::to_string(appended_.size()) + "\"/>\n";
+  void add(std::string& section, const std::string& name, const char* type, int components,
+           const std::vector<T>& values) {
+    section += "        <DataArray type=\"" + std::string(type) + "\"" +
+               (name.empty() ? "" : " Name=\"" + name + "\"") + " NumberOfComponents=\"" + std::to_string(components) +
+               "\" format=\"appended\" offset=\"" + std::to_string(appended_.size()) + "\"/>\n";
     const std::uint64_t bytes = values.size() * sizeof(T);
     appended_.append(reinterpret_cast<const char*>(&bytes), sizeof bytes);
     appended_.append(reinterpret_cast<const char*>(values.data()), bytes);
   }
   void add_fields(std::string& section, const std::vector<Field>& fields) {
     for (const Field& field : fields) {
-      if (const auto* ints = std::get_if<std::vector<std::int32_t>>(&field.values)) add(section, field.name, "Int32", 1, *ints);
-      else add(section, field.name, "Float64", 1, std::get<std::vector<double>>(field.values));
+      if (const auto* ints = std::get_if<std::vector<std::int32_t>>(&field.values))
+        add(section, field.name, "Int32", 1, *ints);
+      else
+        add(section, field.name, "Float64", 1, std::get<std::vector<double>>(field.values));
     }
   }
   void add_points(std::string& section, const std::vector<Vec3>& points) {
@@ -88,17 +91,20 @@ public:
     file.commit();
   }
 
-private:
+ private:
   std::string appended_;
 };
 
-void check_fields(const Attributes& attributes, std::size_t points, std::size_t cells, const std::filesystem::path& path) {
+void check_fields(const Attributes& attributes, std::size_t points, std::size_t cells,
+                  const std::filesystem::path& path) {
   for (const Field& f : attributes.point_data)
-    ensure(f.size() == points, kStage, path.string() + ": point array " + f.name + " has " + std::to_string(f.size()) +
-                                           " values for " + std::to_string(points) + " points");
+    ensure(f.size() == points, kStage,
+           path.string() + ": point array " + f.name + " has " + std::to_string(f.size()) + " values for " +
+               std::to_string(points) + " points");
   for (const Field& f : attributes.cell_data)
-    ensure(f.size() == cells, kStage, path.string() + ": cell array " + f.name + " has " + std::to_string(f.size()) +
-                                          " values for " + std::to_string(cells) + " cells");
+    ensure(f.size() == cells, kStage,
+           path.string() + ": cell array " + f.name + " has " + std::to_string(f.size()) + " values for " +
+               std::to_string(cells) + " cells");
 }
 
 template <std::size_t N>
@@ -246,7 +252,8 @@ void write_surface(const std::filesystem::path& path, const TriangleMesh& mesh) 
   if (ext == ".stl") return write_stl(path, mesh);
   if (ext == ".obj") return write_obj(path, mesh);
   if (ext == ".vtp") return write_vtp(path, mesh);
-  throw IoError(kStage, path.string() + ": cannot write surfaces with extension '" + ext + "' (writable: .stl .obj .vtp)");
+  throw IoError(kStage,
+                path.string() + ": cannot write surfaces with extension '" + ext + "' (writable: .stl .obj .vtp)");
 }
 
 void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary) {
@@ -261,7 +268,8 @@ void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const Qu
   PartFile file(path);
   auto& out = file.stream();
   out.precision(17);
-  out << "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$PhysicalNames\n" << quads_of_patch.size() + hexes_of_branch.size() << '\n';
+  out << "$MeshFormat\n4.1 0 8\n$EndMeshFormat\n$PhysicalNames\n"
+      << quads_of_patch.size() + hexes_of_branch.size() << '\n';
   int tag = 1;
   std::map<int, int> patch_tag;
   std::map<int, int> branch_tag;
@@ -278,8 +286,10 @@ void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const Qu
   const std::string bbox = std::to_string(box.min.x()) + ' ' + std::to_string(box.min.y()) + ' ' +
                            std::to_string(box.min.z()) + ' ' + std::to_string(box.max.x()) + ' ' +
                            std::to_string(box.max.y()) + ' ' + std::to_string(box.max.z());
-  for (const auto& [id, quads] : quads_of_patch) out << patch_tag[id] << ' ' << bbox << " 1 " << patch_tag[id] << " 0\n";
-  for (const auto& [id, cells] : hexes_of_branch) out << branch_tag[id] << ' ' << bbox << " 1 " << branch_tag[id] << " 0\n";
+  for (const auto& [id, quads] : quads_of_patch)
+    out << patch_tag[id] << ' ' << bbox << " 1 " << patch_tag[id] << " 0\n";
+  for (const auto& [id, cells] : hexes_of_branch)
+    out << branch_tag[id] << ' ' << bbox << " 1 " << branch_tag[id] << " 0\n";
   out << "$EndEntities\n";
   // All nodes in the first volume entity: gmsh accepts nodes of any entity for any element.
   const std::size_t n = hexes.points.size();
@@ -287,8 +297,9 @@ void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const Qu
   out << "$Nodes\n1 " << n << " 1 " << n << "\n3 " << node_entity << " 0 " << n << '\n';
   for (std::size_t i = 1; i <= n; ++i) out << i << '\n';
   for (const Vec3& p : hexes.points) out << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
-  out << "$EndNodes\n$Elements\n" << quads_of_patch.size() + hexes_of_branch.size() << ' '
-      << boundary.quads.size() + hexes.hexes.size() << " 1 " << boundary.quads.size() + hexes.hexes.size() << '\n';
+  out << "$EndNodes\n$Elements\n"
+      << quads_of_patch.size() + hexes_of_branch.size() << ' ' << boundary.quads.size() + hexes.hexes.size() << " 1 "
+      << boundary.quads.size() + hexes.hexes.size() << '\n';
   std::size_t element = 1;
   for (const auto& [id, quads] : quads_of_patch) {
     out << "2 " << patch_tag[id] << " 3 " << quads.size() << '\n';  // 3: 4-node quadrangle

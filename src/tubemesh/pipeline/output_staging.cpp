@@ -39,7 +39,8 @@ void OutputStaging::commit() {
   for (const std::string& name : names_) {
     std::error_code error;
     std::filesystem::rename(staging_dir_ / name, output_dir_ / name, error);
-    if (error) throw IoError("write", (output_dir_ / name).string() + ": cannot move result into place: " + error.message());
+    if (error)
+      throw IoError("write", (output_dir_ / name).string() + ": cannot move result into place: " + error.message());
   }
 }
 

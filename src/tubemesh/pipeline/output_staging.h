@@ -10,7 +10,7 @@ namespace tubemesh {
 /// \brief A hidden folder inside OUTDIR where a run writes its files; `commit()` moves them into
 /// OUTDIR, and destruction without commit deletes them, so OUTDIR never holds half a result.
 class OutputStaging {
-public:
+ public:
   /// \throw IoError (stage "write") when OUTDIR cannot be created or written
   explicit OutputStaging(std::filesystem::path output_dir);
   OutputStaging(const OutputStaging&) = delete;
@@ -22,7 +22,7 @@ public:
   /// \brief Moves every recorded file into OUTDIR, replacing older ones.
   void commit();
 
-private:
+ private:
   std::filesystem::path output_dir_;
   std::filesystem::path staging_dir_;
   std::vector<std::string> names_;

@@ -13,11 +13,13 @@ namespace tubemesh {
 namespace {
 
 const std::vector<std::pair<Stage, std::string>>& stage_names() {
-  static const std::vector<std::pair<Stage, std::string>> names = {
-      {Stage::repair, "repair"},     {Stage::centerline, "centerline"},
-      {Stage::decomposition, "decomposition"}, {Stage::parameterization, "parameterization"},
-      {Stage::quad, "quad"},         {Stage::surface, "surface"},
-      {Stage::hex, "hex"}};
+  static const std::vector<std::pair<Stage, std::string>> names = {{Stage::repair, "repair"},
+                                                                   {Stage::centerline, "centerline"},
+                                                                   {Stage::decomposition, "decomposition"},
+                                                                   {Stage::parameterization, "parameterization"},
+                                                                   {Stage::quad, "quad"},
+                                                                   {Stage::surface, "surface"},
+                                                                   {Stage::hex, "hex"}};
   return names;
 }
 
@@ -32,17 +34,20 @@ TriangleMesh labelled_surface(const RepairResult& repaired) {
 }
 
 void report_repairs(const RepairResult& repaired, Progress& progress) {
-  for (const RepairRecord& r : repaired.repairs) progress.warning("repair: " + r.detail + ": " + std::to_string(r.count));
+  for (const RepairRecord& r : repaired.repairs)
+    progress.warning("repair: " + r.detail + ": " + std::to_string(r.count));
   std::size_t open = 0;
   for (const VesselEnd& end : repaired.ends) open += end.kind == VesselEnd::Kind::open ? 1 : 0;
-  progress.note("repair: " + std::to_string(repaired.mesh.triangles.size()) + " triangles, " +
-                std::to_string(open) + " open end(s), " + std::to_string(repaired.ends.size() - open) +
-                " flat cap(s), genus " + std::to_string(repaired.genus));
+  progress.note("repair: " + std::to_string(repaired.mesh.triangles.size()) + " triangles, " + std::to_string(open) +
+                " open end(s), " + std::to_string(repaired.ends.size() - open) + " flat cap(s), genus " +
+                std::to_string(repaired.genus));
 }
 
 }  // namespace
 
-std::vector<Stage> available_stages() { return {Stage::repair, Stage::centerline}; }
+std::vector<Stage> available_stages() {
+  return {Stage::repair, Stage::centerline};
+}
 
 std::string stage_name(Stage stage) {
   for (const auto& [s, name] : stage_names())
@@ -75,9 +80,10 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
   progress.stage_finished("repair", timings.back().second);
   report_repairs(result.repaired, progress);
   if (result.repaired.ends.empty())
-    throw NotMeshableError("repair", "no vessel end found (no open boundary loop and no flat cap): "
-                                     "not a tubular structure (closed surface of genus " +
-                                         std::to_string(result.repaired.genus) + ")");
+    throw NotMeshableError("repair",
+                           "no vessel end found (no open boundary loop and no flat cap): "
+                           "not a tubular structure (closed surface of genus " +
+                               std::to_string(result.repaired.genus) + ")");
   // A vessel tree has at most about as many loops as ends (each anastomosis joins two vessels
   // that lead somewhere); a surface with more handles than ends is a CAD part, not a network.
   if (result.repaired.genus > static_cast<int>(result.repaired.ends.size()))
@@ -85,8 +91,8 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
                                          std::to_string(result.repaired.ends.size()) +
                                          " vessel end(s): more loops than ends, not a tubular structure");
   write_vtp(staging.file("repaired.vtp"), labelled_surface(result.repaired));
-  result.report = {{"version", TUBEMESH_VERSION}, {"stop_after", stage_name(last)},
-                   {"input", input_report(input, result.repaired)}};
+  result.report = {
+      {"version", TUBEMESH_VERSION}, {"stop_after", stage_name(last)}, {"input", input_report(input, result.repaired)}};
 
   if (last >= Stage::centerline) {
     progress.stage_started("centerline");

@@ -4,13 +4,16 @@
 namespace tubemesh {
 namespace {
 
-nlohmann::json vector_json(const Vec3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+nlohmann::json vector_json(const Vec3& v) {
+  return nlohmann::json::array({v.x(), v.y(), v.z()});
+}
 
 }  // namespace
 
 nlohmann::json input_report(const std::filesystem::path& input, const RepairResult& repaired) {
   nlohmann::json repairs = nlohmann::json::array();
-  for (const RepairRecord& r : repaired.repairs) repairs.push_back({{"kind", r.kind}, {"count", r.count}, {"detail", r.detail}});
+  for (const RepairRecord& r : repaired.repairs)
+    repairs.push_back({{"kind", r.kind}, {"count", r.count}, {"detail", r.detail}});
   nlohmann::json ends = nlohmann::json::array();
   int open = 0;
   int caps = 0;

@@ -28,29 +28,28 @@ using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
 // Finer than this many segments per triangle edge is never useful (and keeps counts in range).
 constexpr int kMaxSubdivisions = 1 << 15;
 
-Point to_point(const Vec3& p) { return {p.x(), p.y(), p.z()}; }
+Point to_point(const Vec3& p) {
+  return {p.x(), p.y(), p.z()};
+}
 
 void check_surface(const TriangleMesh& mesh, const char* role) {
   if (mesh.points.empty() || mesh.triangles.empty()) {
-    throw InvalidInputError("quality", std::string("symmetric_hausdorff: the ") + role +
-                                           " is empty (" + std::to_string(mesh.points.size()) +
-                                           " points, " + std::to_string(mesh.triangles.size()) +
-                                           " triangles)");
+    throw InvalidInputError("quality", std::string("symmetric_hausdorff: the ") + role + " is empty (" +
+                                           std::to_string(mesh.points.size()) + " points, " +
+                                           std::to_string(mesh.triangles.size()) + " triangles)");
   }
   for (std::size_t i = 0; i < mesh.points.size(); ++i) {
     if (!mesh.points[i].allFinite()) {
-      throw InvalidInputError("quality", std::string("symmetric_hausdorff: point ") +
-                                             std::to_string(i) + " of the " + role +
-                                             " is not finite " + format_position(mesh.points[i]));
+      throw InvalidInputError("quality", std::string("symmetric_hausdorff: point ") + std::to_string(i) + " of the " +
+                                             role + " is not finite " + format_position(mesh.points[i]));
     }
   }
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     for (int v : mesh.triangles[t]) {
       if (v < 0 || static_cast<std::size_t>(v) >= mesh.points.size()) {
-        throw InvalidInputError(
-            "quality", std::string("symmetric_hausdorff: triangle ") + std::to_string(t) +
-                           " of the " + role + " refers to point " + std::to_string(v) +
-                           ", but it has " + std::to_string(mesh.points.size()) + " points");
+        throw InvalidInputError("quality", std::string("symmetric_hausdorff: triangle ") + std::to_string(t) +
+                                               " of the " + role + " refers to point " + std::to_string(v) +
+                                               ", but it has " + std::to_string(mesh.points.size()) + " points");
       }
     }
   }
@@ -58,8 +57,7 @@ void check_surface(const TriangleMesh& mesh, const char* role) {
 
 std::array<Vec3, 3> corners(const TriangleMesh& mesh, std::size_t t) {
   const auto& tri = mesh.triangles[t];
-  return {mesh.points[static_cast<std::size_t>(tri[0])],
-          mesh.points[static_cast<std::size_t>(tri[1])],
+  return {mesh.points[static_cast<std::size_t>(tri[0])], mesh.points[static_cast<std::size_t>(tri[1])],
           mesh.points[static_cast<std::size_t>(tri[2])]};
 }
 
@@ -84,14 +82,12 @@ std::vector<int> subdivisions(const TriangleMesh& mesh, double spacing, std::siz
     bool all_coarsest = true;
     for (std::size_t t = 0; t < longest.size(); ++t) {
       const double segments = std::ceil(longest[t] / spacing);
-      n[t] =
-          segments >= kMaxSubdivisions ? kMaxSubdivisions : std::max(1, static_cast<int>(segments));
+      n[t] = segments >= kMaxSubdivisions ? kMaxSubdivisions : std::max(1, static_cast<int>(segments));
       all_coarsest = all_coarsest && n[t] == 1;
       total += samples_per_triangle(n[t]);
     }
     if (total <= max_samples || all_coarsest) break;
-    spacing *= std::max(
-        1.05, 1.01 * std::sqrt(static_cast<double>(total) / static_cast<double>(max_samples)));
+    spacing *= std::max(1.05, 1.01 * std::sqrt(static_cast<double>(total) / static_cast<double>(max_samples)));
   }
   return n;
 }
@@ -131,7 +127,7 @@ double max_distance(const TriangleMesh& mesh, const std::vector<int>& n, const T
 
 // The triangles of `mesh` with an AABB tree over them, ready for concurrent queries.
 class SurfaceIndex {
-public:
+ public:
   explicit SurfaceIndex(const TriangleMesh& mesh) {
     triangles_.reserve(mesh.triangles.size());
     for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
@@ -147,7 +143,7 @@ public:
 
   [[nodiscard]] const Tree& tree() const { return tree_; }
 
-private:
+ private:
   std::vector<Triangle> triangles_;  // the tree points into this vector
   Tree tree_;
 };
@@ -158,13 +154,12 @@ DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh&
                                    const DistanceOptions& options) {
   check_surface(mesh, "mesh");
   check_surface(reference, "reference");
-  if (!(options.relative_spacing > 0.0) || !std::isfinite(options.relative_spacing) ||
-      options.max_samples == 0) {
+  if (!(options.relative_spacing > 0.0) || !std::isfinite(options.relative_spacing) || options.max_samples == 0) {
     throw InvalidInputError("quality",
                             "symmetric_hausdorff: relative_spacing must be positive "
                             "and finite and max_samples at least 1 (got " +
-                                std::to_string(options.relative_spacing) + ", " +
-                                std::to_string(options.max_samples) + ")");
+                                std::to_string(options.relative_spacing) + ", " + std::to_string(options.max_samples) +
+                                ")");
   }
   const double diagonal = bounding_box(reference.points).diagonal();
   if (!(diagonal > 0.0)) {
@@ -177,13 +172,11 @@ DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh&
   DistanceResult result;
   {
     const SurfaceIndex to_reference(reference);
-    result.forward =
-        max_distance(mesh, subdivisions(mesh, spacing, options.max_samples), to_reference.tree());
+    result.forward = max_distance(mesh, subdivisions(mesh, spacing, options.max_samples), to_reference.tree());
   }
   {
     const SurfaceIndex to_mesh(mesh);
-    result.backward = max_distance(reference, subdivisions(reference, spacing, options.max_samples),
-                                   to_mesh.tree());
+    result.backward = max_distance(reference, subdivisions(reference, spacing, options.max_samples), to_mesh.tree());
   }
   result.hausdorff = std::max(result.forward, result.backward);
   result.relative = result.hausdorff / diagonal;
@@ -199,9 +192,8 @@ TriangleMesh triangulated(const QuadMesh& mesh) {
     const auto& quad = mesh.quads[q];
     for (int v : quad) {
       if (v < 0 || static_cast<std::size_t>(v) >= mesh.points.size()) {
-        throw InvalidInputError("quality", "triangulated: quad " + std::to_string(q) +
-                                               " refers to point " + std::to_string(v) +
-                                               ", but the mesh has " +
+        throw InvalidInputError("quality", "triangulated: quad " + std::to_string(q) + " refers to point " +
+                                               std::to_string(v) + ", but the mesh has " +
                                                std::to_string(mesh.points.size()) + " points");
       }
     }

@@ -34,8 +34,7 @@ struct DistanceResult {
 /// \pre both meshes have points and triangles, indices in range, finite coordinates
 /// \throw InvalidInputError("quality", ...) when a mesh is empty or invalid, or when the
 ///        reference's bounding box has a zero diagonal
-[[nodiscard]] DistanceResult symmetric_hausdorff(const TriangleMesh& mesh,
-                                                 const TriangleMesh& reference,
+[[nodiscard]] DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh& reference,
                                                  const DistanceOptions& options = {});
 
 /// \brief Each quad split into two triangles along its shorter diagonal (0-2 on a tie).

@@ -22,10 +22,18 @@ struct V3 {
   double x, y, z;
 };
 
-V3 v3(const Vec3& p) { return {p.x(), p.y(), p.z()}; }
-V3 operator-(const V3& a, const V3& b) { return {a.x - b.x, a.y - b.y, a.z - b.z}; }
-double dot(const V3& a, const V3& b) { return a.x * b.x + a.y * b.y + a.z * b.z; }
-double length_squared(const V3& a) { return a.x * a.x + a.y * a.y + a.z * a.z; }
+V3 v3(const Vec3& p) {
+  return {p.x(), p.y(), p.z()};
+}
+V3 operator-(const V3& a, const V3& b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+double dot(const V3& a, const V3& b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+double length_squared(const V3& a) {
+  return a.x * a.x + a.y * a.y + a.z * a.z;
+}
 V3 cross(const V3& a, const V3& b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
@@ -43,8 +51,7 @@ double clamp_like_verdict(double v) {
 }
 
 // (p[first] + ... ) - (p[second] + ...), accumulated left to right like v_calc_hex_efg.
-V3 axis_sum(const std::array<Vec3, 8>& p, const std::array<int, 4>& plus,
-            const std::array<int, 4>& minus) {
+V3 axis_sum(const std::array<Vec3, 8>& p, const std::array<int, 4>& plus, const std::array<int, 4>& minus) {
   V3 s = v3(p[static_cast<std::size_t>(plus[0])]);
   for (int k = 1; k < 4; ++k) {
     const V3 q = v3(p[static_cast<std::size_t>(plus[static_cast<std::size_t>(k)])]);
@@ -55,14 +62,8 @@ V3 axis_sum(const std::array<Vec3, 8>& p, const std::array<int, 4>& plus,
 }
 
 // The three edges leaving each corner, in VTK order (a, b, c with det[a, b, c] > 0 for a cube).
-constexpr std::array<std::array<int, 4>, 8> kHexCornerFrames = {{{0, 1, 3, 4},
-                                                                 {1, 2, 0, 5},
-                                                                 {2, 3, 1, 6},
-                                                                 {3, 0, 2, 7},
-                                                                 {4, 7, 5, 0},
-                                                                 {5, 4, 6, 1},
-                                                                 {6, 5, 7, 2},
-                                                                 {7, 6, 4, 3}}};
+constexpr std::array<std::array<int, 4>, 8> kHexCornerFrames = {
+    {{0, 1, 3, 4}, {1, 2, 0, 5}, {2, 3, 1, 6}, {3, 0, 2, 7}, {4, 7, 5, 0}, {5, 4, 6, 1}, {6, 5, 7, 2}, {7, 6, 4, 3}}};
 
 // Triangle 0-1-2 branch of v_quad_scaled_jacobian (v_tri_scaled_jacobian without normals).
 double collapsed_quad_scaled_jacobian(const std::array<Vec3, 4>& corners) {
@@ -82,22 +83,19 @@ double collapsed_quad_scaled_jacobian(const std::array<Vec3, 4>& corners) {
   return clamp_like_verdict(jacobian);
 }
 
-void check_indices(std::size_t cell, const int* ids, int count, std::size_t point_count,
-                   const char* kind) {
+void check_indices(std::size_t cell, const int* ids, int count, std::size_t point_count, const char* kind) {
   for (int k = 0; k < count; ++k) {
     if (ids[k] < 0 || static_cast<std::size_t>(ids[k]) >= point_count) {
-      throw InvalidInputError("quality", std::string(kind) + " " + std::to_string(cell) +
-                                             " refers to point " + std::to_string(ids[k]) +
-                                             ", but the mesh has " + std::to_string(point_count) +
-                                             " points");
+      throw InvalidInputError("quality", std::string(kind) + " " + std::to_string(cell) + " refers to point " +
+                                             std::to_string(ids[k]) + ", but the mesh has " +
+                                             std::to_string(point_count) + " points");
     }
   }
 }
 
 template <std::size_t N, typename Measure>
-std::vector<double> measure_all(const std::vector<Vec3>& points,
-                                const std::vector<std::array<int, N>>& cells, const char* kind,
-                                Measure measure) {
+std::vector<double> measure_all(const std::vector<Vec3>& points, const std::vector<std::array<int, N>>& cells,
+                                const char* kind, Measure measure) {
   for (std::size_t c = 0; c < cells.size(); ++c)
     check_indices(c, cells[c].data(), static_cast<int>(N), points.size(), kind);
   std::vector<double> values(cells.size());
@@ -105,8 +103,7 @@ std::vector<double> measure_all(const std::vector<Vec3>& points,
                     [&](const tbb::blocked_range<std::size_t>& range) {
                       std::array<Vec3, N> corners;
                       for (std::size_t c = range.begin(); c != range.end(); ++c) {
-                        for (std::size_t k = 0; k < N; ++k)
-                          corners[k] = points[static_cast<std::size_t>(cells[c][k])];
+                        for (std::size_t k = 0; k < N; ++k) corners[k] = points[static_cast<std::size_t>(cells[c][k])];
                         values[c] = measure(corners);
                       }
                     });
@@ -118,14 +115,12 @@ std::vector<double> measure_all(const std::vector<Vec3>& points,
 double hex_scaled_jacobian(const std::array<Vec3, 8>& corners) {
   // Centre first, then corners 0..7, as Verdict does; a zero-length vector anywhere ends it.
   std::array<std::array<V3, 3>, 9> frames;
-  frames[0] = {axis_sum(corners, {1, 2, 5, 6}, {0, 3, 4, 7}),
-               axis_sum(corners, {2, 3, 6, 7}, {0, 1, 4, 5}),
+  frames[0] = {axis_sum(corners, {1, 2, 5, 6}, {0, 3, 4, 7}), axis_sum(corners, {2, 3, 6, 7}, {0, 1, 4, 5}),
                axis_sum(corners, {4, 5, 6, 7}, {0, 1, 2, 3})};
   for (std::size_t k = 0; k < 8; ++k) {
     const auto& f = kHexCornerFrames[k];
     const V3 origin = v3(corners[static_cast<std::size_t>(f[0])]);
-    for (std::size_t j = 0; j < 3; ++j)
-      frames[k + 1][j] = v3(corners[static_cast<std::size_t>(f[j + 1])]) - origin;
+    for (std::size_t j = 0; j < 3; ++j) frames[k + 1][j] = v3(corners[static_cast<std::size_t>(f[j + 1])]) - origin;
   }
   double min_scaled = kVerdictDegenerate;
   for (const auto& [a, b, c] : frames) {
@@ -140,8 +135,7 @@ double hex_scaled_jacobian(const std::array<Vec3, 8>& corners) {
 
 double quad_scaled_jacobian(const std::array<Vec3, 4>& corners) {
   // Verdict treats a quad whose last two corners coincide exactly as the triangle 0-1-2.
-  if (corners[3].x() == corners[2].x() && corners[3].y() == corners[2].y() &&
-      corners[3].z() == corners[2].z())
+  if (corners[3].x() == corners[2].x() && corners[3].y() == corners[2].y() && corners[3].z() == corners[2].z())
     return collapsed_quad_scaled_jacobian(corners);
 
   const V3 p0 = v3(corners[0]), p1 = v3(corners[1]), p2 = v3(corners[2]), p3 = v3(corners[3]);
@@ -176,8 +170,7 @@ QualitySummary summarize(std::vector<double> values) {
   QualitySummary summary;
   if (values.empty()) return summary;
   for (std::size_t i = 0; i < values.size(); ++i) {
-    if (std::isnan(values[i]))
-      throw InvalidInputError("quality", "summarize: value " + std::to_string(i) + " is NaN");
+    if (std::isnan(values[i])) throw InvalidInputError("quality", "summarize: value " + std::to_string(i) + " is NaN");
   }
   std::sort(values.begin(), values.end());
   const std::size_t n = values.size();
@@ -187,8 +180,8 @@ QualitySummary summarize(std::vector<double> values) {
   summary.median = n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
   const auto above = std::count_if(values.begin(), values.end(), [](double v) { return v > 0.5; });
   summary.fraction_above_half = static_cast<double>(above) / static_cast<double>(n);
-  summary.inverted = static_cast<std::size_t>(
-      std::count_if(values.begin(), values.end(), [](double v) { return v <= 0.0; }));
+  summary.inverted =
+      static_cast<std::size_t>(std::count_if(values.begin(), values.end(), [](double v) { return v <= 0.0; }));
   return summary;
 }
 

@@ -35,21 +35,20 @@ struct UnionFind {
 void check_coordinates(const PolygonSoup& soup) {
   for (std::size_t i = 0; i < soup.points.size(); ++i) {
     if (!soup.points[i].allFinite())
-      throw InvalidInputError(kStage, "point " + std::to_string(i) + " has a non-finite coordinate " +
-                                          format_position(soup.points[i]));
+      throw InvalidInputError(
+          kStage, "point " + std::to_string(i) + " has a non-finite coordinate " + format_position(soup.points[i]));
   }
 }
 
 void check_extent(const BoundingBox& box) {
   const double diagonal = box.diagonal();
   const double magnitude = std::max(box.min.cwiseAbs().maxCoeff(), box.max.cwiseAbs().maxCoeff());
-  if (!(diagonal > 0.0))
-    throw InvalidInputError(kStage, "all points coincide at " + format_position(box.min));
+  if (!(diagonal > 0.0)) throw InvalidInputError(kStage, "all points coincide at " + format_position(box.min));
   // Below this ratio double precision cannot tell the merge tolerance from rounding noise.
   if (diagonal < 1e-9 * magnitude)
     throw InvalidInputError(kStage, "bounding box diagonal " + std::to_string(diagonal) +
-                                        " is too small for coordinates of magnitude " +
-                                        std::to_string(magnitude) + " (precision lost); translate the model");
+                                        " is too small for coordinates of magnitude " + std::to_string(magnitude) +
+                                        " (precision lost); translate the model");
 }
 
 /// Quads along their shorter diagonal, larger polygons by CGAL's minimal-area hole filling.
@@ -141,13 +140,13 @@ std::vector<int> merge_points(const std::vector<Vec3>& points, double tolerance,
 }
 
 /// Applies the merge, drops faces that collapsed or repeat another, and drops unused points.
-void weld(const PolygonSoup& soup, std::vector<std::array<int, 3>> triangles, double tolerance,
-          TriangleMesh& mesh, std::vector<RepairRecord>& repairs) {
+void weld(const PolygonSoup& soup, std::vector<std::array<int, 3>> triangles, double tolerance, TriangleMesh& mesh,
+          std::vector<RepairRecord>& repairs) {
   std::size_t merged = 0;
   const std::vector<int> representative = merge_points(soup.points, tolerance, merged);
   if (merged > 0)
-    repairs.push_back({"merge_vertices", merged, "coincident vertices merged (tolerance " +
-                                                      std::to_string(tolerance) + ")"});
+    repairs.push_back(
+        {"merge_vertices", merged, "coincident vertices merged (tolerance " + std::to_string(tolerance) + ")"});
   std::size_t collapsed = 0;
   std::size_t duplicate = 0;
   std::set<std::array<int, 3>> seen;
@@ -212,9 +211,10 @@ std::size_t orient_consistently(TriangleMesh& mesh, const TriangleAdjacency& adj
           queue.push_back(g);
         } else if (flip[g] != wanted) {
           const auto [a, b] = halfedge_vertices(mesh, h);
-          throw InvalidInputError(kStage, "surface is not orientable (Moebius-like); conflict at the edge between vertices " +
-                                              std::to_string(a) + " and " + std::to_string(b) + " at " +
-                                              format_position(0.5 * (mesh.points[a] + mesh.points[b])));
+          throw InvalidInputError(kStage,
+                                  "surface is not orientable (Moebius-like); conflict at the edge between vertices " +
+                                      std::to_string(a) + " and " + std::to_string(b) + " at " +
+                                      format_position(0.5 * (mesh.points[a] + mesh.points[b])));
         }
       }
     }
@@ -245,7 +245,8 @@ void check_vertex_manifold(const TriangleMesh& mesh, const TriangleAdjacency& ad
   for (int c = 0; c < static_cast<int>(3 * mesh.triangles.size()); ++c) {
     const int v = mesh.triangles[c / 3][c % 3];
     const int fan = corners.find(c);
-    if (fan_of_vertex[v] < 0) fan_of_vertex[v] = fan;
+    if (fan_of_vertex[v] < 0)
+      fan_of_vertex[v] = fan;
     else if (fan_of_vertex[v] != fan && fan_of_vertex[v] != -2) {
       fan_of_vertex[v] = -2;
       if (first < 0) first = v;
@@ -253,7 +254,8 @@ void check_vertex_manifold(const TriangleMesh& mesh, const TriangleAdjacency& ad
     }
   }
   if (bad > 0)
-    throw InvalidInputError(kStage, std::to_string(bad) + " non-manifold vertex(es) (faces meeting only at a point); first is vertex " +
+    throw InvalidInputError(kStage, std::to_string(bad) +
+                                        " non-manifold vertex(es) (faces meeting only at a point); first is vertex " +
                                         std::to_string(first) + " at " + format_position(mesh.points[first]));
 }
 
@@ -285,9 +287,10 @@ void enforce_single_component(TriangleMesh& mesh, const TriangleAdjacency& adjac
   for (int c : component) ++size[c];
   const int largest = static_cast<int>(std::max_element(size.begin(), size.end()) - size.begin());
   if (!keep_largest)
-    throw InvalidInputError(kStage, std::to_string(count) + " connected components (largest " +
-                                        std::to_string(size[largest]) + " of " + std::to_string(mesh.triangles.size()) +
-                                        " triangles); a vessel tree is one surface: union them, or pass --largest-component");
+    throw InvalidInputError(
+        kStage, std::to_string(count) + " connected components (largest " + std::to_string(size[largest]) + " of " +
+                    std::to_string(mesh.triangles.size()) +
+                    " triangles); a vessel tree is one surface: union them, or pass --largest-component");
   repairs.push_back({"keep_largest_component", static_cast<std::size_t>(count - 1),
                      "components dropped, " + std::to_string(mesh.triangles.size() - size[largest]) + " triangles"});
   keep_component(mesh, component, largest);
@@ -298,7 +301,8 @@ int genus_of(const TriangleMesh& mesh, const TriangleAdjacency& adjacency, std::
   std::size_t halfedges_boundary = 0;
   for (int o : adjacency.opposite) (o >= 0 ? halfedges_interior : halfedges_boundary)++;
   const long long edges = static_cast<long long>(halfedges_interior / 2 + halfedges_boundary);
-  const long long euler = static_cast<long long>(mesh.points.size()) - edges + static_cast<long long>(mesh.triangles.size());
+  const long long euler =
+      static_cast<long long>(mesh.points.size()) - edges + static_cast<long long>(mesh.triangles.size());
   return static_cast<int>((2 - euler - static_cast<long long>(open_loops)) / 2);
 }
 
@@ -333,7 +337,8 @@ RepairResult repair_surface(const PolygonSoup& soup, const RepairOptions& option
   if (mesh.triangles.size() != before) {
     adjacency = triangle_adjacency(mesh);
     if (mesh.triangles.size() < options.minimum_triangles)
-      throw InvalidInputError(kStage, "largest component has only " + std::to_string(mesh.triangles.size()) + " triangles");
+      throw InvalidInputError(kStage,
+                              "largest component has only " + std::to_string(mesh.triangles.size()) + " triangles");
   }
   if (enclosed_volume(mesh) < 0.0) {
     for (auto& t : mesh.triangles) std::swap(t[1], t[2]);

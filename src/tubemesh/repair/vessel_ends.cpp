@@ -11,11 +11,11 @@
 
 #include <limits>
 
+#include <algorithm>
 #include <cmath>
-#include <string>
 #include <numbers>
 #include <numeric>
-#include <algorithm>
+#include <string>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -37,7 +37,8 @@ VesselEnd open_end(const TriangleMesh& mesh, const std::vector<int>& loop, const
   end.centre /= perimeter;
   Vec3 vector_area = Vec3::Zero();
   for (std::size_t i = 0; i < loop.size(); ++i)
-    vector_area += 0.5 * (mesh.points[loop[i]] - end.centre).cross(mesh.points[loop[(i + 1) % loop.size()]] - end.centre);
+    vector_area +=
+        0.5 * (mesh.points[loop[i]] - end.centre).cross(mesh.points[loop[(i + 1) % loop.size()]] - end.centre);
   end.radius = std::sqrt(vector_area.norm() / std::numbers::pi);
   end.normal = vector_area.normalized();
   if ((wall_point - end.centre).dot(end.normal) > 0.0) end.normal = -end.normal;  // out of the vessel
@@ -165,7 +166,7 @@ double rim_elongation(const TriangleMesh& mesh, const Region& region, const std:
 
 /// Ray shooting against the whole surface.
 class RayCaster {
-public:
+ public:
   explicit RayCaster(const TriangleMesh& mesh) {
     triangles_.reserve(mesh.triangles.size());
     auto point = [&](int v) { return Point(mesh.points[v].x(), mesh.points[v].y(), mesh.points[v].z()); };
@@ -184,7 +185,7 @@ public:
     return 0.0;
   }
 
-private:
+ private:
   using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
   using Point = Kernel::Point_3;
   using Triangles = std::vector<Kernel::Triangle_3>;
@@ -227,12 +228,18 @@ void fill_pockets(const TriangleMesh& mesh, const TriangleAdjacency& adjacency, 
       for (std::size_t q = 0; q < pocket.size() && enclosed; ++q) {
         for (int j = 0; j < 3; ++j) {
           const int p = adjacency.opposite[3 * pocket[q] + j];
-          if (p < 0) { enclosed = false; break; }
+          if (p < 0) {
+            enclosed = false;
+            break;
+          }
           const int g = TriangleAdjacency::face(p);
           if (region_of[g] == id || seen.count(g)) continue;
           seen.insert(g);
           pocket.push_back(g);
-          if (pocket.size() > limit) { enclosed = false; break; }
+          if (pocket.size() > limit) {
+            enclosed = false;
+            break;
+          }
         }
       }
       if (!enclosed) continue;
@@ -297,7 +304,8 @@ std::string flat_disc_defect(const TriangleMesh& mesh, const Region& region, con
   const double diameter = 2.0 * std::sqrt(region.area / std::numbers::pi);
   double height = 0.0;
   for (int v : vertices) height = std::max(height, std::abs((mesh.points[v] - centre).dot(normal)));
-  if (height > options.flatness * diameter) return "not flat (" + std::to_string(height / diameter) + " of its diameter)";
+  if (height > options.flatness * diameter)
+    return "not flat (" + std::to_string(height / diameter) + " of its diameter)";
   return {};
 }
 

@@ -9,9 +9,9 @@ namespace tubemesh {
 
 /// \brief How flat caps are recognised; angles in degrees, lengths relative to the cap size.
 struct VesselEndOptions {
-  double crease_angle = 40.0;     ///< dihedral angle (between normals) that bounds a cap
-  double flatness_angle = 30.0;   ///< every cap face normal within this of the cap normal
-  double flatness = 0.12;         ///< max distance to the cap plane, x cap diameter
+  double crease_angle = 40.0;       ///< dihedral angle (between normals) that bounds a cap
+  double flatness_angle = 30.0;     ///< every cap face normal within this of the cap normal
+  double flatness = 0.12;           ///< max distance to the cap plane, x cap diameter
   double max_area_fraction = 0.25;  ///< a cap is a small part of the whole surface
   double rim_turning_angle = 38.5;  ///< mean angle between the cap and the wall just outside it
   double max_elongation = 2.2;      ///< rim perimeter^2 / (4 pi area): 1 for a circle
@@ -22,9 +22,9 @@ struct VesselEnd {
   enum class Kind { open, cap };
   Kind kind = Kind::open;
   Vec3 centre = Vec3::Zero();
-  Vec3 normal = Vec3::Zero();  ///< unit, pointing out of the vessel
-  double radius = 0.0;         ///< of the disc with the same area
-  std::vector<int> rim;        ///< vertex loop where the end meets the wall
+  Vec3 normal = Vec3::Zero();      ///< unit, pointing out of the vessel
+  double radius = 0.0;             ///< of the disc with the same area
+  std::vector<int> rim;            ///< vertex loop where the end meets the wall
   std::vector<int> cap_triangles;  ///< triangles of a flat cap (empty for an open end)
 };
 

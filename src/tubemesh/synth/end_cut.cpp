@@ -18,8 +18,8 @@ namespace tubemesh::synth::detail {
 
 namespace {
 
-constexpr double kSnap = 0.15;          // snap to the plane within this fraction of an edge length
-constexpr double kRegionRadii = 4.0;    // the tip beyond a cut lies within this many radii of its node
+constexpr double kSnap = 0.15;        // snap to the plane within this fraction of an edge length
+constexpr double kRegionRadii = 4.0;  // the tip beyond a cut lies within this many radii of its node
 constexpr double kPlaneTolerance = 1e-9;
 
 std::uint64_t edge_key(int a, int b) {
@@ -33,7 +33,8 @@ std::vector<double> shortest_incident_edge(const TriangleMesh& mesh) {
     for (int k = 0; k < 3; ++k) {
       const int a = t[static_cast<std::size_t>(k)];
       const int b = t[static_cast<std::size_t>((k + 1) % 3)];
-      const double length = (mesh.points[static_cast<std::size_t>(a)] - mesh.points[static_cast<std::size_t>(b)]).norm();
+      const double length =
+          (mesh.points[static_cast<std::size_t>(a)] - mesh.points[static_cast<std::size_t>(b)]).norm();
       shortest[static_cast<std::size_t>(a)] = std::min(shortest[static_cast<std::size_t>(a)], length);
       shortest[static_cast<std::size_t>(b)] = std::min(shortest[static_cast<std::size_t>(b)], length);
     }
@@ -69,8 +70,10 @@ std::vector<int> tip_region(const TriangleMesh& mesh, const TriangleAdjacency& a
     local = true;
     for (int v : mesh.triangles[static_cast<std::size_t>(f)]) {
       const auto it = side.find(v);
-      if (it == side.end()) local = false;
-      else any = any || it->second > 0.0;
+      if (it == side.end())
+        local = false;
+      else
+        any = any || it->second > 0.0;
     }
     return any;
   };
@@ -184,8 +187,11 @@ void cut_ends(TriangleMesh& mesh, const std::vector<EndPlane>& planes) {
   std::unordered_map<std::uint64_t, int> crossings;
   for (int f = 0; f < static_cast<int>(mesh.triangles.size()); ++f) {
     const int e = end_of_triangle[static_cast<std::size_t>(f)];
-    if (e < 0) triangles.push_back(mesh.triangles[static_cast<std::size_t>(f)]);
-    else clip_triangle(mesh, f, sides[static_cast<std::size_t>(e)], planes[static_cast<std::size_t>(e)], crossings, triangles);
+    if (e < 0)
+      triangles.push_back(mesh.triangles[static_cast<std::size_t>(f)]);
+    else
+      clip_triangle(mesh, f, sides[static_cast<std::size_t>(e)], planes[static_cast<std::size_t>(e)], crossings,
+                    triangles);
   }
   mesh.triangles = std::move(triangles);
   remove_unused_points(mesh);
@@ -224,8 +230,10 @@ std::vector<Point2> lattice_points(const std::vector<Point2>& polygon, double sp
   auto jitter = [&] { return spacing * 0.12 * (2.0 * (rng() / 4294967296.0) - 1.0); };
   double x0 = std::numeric_limits<double>::infinity(), y0 = x0, x1 = -x0, y1 = -x0;
   for (const Point2& p : polygon) {
-    x0 = std::min(x0, p.x()); y0 = std::min(y0, p.y());
-    x1 = std::max(x1, p.x()); y1 = std::max(y1, p.y());
+    x0 = std::min(x0, p.x());
+    y0 = std::min(y0, p.y());
+    x1 = std::max(x1, p.x());
+    y1 = std::max(y1, p.y());
   }
   std::vector<Point2> points;
   const double row = spacing * std::sqrt(3.0) / 2.0;
@@ -249,7 +257,8 @@ void cap_loop(TriangleMesh& mesh, const std::vector<int>& loop, const EndPlane& 
     const Vec3 d = mesh.points[static_cast<std::size_t>(loop[i])] - plane.centre;
     polygon.emplace_back(d.dot(e1), d.dot(e2));
     perimeter += (mesh.points[static_cast<std::size_t>(loop[i])] -
-                  mesh.points[static_cast<std::size_t>(loop[(i + 1) % loop.size()])]).norm();
+                  mesh.points[static_cast<std::size_t>(loop[(i + 1) % loop.size()])])
+                     .norm();
   }
   Cdt cdt;
   std::vector<Cdt::Vertex_handle> handles;

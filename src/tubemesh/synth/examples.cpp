@@ -28,8 +28,8 @@ std::function<Vec3(double)> line(const Vec3& a, const Vec3& b) {
 void add_straight_child(TubeTree& tree, int start, const Vec3& direction, double length, double r0, double r1) {
   const Vec3 a = tree.key_nodes[static_cast<std::size_t>(start)].position;
   const int end = add_key(tree, a + length * direction.normalized(), NodeType::vessel_end);
-  tree.branches.push_back(detail::curve_branch(line(a, tree.key_nodes[static_cast<std::size_t>(end)].position),
-                                               r0, r1, start, end));
+  tree.branches.push_back(
+      detail::curve_branch(line(a, tree.key_nodes[static_cast<std::size_t>(end)].position), r0, r1, start, end));
 }
 
 // Parent tube along +z ending at the origin: the junction every n-furcation example grows from.
@@ -85,8 +85,8 @@ TubeTree tortuous() {
 
 // Murray-optimal angle between the parent axis and a child of radius r1 whose sibling has r2.
 double murray_angle(double r0, double r1, double r2) {
-  return std::acos(std::clamp((std::pow(r0, 4) + std::pow(r1, 4) - std::pow(r2, 4)) / (2.0 * r0 * r0 * r1 * r1),
-                              -1.0, 1.0));
+  return std::acos(
+      std::clamp((std::pow(r0, 4) + std::pow(r1, 4) - std::pow(r2, 4)) / (2.0 * r0 * r0 * r1 * r1), -1.0, 1.0));
 }
 
 TubeTree y_bifurcation() {
@@ -160,18 +160,28 @@ const std::map<std::string, Entry>& registry() {
       {"cylinder", {"straight tube, radius 1, length 10", [](const ExampleOptions&) { return cylinder(); }}},
       {"bent", {"tube with a 90-degree bend of radius 3", [](const ExampleOptions&) { return bent(); }}},
       {"tortuous", {"wiggly 3-D tube", [](const ExampleOptions&) { return tortuous(); }}},
-      {"y", {"bifurcation with unequal child radii (Murray's law)", [](const ExampleOptions&) { return y_bifurcation(); }}},
-      {"trifurcation", {"one parent, three children at one point (4-branch junction)",
-                        [](const ExampleOptions&) { return n_furcation({1.0, 0.85, 0.7}, 0.7); }}},
-      {"quadfurcation", {"one parent, four children at one point (5-branch junction)",
-                         [](const ExampleOptions&) { return n_furcation({1.0, 0.9, 0.8, 0.7}, 0.8); }}},
-      {"loop", {"inlet, two branches rejoining at a second junction, outlet (1 loop)",
-                [](const ExampleOptions&) { return loop(); }}},
-      {"aneurysm", {"tube with a saccular side aneurysm (blind-end stub in the dome)",
-                    [](const ExampleOptions&) { return aneurysm(); }}},
+      {"y",
+       {"bifurcation with unequal child radii (Murray's law)", [](const ExampleOptions&) { return y_bifurcation(); }}},
+      {"trifurcation",
+       {"one parent, three children at one point (4-branch junction)",
+        [](const ExampleOptions&) {
+          return n_furcation({1.0, 0.85, 0.7}, 0.7);
+        }}},
+      {"quadfurcation",
+       {"one parent, four children at one point (5-branch junction)",
+        [](const ExampleOptions&) {
+          return n_furcation({1.0, 0.9, 0.8, 0.7}, 0.8);
+        }}},
+      {"loop",
+       {"inlet, two branches rejoining at a second junction, outlet (1 loop)",
+        [](const ExampleOptions&) { return loop(); }}},
+      {"aneurysm",
+       {"tube with a saccular side aneurysm (blind-end stub in the dome)",
+        [](const ExampleOptions&) { return aneurysm(); }}},
       {"capped", {"the y with flat end caps", [](const ExampleOptions&) { return y_bifurcation(); }, true}},
-      {"random", {"random tree: --seed, --branches, --tortuosity; Murray radii, no self-contact",
-                  [](const ExampleOptions& o) { return detail::random_tree(o); }}},
+      {"random",
+       {"random tree: --seed, --branches, --tortuosity; Murray radii, no self-contact",
+        [](const ExampleOptions& o) { return detail::random_tree(o); }}},
   };
   return entries;
 }
@@ -191,7 +201,9 @@ std::vector<std::string> example_names() {
   return {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop", "aneurysm", "capped", "random"};
 }
 
-std::string example_description(const std::string& name) { return find_entry(name).description; }
+std::string example_description(const std::string& name) {
+  return find_entry(name).description;
+}
 
 Example make_example(const std::string& name, const ExampleOptions& options) {
   const Entry& entry = find_entry(name);

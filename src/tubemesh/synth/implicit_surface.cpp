@@ -103,7 +103,8 @@ void TubeField::build_grid() {
   // About 2^18 cells whatever the tree's size.
   cell_size_ = std::max(std::cbrt(extent.prod() / 262144.0), 1e-3 * extent.maxCoeff());
   grid_origin_ = bounds_.min;
-  for (int a = 0; a < 3; ++a) grid_dims_[static_cast<std::size_t>(a)] = std::max(1, static_cast<int>(std::ceil(extent[a] / cell_size_)));
+  for (int a = 0; a < 3; ++a)
+    grid_dims_[static_cast<std::size_t>(a)] = std::max(1, static_cast<int>(std::ceil(extent[a] / cell_size_)));
   const std::size_t cells = static_cast<std::size_t>(grid_dims_[0]) * grid_dims_[1] * grid_dims_[2];
   std::vector<std::vector<ChunkRef>> lists(cells);
   for (int s = 0; s < static_cast<int>(shapes_.size()); ++s) {
@@ -112,8 +113,10 @@ void TubeField::build_grid() {
       const double r = chunk.reach + margin;
       std::array<int, 3> lo{}, hi{};
       for (int a = 0; a < 3; ++a) {
-        lo[a] = std::clamp(static_cast<int>(std::floor((chunk.centre[a] - r - grid_origin_[a]) / cell_size_)), 0, grid_dims_[a] - 1);
-        hi[a] = std::clamp(static_cast<int>(std::floor((chunk.centre[a] + r - grid_origin_[a]) / cell_size_)), 0, grid_dims_[a] - 1);
+        lo[a] = std::clamp(static_cast<int>(std::floor((chunk.centre[a] - r - grid_origin_[a]) / cell_size_)), 0,
+                           grid_dims_[a] - 1);
+        hi[a] = std::clamp(static_cast<int>(std::floor((chunk.centre[a] + r - grid_origin_[a]) / cell_size_)), 0,
+                           grid_dims_[a] - 1);
       }
       for (int i = lo[0]; i <= hi[0]; ++i)
         for (int j = lo[1]; j <= hi[1]; ++j)
@@ -219,8 +222,12 @@ using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Point = Kernel::Point_3;
 using BaseDomain = CGAL::Labeled_mesh_domain_3<Kernel>;
 
-Vec3 to_vec(const Point& p) { return {p.x(), p.y(), p.z()}; }
-Point to_point(const Vec3& p) { return {p.x(), p.y(), p.z()}; }
+Vec3 to_vec(const Point& p) {
+  return {p.x(), p.y(), p.z()};
+}
+Point to_point(const Vec3& p) {
+  return {p.x(), p.y(), p.z()};
+}
 
 // A labeled implicit domain with two of its functors replaced; Mesh_3 calls the *_object()
 // functions on the static domain type, so shadowing them in a derived class suffices.
@@ -228,10 +235,11 @@ Point to_point(const Vec3& p) { return {p.x(), p.y(), p.z()}; }
 //  - surface intersections by Illinois regula falsi on the field value, ~6 evaluations where the
 //    default bisection on labels needs ~25, and more accurate.
 class TubeDomain : public BaseDomain {
-public:
+ public:
   TubeDomain(const TubeField& field, const Kernel::Sphere_3& sphere)
       : BaseDomain([&field](const Point& p) { return field.sample(to_vec(p)).value < 0.0 ? 1 : 0; }, sphere),
-        field_(&field), tolerance_(1e-6 * field.min_radius()) {}
+        field_(&field),
+        tolerance_(1e-6 * field.min_radius()) {}
 
   struct Construct_initial_points {
     const TubeDomain* domain;
@@ -262,7 +270,7 @@ public:
   };
   [[nodiscard]] Construct_intersection construct_intersection_object() const { return {this}; }
 
-private:
+ private:
   [[nodiscard]] Intersection crossing(const Vec3& a, const Vec3& b) const {
     double t0 = 0.0, t1 = 1.0;
     double f0 = field_->sample(a).value, f1 = field_->sample(b).value;

@@ -17,7 +17,7 @@ namespace tubemesh::synth::detail {
 /// radius, so junctions get a fillet.  Branches ending at a vessel end are extended 1.5 r past it,
 /// so the rounded tip lies beyond the cut plane.
 class TubeField {
-public:
+ public:
   explicit TubeField(const TubeTree& tree);
 
   /// \brief Field value and the radius of the nearest shape (the sizing scale).
@@ -32,7 +32,7 @@ public:
   [[nodiscard]] const std::vector<std::pair<Vec3, Vec3>>& seeds() const { return seeds_; }
   [[nodiscard]] double min_radius() const { return min_radius_; }
 
-private:
+ private:
   struct Segment {
     Vec3 a;
     Vec3 b;

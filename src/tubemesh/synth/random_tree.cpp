@@ -13,19 +13,19 @@ namespace tubemesh::synth::detail {
 
 namespace {
 
-constexpr double kClearance = 1.5;   // centerlines of non-adjacent branches stay this x (r_i + r_j) apart
-constexpr double kExtension = 1.5;   // as in the implicit field: open ends continue 1.5 r
+constexpr double kClearance = 1.5;  // centerlines of non-adjacent branches stay this x (r_i + r_j) apart
+constexpr double kExtension = 1.5;  // as in the implicit field: open ends continue 1.5 r
 constexpr int kAttemptsPerTip = 12;
 constexpr int kRestarts = 8;
 
 // mt19937 is specified exactly by the standard, the library distributions are not: scale by hand
 // so a seed gives the same tree everywhere.
 class Random {
-public:
+ public:
   explicit Random(unsigned seed) : engine_(seed) {}
   double uniform(double a, double b) { return a + (b - a) * (static_cast<double>(engine_()) / 4294967296.0); }
 
-private:
+ private:
   std::mt19937 engine_;
 };
 
@@ -53,12 +53,12 @@ std::vector<Probe> probes(const TubeBranch& branch, bool extend_from, bool exten
 }
 
 class TreeGrower {
-public:
+ public:
   TreeGrower(const ExampleOptions& options, unsigned seed) : options_(options), random_(seed) {}
   bool grow();
   TubeTree tree;
 
-private:
+ private:
   [[nodiscard]] std::vector<double> child_radii(double parent, int count);
   [[nodiscard]] std::vector<Vec3> child_directions(const Vec3& d, double parent, const std::vector<double>& radii);
   [[nodiscard]] TubeBranch wiggly_branch(const Vec3& start, const Vec3& direction, double length, double radius);
@@ -220,11 +220,11 @@ bool TreeGrower::grow() {
 
 TubeTree random_tree(const ExampleOptions& options) {
   if (options.branches == 2 || options.branches < 1 || options.branches > 200)
-    throw InvalidInputError("example", "random tree: " + std::to_string(options.branches) +
-                                           " branches impossible (1, or 3 to 200)");
+    throw InvalidInputError(
+        "example", "random tree: " + std::to_string(options.branches) + " branches impossible (1, or 3 to 200)");
   if (!(options.tortuosity >= 0.0 && options.tortuosity <= 1.0))
-    throw InvalidInputError("example", "random tree: tortuosity " + std::to_string(options.tortuosity) +
-                                           " outside [0, 1]");
+    throw InvalidInputError("example",
+                            "random tree: tortuosity " + std::to_string(options.tortuosity) + " outside [0, 1]");
   for (int restart = 0; restart < kRestarts; ++restart) {
     TreeGrower grower(options, options.seed * 7919u + static_cast<unsigned>(restart));
     if (grower.grow()) return std::move(grower.tree);

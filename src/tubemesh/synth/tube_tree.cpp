@@ -18,7 +18,9 @@ std::vector<double> arc_lengths(const std::vector<Vec3>& polyline) {
   return s;
 }
 
-double polyline_length(const std::vector<Vec3>& polyline) { return arc_lengths(polyline).back(); }
+double polyline_length(const std::vector<Vec3>& polyline) {
+  return arc_lengths(polyline).back();
+}
 
 int segments_for_spacing(const std::vector<Vec3>& polyline, double spacing) {
   return std::max(2, static_cast<int>(std::ceil(polyline_length(polyline) / spacing)));
@@ -73,8 +75,7 @@ TubeBranch curve_branch(const std::function<Vec3(double)>& curve, double r0, dou
   TubeBranch branch;
   branch.from = from;
   branch.to = to;
-  resample_polyline(fine, fine_radii, segments_for_spacing(fine, 0.25 * std::min(r0, r1)), branch.points,
-                    branch.radii);
+  resample_polyline(fine, fine_radii, segments_for_spacing(fine, 0.25 * std::min(r0, r1)), branch.points, branch.radii);
   return branch;
 }
 

@@ -18,7 +18,7 @@ struct KeyNode {
 
 /// \brief One branch: a dense polyline (spacing ~r/4) from key node `from` to key node `to`.
 struct TubeBranch {
-  std::vector<Vec3> points;  ///< front() at key node `from`, back() at key node `to`
+  std::vector<Vec3> points;   ///< front() at key node `from`, back() at key node `to`
   std::vector<double> radii;  ///< one per point
   int from = -1;
   int to = -1;
