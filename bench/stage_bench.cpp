@@ -1,0 +1,55 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Time per stage on real models (skipped when ../shared/data/real is absent) and on synthetic
+// trees.  Run: build/bench/tubemesh_bench [--benchmark_filter=Centerline]
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+
+#include "tubemesh/centerline/centerline.h"
+#include "tubemesh/io/read_surface.h"
+#include "tubemesh/synth/examples.h"
+
+namespace {
+
+using namespace tubemesh;
+
+std::filesystem::path real(const char* file) {
+  return std::filesystem::path(TUBEMESH_SHARED_DATA) / file;
+}
+
+void repair_real(benchmark::State& state, const char* file) {
+  if (!std::filesystem::exists(real(file))) return state.SkipWithError("real data absent");
+  const PolygonSoup soup = read_polygon_soup(real(file));
+  for (auto _ : state) benchmark::DoNotOptimize(repair_surface(soup));
+  state.counters["triangles"] = static_cast<double>(soup.polygons.size());
+}
+
+void centerline_real(benchmark::State& state, const char* file) {
+  if (!std::filesystem::exists(real(file))) return state.SkipWithError("real data absent");
+  const RepairResult surface = repair_surface(read_polygon_soup(real(file)));
+  for (auto _ : state) benchmark::DoNotOptimize(extract_centerline(surface));
+  state.counters["triangles"] = static_cast<double>(surface.mesh.triangles.size());
+}
+
+void centerline_random_tree(benchmark::State& state) {
+  synth::ExampleOptions options;
+  options.branches = static_cast<int>(state.range(0));
+  const RepairResult surface = repair_surface([&] {
+    PolygonSoup soup;
+    const synth::Example example = synth::make_example("random", options);
+    soup.points = example.surface.points;
+    for (const auto& t : example.surface.triangles) soup.polygons.push_back({t[0], t[1], t[2]});
+    return soup;
+  }());
+  for (auto _ : state) benchmark::DoNotOptimize(extract_centerline(surface));
+  state.counters["triangles"] = static_cast<double>(surface.mesh.triangles.size());
+}
+
+BENCHMARK_CAPTURE(repair_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(centerline_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(centerline_real, Aorta2, "gmsh_aorta2.stl")->Unit(benchmark::kMillisecond);
+BENCHMARK(centerline_random_tree)->Arg(10)->Arg(40)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
