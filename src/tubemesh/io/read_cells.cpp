@@ -13,10 +13,13 @@
 
 #include <algorithm>
 #include <fstream>
+#include <new>
+#include <stdexcept>
 #include <unordered_map>
 
 #include "tubemesh/core/error.h"
 #include "tubemesh/io/vtk_messages.h"
+#include "tubemesh/io/vtk_xml_checks.h"
 
 namespace tubemesh {
 namespace {
@@ -48,7 +51,8 @@ std::array<int, N> cell_ids(vtkIdType count, const vtkIdType* ids, std::size_t n
 
 CellMesh read_vtu(const std::filesystem::path& path) {
   vtkNew<vtkXMLUnstructuredGridReader> reader;
-  if (!reader->CanReadFile(path.c_str())) throw IoError(kStage, path.string() + ": not a VTK XML UnstructuredGrid file");
+  if (!reader->CanReadFile(path.c_str()))
+    throw IoError(kStage, path.string() + ": not a VTK XML UnstructuredGrid file");
   reader->SetFileName(path.c_str());
   take_vtk_message();
   reader->Update();
@@ -63,9 +67,12 @@ CellMesh read_vtu(const std::filesystem::path& path) {
     const vtkIdType* ids = nullptr;
     grid->GetCellPoints(c, count, ids);
     const int type = grid->GetCellType(c);
-    if (type == VTK_HEXAHEDRON && count == 8) mesh.hexes.hexes.push_back(cell_ids<8>(count, ids, mesh.hexes.points.size(), path));
-    else if (type == VTK_QUAD && count == 4) mesh.quads.quads.push_back(cell_ids<4>(count, ids, mesh.quads.points.size(), path));
-    else ++mesh.other_cells;
+    if (type == VTK_HEXAHEDRON && count == 8)
+      mesh.hexes.hexes.push_back(cell_ids<8>(count, ids, mesh.hexes.points.size(), path));
+    else if (type == VTK_QUAD && count == 4)
+      mesh.quads.quads.push_back(cell_ids<4>(count, ids, mesh.quads.points.size(), path));
+    else
+      ++mesh.other_cells;
   }
   return mesh;
 }
@@ -86,10 +93,13 @@ CellMesh read_vtp_cells(const std::filesystem::path& path) {
   const vtkIdType* ids = nullptr;
   vtkCellArray* polys = data->GetPolys();
   for (polys->InitTraversal(); polys->GetNextCell(count, ids);) {
-    if (count == 4) mesh.quads.quads.push_back(cell_ids<4>(count, ids, mesh.quads.points.size(), path));
-    else ++mesh.other_cells;
+    if (count == 4)
+      mesh.quads.quads.push_back(cell_ids<4>(count, ids, mesh.quads.points.size(), path));
+    else
+      ++mesh.other_cells;
   }
-  mesh.other_cells += static_cast<std::size_t>(data->GetNumberOfVerts() + data->GetNumberOfLines() + data->GetNumberOfStrips());
+  mesh.other_cells +=
+      static_cast<std::size_t>(data->GetNumberOfVerts() + data->GetNumberOfLines() + data->GetNumberOfStrips());
   return mesh;
 }
 
@@ -102,14 +112,15 @@ void seek_section(std::ifstream& in, const std::string& section, const std::file
 }
 
 CellMesh read_msh(const std::filesystem::path& path) {
+  const auto file_size = static_cast<long long>(std::filesystem::file_size(path));
   std::ifstream in(path);
   seek_section(in, "MeshFormat", path);
   double version = 0;
   int binary = 1;
   in >> version >> binary;
   if (!in || version < 4.0 || version >= 5.0 || binary != 0)
-    throw IoError(kStage, path.string() + ": only Gmsh MSH 4.x ASCII is read (found version " + std::to_string(version) +
-                              (binary != 0 ? ", binary" : "") + ")");
+    throw IoError(kStage, path.string() + ": only Gmsh MSH 4.x ASCII is read (found version " +
+                              std::to_string(version) + (binary != 0 ? ", binary" : "") + ")");
   CellMesh mesh;
   std::unordered_map<long long, int> index_of_tag;
   seek_section(in, "Nodes", path);
@@ -118,7 +129,10 @@ CellMesh read_msh(const std::filesystem::path& path) {
   for (long long b = 0; in && b < blocks; ++b) {
     long long dim = 0, entity = 0, parametric = 0, count = 0;
     in >> dim >> entity >> parametric >> count;
-    if (parametric != 0 || count < 0 || count > total) throw IoError(kStage, path.string() + ": unsupported or corrupt node block");
+    // A node takes at least 8 bytes ("1\n0 0 0\n"), so a count beyond the file size is corrupt.
+    if (parametric != 0 || count < 0 || count > total || count > file_size)
+      throw IoError(kStage,
+                    path.string() + ": unsupported or corrupt node block (" + std::to_string(count) + " nodes)");
     std::vector<long long> tags(static_cast<std::size_t>(count));
     for (auto& t : tags) in >> t;
     for (long long t : tags) {
@@ -132,7 +146,8 @@ CellMesh read_msh(const std::filesystem::path& path) {
   mesh.quads.points = mesh.hexes.points;
   auto node = [&](long long tag) {
     const auto it = index_of_tag.find(tag);
-    if (it == index_of_tag.end()) throw IoError(kStage, path.string() + ": element refers to unknown node " + std::to_string(tag));
+    if (it == index_of_tag.end())
+      throw IoError(kStage, path.string() + ": element refers to unknown node " + std::to_string(tag));
     return it->second;
   };
   seek_section(in, "Elements", path);
@@ -140,8 +155,17 @@ CellMesh read_msh(const std::filesystem::path& path) {
   for (long long b = 0; in && b < blocks; ++b) {
     long long dim = 0, entity = 0, type = 0, count = 0;
     in >> dim >> entity >> type >> count;
-    const int nodes = type == 5 ? 8 : type == 3 ? 4 : type == 2 ? 3 : type == 1 ? 2 : type == 15 ? 1 : type == 4 ? 4 : type == 6 ? 6 : type == 7 ? 5 : -1;
-    if (nodes < 0 || count < 0 || count > total) throw IoError(kStage, path.string() + ": unsupported element type " + std::to_string(type));
+    const int nodes = type == 5    ? 8
+                      : type == 3  ? 4
+                      : type == 2  ? 3
+                      : type == 1  ? 2
+                      : type == 15 ? 1
+                      : type == 4  ? 4
+                      : type == 6  ? 6
+                      : type == 7  ? 5
+                                   : -1;
+    if (nodes < 0 || count < 0 || count > total)
+      throw IoError(kStage, path.string() + ": unsupported element type " + std::to_string(type));
     for (long long e = 0; in && e < count; ++e) {
       long long tag = 0;
       in >> tag;
@@ -151,9 +175,12 @@ CellMesh read_msh(const std::filesystem::path& path) {
         in >> t;
         ids[k] = node(t);
       }
-      if (type == 5) mesh.hexes.hexes.push_back(ids);
-      else if (type == 3) mesh.quads.quads.push_back({ids[0], ids[1], ids[2], ids[3]});
-      else ++mesh.other_cells;
+      if (type == 5)
+        mesh.hexes.hexes.push_back(ids);
+      else if (type == 3)
+        mesh.quads.quads.push_back({ids[0], ids[1], ids[2], ids[3]});
+      else
+        ++mesh.other_cells;
     }
   }
   if (!in) throw IoError(kStage, path.string() + ": truncated $Elements section");
@@ -166,9 +193,16 @@ CellMesh read_cell_mesh(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path)) throw IoError(kStage, path.string() + ": no such file");
   std::string ext = path.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  if (ext == ".vtu") return read_vtu(path);
-  if (ext == ".vtp") return read_vtp_cells(path);
-  if (ext == ".msh") return read_msh(path);
+  try {
+    if (ext == ".vtu" || ext == ".vtp") check_vtk_xml_counts(path, std::filesystem::file_size(path));
+    if (ext == ".vtu") return read_vtu(path);
+    if (ext == ".vtp") return read_vtp_cells(path);
+    if (ext == ".msh") return read_msh(path);
+  } catch (const std::bad_alloc&) {
+    throw IoError(kStage, path.string() + ": file announces more data than memory can hold (corrupt?)");
+  } catch (const std::length_error&) {
+    throw IoError(kStage, path.string() + ": file announces more data than memory can hold (corrupt?)");
+  }
   throw IoError(kStage, path.string() + ": unknown mesh extension '" + ext + "' (readable: .vtu .vtp .msh)");
 }
 

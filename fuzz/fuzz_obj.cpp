@@ -1,0 +1,5 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// libFuzzer harness: read_polygon_soup + repair_surface on .obj bytes.
+#include "fuzz_support.h"
+
+TUBEMESH_FUZZ_HARNESS(".obj", true, false)
