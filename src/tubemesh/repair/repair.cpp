@@ -139,6 +139,20 @@ std::vector<int> merge_points(const std::vector<Vec3>& points, double tolerance,
   return representative;
 }
 
+/// Appends triangle `t` (indices into `points`) to `out`, copying each point on its first use;
+/// `new_index` maps indices into `points` to indices into `out.points` (-1 before first use).
+void append_compacted(std::array<int, 3> t, const std::vector<Vec3>& points, std::vector<int>& new_index,
+                      TriangleMesh& out) {
+  for (int& v : t) {
+    if (new_index[v] < 0) {
+      new_index[v] = static_cast<int>(out.points.size());
+      out.points.push_back(points[v]);
+    }
+    v = new_index[v];
+  }
+  out.triangles.push_back(t);
+}
+
 /// Applies the merge, drops faces that collapsed or repeat another, and drops unused points.
 void weld(const PolygonSoup& soup, std::vector<std::array<int, 3>> triangles, double tolerance, TriangleMesh& mesh,
           std::vector<RepairRecord>& repairs) {
@@ -163,14 +177,7 @@ void weld(const PolygonSoup& soup, std::vector<std::array<int, 3>> triangles, do
       ++duplicate;
       continue;
     }
-    for (int& v : t) {
-      if (new_index[v] < 0) {
-        new_index[v] = static_cast<int>(mesh.points.size());
-        mesh.points.push_back(soup.points[v]);
-      }
-      v = new_index[v];
-    }
-    mesh.triangles.push_back(t);
+    append_compacted(t, soup.points, new_index, mesh);
   }
   if (collapsed > 0) repairs.push_back({"drop_degenerate_faces", collapsed, "faces with a repeated vertex"});
   if (duplicate > 0) repairs.push_back({"drop_duplicate_faces", duplicate, "faces repeating another"});
@@ -265,15 +272,7 @@ void keep_component(TriangleMesh& mesh, const std::vector<int>& component, int k
   std::vector<int> new_index(mesh.points.size(), -1);
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
     if (component[f] != keep) continue;
-    auto t = mesh.triangles[f];
-    for (int& v : t) {
-      if (new_index[v] < 0) {
-        new_index[v] = static_cast<int>(kept.points.size());
-        kept.points.push_back(mesh.points[v]);
-      }
-      v = new_index[v];
-    }
-    kept.triangles.push_back(t);
+    append_compacted(mesh.triangles[f], mesh.points, new_index, kept);
   }
   mesh = std::move(kept);
 }
