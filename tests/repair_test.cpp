@@ -7,6 +7,7 @@
 #include "test_support.h"
 #include "tubemesh/core/error.h"
 #include "tubemesh/repair/repair.h"
+#include "tubemesh/synth/examples.h"
 
 namespace tubemesh {
 namespace {
@@ -258,6 +259,28 @@ TEST(Repair, AClosedBoxHasNoCaps) {
   options.minimum_triangles = 12;
   const RepairResult r = repair_surface(soup, options);
   EXPECT_TRUE(r.ends.empty());
+}
+
+}  // namespace
+}  // namespace tubemesh
+
+namespace tubemesh {
+namespace {
+
+TEST(Repair, FindsExactlyTheVesselEndsOfEverySyntheticExample) {
+  for (const std::string& name : synth::example_names()) {
+    for (const bool capped : {false, true}) {
+      synth::ExampleOptions options;
+      options.capped = capped;
+      const synth::Example example = synth::make_example(name, options);
+      SCOPED_TRACE(name + (capped ? " capped" : " open"));
+      const RepairResult r = repair_surface(testing::soup_of(example.surface));
+      EXPECT_TRUE(r.repairs.empty());
+      EXPECT_EQ(static_cast<int>(r.ends.size()), example.vessel_ends);
+      const bool all_caps = capped || name == "capped";
+      for (const VesselEnd& end : r.ends) EXPECT_EQ(end.kind, all_caps ? VesselEnd::Kind::cap : VesselEnd::Kind::open);
+    }
+  }
 }
 
 }  // namespace
