@@ -2,7 +2,10 @@
 // Centerline topology on synthetic tubes with known answers and on the real models.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdio>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "test_support.h"
@@ -95,6 +98,56 @@ TEST(Centerline, RealModelsHaveOneEndPerVesselEnd) {
     EXPECT_EQ(node_count(c.graph, NodeType::vessel_end), static_cast<int>(surface.ends.size()));
     EXPECT_EQ(loop_count(c.graph), loops);
     if (branches >= 0) EXPECT_EQ(static_cast<int>(c.branches.size()), branches);
+  }
+}
+
+/// Distance from `p` to the polyline edges of `graph`, and the radius interpolated there.
+std::pair<double, double> distance_to_graph(const CenterlineGraph& graph, const Vec3& p) {
+  double best = std::numeric_limits<double>::infinity();
+  double radius = 0.0;
+  for (const auto& [a, b] : graph.edges) {
+    const Vec3& pa = graph.nodes[a].position;
+    const Vec3 ab = graph.nodes[b].position - pa;
+    const double t = std::clamp((p - pa).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+    const double d = (pa + t * ab - p).norm();
+    if (d < best) {
+      best = d;
+      radius = (1 - t) * graph.nodes[a].radius + t * graph.nodes[b].radius;
+    }
+  }
+  return {best, radius};
+}
+
+TEST(Centerline, FollowsTheTrueCenterlineAndJunctions) {
+  for (const char* name : {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop"}) {
+    SCOPED_TRACE(name);
+    const synth::Example example = synth::make_example(name);
+    const CenterlineResult c = extract_centerline(repaired(example));
+    const CenterlineGraph& truth = example.centerline;
+    double sum = 0.0;
+    int count = 0;
+    for (const CenterlineNode& node : c.graph.nodes) {
+      bool near_junction = false;
+      for (const CenterlineNode& t : truth.nodes)
+        near_junction |= t.type == NodeType::junction && (t.position - node.position).norm() < 2.0 * t.radius;
+      if (near_junction || node.type == NodeType::vessel_end) continue;
+      const auto [distance, radius] = distance_to_graph(truth, node.position);
+      sum += distance / radius;
+      ++count;
+    }
+    ASSERT_GT(count, 5);
+    EXPECT_LT(sum / count, 0.05) << "mean distance to the true centerline, relative to the radius";
+    double worst_junction = 0.0;
+    for (const CenterlineNode& t : truth.nodes) {
+      if (t.type != NodeType::junction) continue;
+      double nearest = std::numeric_limits<double>::infinity();
+      for (const CenterlineNode& node : c.graph.nodes)
+        if (node.type == NodeType::junction) nearest = std::min(nearest, (node.position - t.position).norm());
+      EXPECT_LT(nearest, 0.5 * t.radius) << "junction at " << t.position.transpose();
+      worst_junction = std::max(worst_junction, nearest / t.radius);
+    }
+    std::printf("centerline %-14s mean distance %.4f r, worst junction offset %.3f r\n", name, sum / count,
+                worst_junction);
   }
 }
 

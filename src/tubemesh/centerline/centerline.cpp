@@ -10,6 +10,7 @@
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/extract_mean_curvature_flow_skeleton.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <limits>
 #include <map>
@@ -329,6 +330,54 @@ void build_result(const WorkGraph& work, const RepairResult& surface, Centerline
     if (graph.nodes[v].type == NodeType::junction) ++result.junction_valences[static_cast<int>(adjacent[v].size())];
 }
 
+/// Point at arc length `distance` from the start of `nodes` (clamped to the last node).
+Vec3 point_along(const CenterlineGraph& graph, const std::vector<int>& nodes, double distance) {
+  double walked = 0.0;
+  for (std::size_t i = 1; i < nodes.size(); ++i) {
+    const Vec3& a = graph.nodes[nodes[i - 1]].position;
+    const Vec3& b = graph.nodes[nodes[i]].position;
+    const double step = (b - a).norm();
+    if (walked + step >= distance && step > 0.0) return a + (distance - walked) / step * (b - a);
+    walked += step;
+  }
+  return graph.nodes[nodes.back()].position;
+}
+
+/// Moves each junction to where its branches' axes meet (least squares over the lines through
+/// each branch at one to two and a half radii out): the skeleton's own junction sits where the
+/// blended surface is widest, downstream of the branch point that the vessels' axes define.
+void place_junctions_at_axis_crossings(CenterlineResult& result) {
+  CenterlineGraph& graph = result.graph;
+  for (int j = 0; j < static_cast<int>(graph.nodes.size()); ++j) {
+    if (graph.nodes[j].type != NodeType::junction) continue;
+    const double radius = graph.nodes[j].radius;
+    Eigen::Matrix3d normal_matrix = Eigen::Matrix3d::Zero();
+    Vec3 rhs = Vec3::Zero();
+    int lines = 0;
+    for (const CenterlineBranch& branch : result.branches) {
+      for (const bool from_front : {true, false}) {
+        if ((from_front ? branch.nodes.front() : branch.nodes.back()) != j) continue;
+        std::vector<int> nodes = branch.nodes;
+        if (!from_front) std::reverse(nodes.begin(), nodes.end());
+        if (branch.length < 2.0 * radius) continue;  // too short to have an axis of its own
+        const Vec3 near = point_along(graph, nodes, 1.0 * radius);
+        const Vec3 far = point_along(graph, nodes, 2.5 * radius);
+        if ((near - far).norm() <= 0.0) continue;
+        const Vec3 d = (near - far).normalized();
+        const Eigen::Matrix3d projector = Eigen::Matrix3d::Identity() - d * d.transpose();
+        normal_matrix += projector;
+        rhs += projector * far;
+        ++lines;
+      }
+    }
+    if (lines < 2) continue;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(normal_matrix);
+    if (eigen.eigenvalues().minCoeff() < 0.05 * lines) continue;  // nearly parallel axes: no crossing
+    const Vec3 crossing = normal_matrix.ldlt().solve(rhs);
+    if ((crossing - graph.nodes[j].position).norm() < 1.5 * radius) graph.nodes[j].position = crossing;
+  }
+}
+
 }  // namespace
 
 CenterlineResult extract_centerline(const RepairResult& surface, const CenterlineOptions& options) {
@@ -339,6 +388,7 @@ CenterlineResult extract_centerline(const RepairResult& surface, const Centerlin
   prune_twigs(graph, surface, options.twig_length);
   merge_close_junctions(graph, surface, options.junction_merge);
   build_result(graph, surface, result);
+  place_junctions_at_axis_crossings(result);
   return result;
 }
 
