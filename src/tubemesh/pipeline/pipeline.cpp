@@ -43,6 +43,32 @@ void report_repairs(const RepairResult& repaired, Progress& progress) {
                 std::to_string(repaired.genus));
 }
 
+/// Runs one stage, with progress lines and its time recorded.
+template <typename Run>
+auto timed(const std::string& stage, Progress& progress, Timings& timings, Run run) {
+  progress.stage_started(stage);
+  const Stopwatch clock;
+  auto result = run();
+  timings.emplace_back(stage, clock.seconds());
+  progress.stage_finished(stage, timings.back().second);
+  return result;
+}
+
+/// Refuses surfaces that cannot be a vessel tree or pipe network.
+void check_tubular(const RepairResult& repaired) {
+  if (repaired.ends.empty())
+    throw NotMeshableError("repair",
+                           "no vessel end found (no open boundary loop and no flat cap): "
+                           "not a tubular structure (closed surface of genus " +
+                               std::to_string(repaired.genus) + ")");
+  // A vessel tree has at most about as many loops as ends (each anastomosis joins two vessels
+  // that lead somewhere); a surface with more handles than ends is a CAD part, not a network.
+  if (repaired.genus > static_cast<int>(repaired.ends.size()))
+    throw NotMeshableError("repair", "surface of genus " + std::to_string(repaired.genus) + " with only " +
+                                         std::to_string(repaired.ends.size()) +
+                                         " vessel end(s): more loops than ends, not a tubular structure");
+}
+
 }  // namespace
 
 std::vector<Stage> available_stages() {
@@ -73,33 +99,17 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
   PipelineResult result;
   Timings timings;
 
-  progress.stage_started("repair");
-  const Stopwatch repair_clock;
-  result.repaired = repair_surface(read_polygon_soup(input), options.repair);
-  timings.emplace_back("repair", repair_clock.seconds());
-  progress.stage_finished("repair", timings.back().second);
+  result.repaired =
+      timed("repair", progress, timings, [&] { return repair_surface(read_polygon_soup(input), options.repair); });
   report_repairs(result.repaired, progress);
-  if (result.repaired.ends.empty())
-    throw NotMeshableError("repair",
-                           "no vessel end found (no open boundary loop and no flat cap): "
-                           "not a tubular structure (closed surface of genus " +
-                               std::to_string(result.repaired.genus) + ")");
-  // A vessel tree has at most about as many loops as ends (each anastomosis joins two vessels
-  // that lead somewhere); a surface with more handles than ends is a CAD part, not a network.
-  if (result.repaired.genus > static_cast<int>(result.repaired.ends.size()))
-    throw NotMeshableError("repair", "surface of genus " + std::to_string(result.repaired.genus) + " with only " +
-                                         std::to_string(result.repaired.ends.size()) +
-                                         " vessel end(s): more loops than ends, not a tubular structure");
+  check_tubular(result.repaired);
   write_vtp(staging.file("repaired.vtp"), labelled_surface(result.repaired));
   result.report = {
       {"version", TUBEMESH_VERSION}, {"stop_after", stage_name(last)}, {"input", input_report(input, result.repaired)}};
 
   if (last >= Stage::centerline) {
-    progress.stage_started("centerline");
-    const Stopwatch clock;
-    result.centerline = extract_centerline(result.repaired, options.centerline);
-    timings.emplace_back("centerline", clock.seconds());
-    progress.stage_finished("centerline", timings.back().second);
+    result.centerline =
+        timed("centerline", progress, timings, [&] { return extract_centerline(result.repaired, options.centerline); });
     write_vtp(staging.file("centerline.vtp"), result.centerline->graph);
     result.report["centerline"] = centerline_report(*result.centerline);
     progress.note("centerline: " + result.report["centerline"].dump());
