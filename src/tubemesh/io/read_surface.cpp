@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
-// Surface readers.  VTK 9.1 reads STL, OBJ, PLY, VTP and legacy VTK (it knows every VTP
-// encoding: ASCII, base64, appended raw, zlib); CGAL reads OFF, which VTK lacks.  Before handing
-// a file to a reader we check what a reader would trust blindly (sizes, counts), so that a
-// truncated or hostile file is refused with a message instead of crashing or allocating wildly
-// (surface_checks.h, vtk_xml_checks.h).
+// Surface readers.  VTK 9.1 reads STL, OBJ, VTP (every encoding: ASCII, base64, appended raw,
+// zlib) and legacy VTK; CGAL reads OFF, which VTK lacks, and PLY, which VTK reads unsafely.  Before
+// handing a file to a reader we check what a reader would trust blindly (sizes, counts, indices),
+// so that a truncated or hostile file is refused with a message instead of crashing or allocating
+// wildly (surface_checks.h, vtk_xml_checks.h).
 #include "tubemesh/io/read_surface.h"
 
 #include <vtkCellArray.h>
@@ -11,7 +11,6 @@
 #include <vtkIdList.h>
 #include <vtkNew.h>
 #include <vtkOBJReader.h>
-#include <vtkPLYReader.h>
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
 #include <vtkPolyDataReader.h>
@@ -20,6 +19,7 @@
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 #include <CGAL/IO/OFF.h>
+#include <CGAL/IO/PLY.h>
 
 #include <algorithm>
 #include <cctype>
@@ -100,13 +100,14 @@ PolygonSoup read_with_vtk(const std::filesystem::path& path, Reader* reader) {
   return soup_from_polydata(reader->GetOutput());
 }
 
-PolygonSoup read_off(const std::filesystem::path& path) {
+/// A polygon soup read by one of CGAL's soup readers, with every index checked against the points.
+template <typename ReadSoup>
+PolygonSoup read_with_cgal(const std::filesystem::path& path, const char* format, ReadSoup read_soup) {
   using Point = CGAL::Exact_predicates_inexact_constructions_kernel::Point_3;
   std::vector<Point> points;
   std::vector<std::vector<std::size_t>> polygons;
-  std::ifstream in(path);
-  if (!CGAL::IO::read_OFF(in, points, polygons, CGAL::parameters::verbose(false)))
-    throw IoError(kStage, path.string() + ": malformed OFF file");
+  std::ifstream in(path, std::ios::binary);
+  if (!read_soup(in, points, polygons)) throw IoError(kStage, path.string() + ": malformed " + format + " file");
   PolygonSoup soup;
   for (const Point& p : points) soup.points.emplace_back(p.x(), p.y(), p.z());
   for (const auto& polygon : polygons) {
@@ -134,10 +135,13 @@ PolygonSoup read_by_extension(const std::filesystem::path& path, const std::stri
     return read_with_vtk(path, reader.Get());
   }
   if (ext == ".ply") {
+    // VTK's PLY reader crashes on headers it half understands even after our checks (fuzzing
+    // kept finding new ways); CGAL's soup reader is used instead, behind the same checks.
     if (read_prefix(path, 3) != "ply") throw IoError(kStage, path.string() + ": not a PLY file (no 'ply' magic)");
     check_ply(path, size);
-    vtkNew<vtkPLYReader> reader;
-    return read_with_vtk(path, reader.Get());
+    return read_with_cgal(path, "PLY", [](std::istream& in, auto& points, auto& polygons) {
+      return CGAL::IO::read_PLY(in, points, polygons, CGAL::parameters::verbose(false));
+    });
   }
   if (ext == ".vtp") {
     check_vtk_xml_counts(path, size);
@@ -158,7 +162,9 @@ PolygonSoup read_by_extension(const std::filesystem::path& path, const std::stri
   }
   if (ext == ".off") {
     check_off(path, size);
-    return read_off(path);
+    return read_with_cgal(path, "OFF", [](std::istream& in, auto& points, auto& polygons) {
+      return CGAL::IO::read_OFF(in, points, polygons, CGAL::parameters::verbose(false));
+    });
   }
   std::string known;
   for (const auto& e : readable_surface_extensions()) known += (known.empty() ? "" : " ") + e;

@@ -349,7 +349,13 @@ void check_ply(const std::filesystem::path& path, std::uintmax_t size) {
         throw IoError(kStage, path.string() + ": PLY header repeats property '" + word.substr(0, 40) + "'");
       elements.back().properties.push_back({list, type, item, word});
       bytes += binary ? static_cast<long double>(ply_type_size(type)) : 2;
-      if (element == "vertex" && !list && (word == "x" || word == "y" || word == "z")) have += word;
+      if (element == "vertex" && !list && (word == "x" || word == "y" || word == "z")) {
+        // CGAL's PLY reader takes coordinates only as float or double (it dereferences null otherwise).
+        if (type != "float" && type != "double" && type != "float32" && type != "float64")
+          throw IoError(kStage, path.string() + ": PLY vertex coordinate '" + word + "' is of type " + type +
+                                    "; only float or double coordinates are read");
+        have += word;
+      }
       // vtkPLYReader 9.1 reads an uninitialised length when the face list has another name.
       if (element == "face" && list && (word == "vertex_indices" || word == "vertex_index")) have += "l";
     } else if (word == "end_header") {
