@@ -64,16 +64,19 @@ TEST(Centerline, EveryVertexMapsToANodeAndEveryEndToItsCentre) {
 }
 
 TEST(Centerline, RandomTreesHaveTheirTrueTopology) {
-  for (unsigned seed = 1; seed <= 4; ++seed) {
+  // Twenty trees of 10 to 40 branches (issue 3's figure).
+  for (unsigned seed = 1; seed <= 20; ++seed) {
     synth::ExampleOptions options;
     options.seed = seed;
-    options.branches = 11 + 4 * static_cast<int>(seed);
+    options.branches = 10 + static_cast<int>(7 * seed % 31);
     const synth::Example example = synth::make_example("random", options);
     SCOPED_TRACE("seed " + std::to_string(seed));
     const CenterlineResult c = extract_centerline(repaired(example));
     EXPECT_EQ(static_cast<int>(c.branches.size()), options.branches);
     EXPECT_EQ(node_count(c.graph, NodeType::vessel_end), example.vessel_ends);
     EXPECT_EQ(node_count(c.graph, NodeType::junction), node_count(example.centerline, NodeType::junction));
+    EXPECT_EQ(node_count(c.graph, NodeType::blind_end), 0);
+    EXPECT_EQ(loop_count(c.graph), 0);
   }
 }
 
