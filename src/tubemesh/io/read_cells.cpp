@@ -18,6 +18,7 @@
 #include <unordered_map>
 
 #include "tubemesh/core/error.h"
+#include "tubemesh/io/file_extension.h"
 #include "tubemesh/io/vtk_messages.h"
 #include "tubemesh/io/vtk_xml_checks.h"
 
@@ -191,8 +192,7 @@ CellMesh read_msh(const std::filesystem::path& path) {
 
 CellMesh read_cell_mesh(const std::filesystem::path& path) {
   if (!std::filesystem::is_regular_file(path)) throw IoError(kStage, path.string() + ": no such file");
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  const std::string ext = lower_extension(path);
   try {
     if (ext == ".vtu" || ext == ".vtp") check_vtk_xml_counts(path, std::filesystem::file_size(path));
     if (ext == ".vtu") return read_vtu(path);

@@ -26,6 +26,7 @@
 #include <fstream>
 
 #include "tubemesh/core/error.h"
+#include "tubemesh/io/file_extension.h"
 #include "tubemesh/io/surface_checks.h"
 #include "tubemesh/io/vtk_messages.h"
 #include "tubemesh/io/vtk_xml_checks.h"
@@ -36,12 +37,6 @@ namespace {
 using namespace detail;
 
 constexpr const char* kStage = "read";
-
-std::string lower_extension(const std::filesystem::path& path) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  return ext;
-}
 
 PolygonSoup soup_from_polydata(vtkPolyData* data) {
   PolygonSoup soup;

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "tubemesh/core/error.h"
+#include "tubemesh/io/file_extension.h"
 
 namespace tubemesh {
 namespace {
@@ -247,8 +248,7 @@ void write_obj(const std::filesystem::path& path, const QuadMesh& mesh) {
 }
 
 void write_surface(const std::filesystem::path& path, const TriangleMesh& mesh) {
-  std::string ext = path.extension().string();
-  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  const std::string ext = lower_extension(path);
   if (ext == ".stl") return write_stl(path, mesh);
   if (ext == ".obj") return write_obj(path, mesh);
   if (ext == ".vtp") return write_vtp(path, mesh);

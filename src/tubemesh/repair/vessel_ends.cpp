@@ -339,6 +339,7 @@ std::vector<VesselEnd> flat_caps(const TriangleMesh& mesh, const TriangleAdjacen
 
   std::vector<std::vector<int>> rims(regions.size());
   std::vector<bool> candidate(regions.size(), false);
+  std::vector<VesselEnd> ends(regions.size());
   for (int r = 0; r < static_cast<int>(regions.size()); ++r) {
     Region& region = regions[r];
     if (region.touches_open_boundary || region.area > options.max_area_fraction * total_area) continue;
@@ -349,8 +350,8 @@ std::vector<VesselEnd> flat_caps(const TriangleMesh& mesh, const TriangleAdjacen
                    border_turning_angle(mesh, adjacency, region, region_of, r, normals) >= options.rim_turning_angle &&
                    rim_elongation(mesh, region, rims[r]) <= options.max_elongation;
     if (candidate[r]) {
-      const VesselEnd end = cap_end(mesh, region, rims[r]);
-      candidate[r] = closes_a_tube(rays, end.centre, end.normal, end.radius);
+      ends[r] = cap_end(mesh, region, rims[r]);
+      candidate[r] = closes_a_tube(rays, ends[r].centre, ends[r].normal, ends[r].radius);
     }
   }
   std::vector<VesselEnd> caps;
@@ -364,7 +365,7 @@ std::vector<VesselEnd> flat_caps(const TriangleMesh& mesh, const TriangleAdjacen
         if (o >= 0 && region_of[TriangleAdjacency::face(o)] != r && candidate[region_of[TriangleAdjacency::face(o)]])
           next_to_other_candidate = true;
       }
-    if (!next_to_other_candidate) caps.push_back(cap_end(mesh, regions[r], rims[r]));
+    if (!next_to_other_candidate) caps.push_back(std::move(ends[r]));
   }
   return caps;
 }
