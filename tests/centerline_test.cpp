@@ -24,6 +24,7 @@ struct Expected {
   int ends;
   int loops;
   int max_valence;
+  int blind_ends = 0;
 };
 
 RepairResult repaired(const synth::Example& example) {
@@ -38,7 +39,7 @@ TEST(Centerline, TopologyOfTheSyntheticExamples) {
   for (const Expected& e :
        {Expected{"cylinder", 1, 0, 2, 0, 0}, Expected{"bent", 1, 0, 2, 0, 0}, Expected{"tortuous", 1, 0, 2, 0, 0},
         Expected{"y", 3, 1, 3, 0, 3}, Expected{"trifurcation", 4, 1, 4, 0, 4}, Expected{"quadfurcation", 5, 1, 5, 0, 5},
-        Expected{"loop", 4, 2, 2, 1, 3}, Expected{"capped", 3, 1, 3, 0, 3}}) {
+        Expected{"loop", 4, 2, 2, 1, 3}, Expected{"capped", 3, 1, 3, 0, 3}, Expected{"aneurysm", 3, 1, 2, 0, 3, 1}}) {
     SCOPED_TRACE(e.example);
     const CenterlineResult c = extract_centerline(repaired(synth::make_example(e.example)));
     EXPECT_EQ(static_cast<int>(c.branches.size()), e.branches);
@@ -46,6 +47,7 @@ TEST(Centerline, TopologyOfTheSyntheticExamples) {
     EXPECT_EQ(node_count(c.graph, NodeType::vessel_end), e.ends);
     EXPECT_EQ(loop_count(c.graph), e.loops);
     EXPECT_EQ(max_valence(c), e.max_valence);
+    EXPECT_EQ(node_count(c.graph, NodeType::blind_end), e.blind_ends);
   }
 }
 
@@ -82,25 +84,42 @@ TEST(Centerline, RandomTreesHaveTheirTrueTopology) {
 
 TEST(Centerline, RealModelsHaveOneEndPerVesselEnd) {
   TUBEMESH_REQUIRE_REAL_DATA();
-  // Branch counts counted by eye on the models; loops from the manifest's genus.
-  const std::vector<std::tuple<const char*, int, int>> models = {{"gmsh_carotid.stl", 3, 0},
-                                                                 {"gmsh_bypass.stl", 4, 1},
-                                                                 {"gmsh_bypass_v2012a.stl", 4, 1},
-                                                                 {"vmtk_aorta-surface.stl", 3, 0},
-                                                                 {"vmtk_aorta-surface-open-ends.stl", 3, 0},
-                                                                 {"sv_demo_aorta_iliac.vtp", 3, 0},
-                                                                 {"openfoam_torus.obj", 1, 0},
-                                                                 {"openfoam_pipeWall.obj", 1, 0},
-                                                                 {"gmsh_cerebral.stl", -1, 0},
-                                                                 {"gmsh_aorta2.stl", -1, 0},
-                                                                 {"xray_phantom_coronary_TRI3_coarse.stl", -1, 0}};
-  for (const auto& [file, branches, loops] : models) {
-    SCOPED_TRACE(file);
-    const RepairResult surface = repair_surface(read_polygon_soup(testing::real_data_dir() / file));
+  struct Model {
+    const char* file;
+    int branches;
+    int junctions;
+    int loops;  // from the manifest's genus
+    int blind_ends;
+  };
+  // Branches and junctions counted by eye on renders of the models.  aorta2: the arch and three
+  // supra-aortic branches, two of which leave the arch within one arch radius of each other (one
+  // 4-furcation).  v4a: the T and its aneurysm dome (one 4-furcation and a blind end).  sv_mel
+  // shows no outpouching on the renders, and its skeleton's side twigs are a few hundredths of a
+  // radius long: a plain bifurcation, no blind end.
+  const Model models[] = {{"gmsh_carotid.stl", 3, 1, 0, 0},
+                          {"gmsh_bypass.stl", 4, 2, 1, 0},
+                          {"gmsh_bypass_v2012a.stl", 4, 2, 1, 0},
+                          {"vmtk_aorta-surface.stl", 3, 1, 0, 0},
+                          {"vmtk_aorta-surface-open-ends.stl", 3, 1, 0, 0},
+                          {"sv_demo_aorta_iliac.vtp", 3, 1, 0, 0},
+                          {"sv_mel_bifurcation_aneurysm.vtp", 3, 1, 0, 0},
+                          {"v4a_aneurysm_vascular_model.stl", 4, 1, 0, 1},
+                          {"vampy_aneurisk_C0015_artery.vtp", 3, 1, 0, 0},
+                          {"vampy_artery_tiny.stl", 3, 1, 0, 0},
+                          {"openfoam_torus.obj", 1, 0, 0, 0},
+                          {"openfoam_pipeWall.obj", 1, 0, 0, 0},
+                          {"gmsh_cerebral.stl", 14, 6, 0, 0},
+                          {"gmsh_aorta2.stl", 6, 2, 0, 0},
+                          {"xray_phantom_coronary_TRI3_coarse.stl", 11, 5, 0, 0}};
+  for (const Model& m : models) {
+    SCOPED_TRACE(m.file);
+    const RepairResult surface = repair_surface(read_polygon_soup(testing::real_data_dir() / m.file));
     const CenterlineResult c = extract_centerline(surface);
     EXPECT_EQ(node_count(c.graph, NodeType::vessel_end), static_cast<int>(surface.ends.size()));
-    EXPECT_EQ(loop_count(c.graph), loops);
-    if (branches >= 0) EXPECT_EQ(static_cast<int>(c.branches.size()), branches);
+    EXPECT_EQ(static_cast<int>(c.branches.size()), m.branches);
+    EXPECT_EQ(node_count(c.graph, NodeType::junction), m.junctions);
+    EXPECT_EQ(loop_count(c.graph), m.loops);
+    EXPECT_EQ(node_count(c.graph, NodeType::blind_end), m.blind_ends);
   }
 }
 
@@ -122,7 +141,7 @@ std::pair<double, double> distance_to_graph(const CenterlineGraph& graph, const 
 }
 
 TEST(Centerline, FollowsTheTrueCenterlineAndJunctions) {
-  for (const char* name : {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop"}) {
+  for (const char* name : {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop", "aneurysm"}) {
     SCOPED_TRACE(name);
     const synth::Example example = synth::make_example(name);
     const CenterlineResult c = extract_centerline(repaired(example));
@@ -142,14 +161,14 @@ TEST(Centerline, FollowsTheTrueCenterlineAndJunctions) {
     EXPECT_LT(sum / count, 0.05) << "mean distance to the true centerline, relative to the radius";
     double worst_junction = 0.0;
     for (const CenterlineNode& t : truth.nodes) {
-      if (t.type != NodeType::junction) continue;
+      if (t.type != NodeType::junction && t.type != NodeType::blind_end) continue;
       double nearest = std::numeric_limits<double>::infinity();
       for (const CenterlineNode& node : c.graph.nodes)
-        if (node.type == NodeType::junction) nearest = std::min(nearest, (node.position - t.position).norm());
-      EXPECT_LT(nearest, 0.5 * t.radius) << "junction at " << t.position.transpose();
+        if (node.type == t.type) nearest = std::min(nearest, (node.position - t.position).norm());
+      EXPECT_LT(nearest, 0.5 * t.radius) << "junction or blind end at " << t.position.transpose();
       worst_junction = std::max(worst_junction, nearest / t.radius);
     }
-    std::printf("centerline %-14s mean distance %.4f r, worst junction offset %.3f r\n", name, sum / count,
+    std::printf("centerline %-14s mean distance %.4f r, worst junction or blind-end offset %.3f r\n", name, sum / count,
                 worst_junction);
   }
 }

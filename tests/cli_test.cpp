@@ -71,7 +71,9 @@ class CliBadInput : public ::testing::Test {
     ASSERT_EQ(lines.size(), 1u) << input << ": " << r.stderr_text;
     EXPECT_EQ(lines[0].rfind("tubemesh: error: ", 0), 0u) << lines[0];
     EXPECT_NE(lines[0].find(expected), std::string::npos) << lines[0];
-    if (std::filesystem::exists(out)) EXPECT_TRUE(std::filesystem::is_empty(out)) << out << " holds a result";
+    if (std::filesystem::exists(out)) {
+      EXPECT_TRUE(std::filesystem::is_empty(out)) << out << " holds a result";
+    }
   }
 };
 
@@ -119,6 +121,18 @@ TEST_F(CliBadInput, EachGivesExitCodeTwoAndOneLine) {
   for (Vec3& p : starved.points) p = p * 1e-2 + Vec3::Constant(1e8);
   write_off(dir_ / "starved.off", starved);
   expect_refused(dir_ / "starved.off", 2, "precision");
+}
+
+TEST_F(CliBadInput, ClosedBlobsAreNotTubular) {
+  for (const bool sphere : {false, true}) {
+    const PolygonSoup soup = testing::closed_blob(8, sphere);
+    TriangleMesh mesh;
+    mesh.points = soup.points;
+    for (const auto& polygon : soup.polygons) mesh.triangles.push_back({polygon[0], polygon[1], polygon[2]});
+    const auto path = dir_ / (sphere ? "sphere.off" : "cube.off");
+    write_off(path, mesh);
+    expect_refused(path, 3, "no tubular structure");
+  }
 }
 
 TEST_F(CliBadInput, ScaledTubesAreMeshedTheSame) {

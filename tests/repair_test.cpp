@@ -92,7 +92,9 @@ TEST(Repair, OrientsFacesConsistentlyAndOutward) {
   const TriangleAdjacency adjacency = triangle_adjacency(r.mesh);
   for (int h = 0; h < static_cast<int>(adjacency.opposite.size()); ++h) {
     const int o = adjacency.opposite[h];
-    if (o >= 0) EXPECT_EQ(halfedge_vertices(r.mesh, h)[0], halfedge_vertices(r.mesh, o)[1]);
+    if (o >= 0) {
+      EXPECT_EQ(halfedge_vertices(r.mesh, h)[0], halfedge_vertices(r.mesh, o)[1]);
+    }
   }
 }
 

@@ -41,6 +41,29 @@ TriangleMesh open_cylinder(int rings, int segments, double radius, double length
   return mesh;
 }
 
+PolygonSoup closed_blob(int n, bool sphere) {
+  PolygonSoup soup;
+  for (int axis = 0; axis < 3; ++axis)
+    for (const double side : {-1.0, 1.0}) {
+      const int first = static_cast<int>(soup.points.size());
+      for (int i = 0; i <= n; ++i)
+        for (int j = 0; j <= n; ++j) {
+          Vec3 p;
+          p[axis] = side;
+          p[(axis + 1) % 3] = -1.0 + 2.0 * i / n;
+          p[(axis + 2) % 3] = -1.0 + 2.0 * j / n;
+          soup.points.push_back(sphere ? Vec3(p.normalized()) : p);
+        }
+      auto id = [&](int i, int j) { return first + i * (n + 1) + j; };
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+          soup.polygons.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+          soup.polygons.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+        }
+    }
+  return soup;
+}
+
 PolygonSoup soup_of(const TriangleMesh& mesh) {
   PolygonSoup soup;
   soup.points = mesh.points;

@@ -19,6 +19,11 @@ std::filesystem::path fresh_temp_dir(const std::string& name);
 /// vertices, triangles oriented outward (a small fixture for readers and repair).
 TriangleMesh open_cylinder(int rings = 12, int segments = 16, double radius = 1.0, double length = 4.0);
 
+/// \brief A closed blob without tubes as a soup: the unit cube with each face an `n` x `n` grid
+/// of quads split into triangles, or that grid pushed out onto the unit sphere (`sphere`); the
+/// faces' vertices are not shared between faces (repair welds them).
+PolygonSoup closed_blob(int n, bool sphere);
+
 /// \brief The mesh as a polygon soup (one polygon per triangle).
 PolygonSoup soup_of(const TriangleMesh& mesh);
 

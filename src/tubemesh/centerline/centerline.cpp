@@ -12,8 +12,10 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 
 #include "tubemesh/core/error.h"
@@ -114,13 +116,72 @@ double node_radius(const WorkGraph& graph, const RepairResult& surface, int v) {
   return sum / static_cast<double>(vertices.size());
 }
 
-/// One end node per vessel end, at its centre, joined to the nearest skeleton node among those
-/// that the end's rim (and cap) vertices map to.
-void attach_vessel_ends(WorkGraph& graph, const RepairResult& surface) {
-  std::vector<int> node_of_vertex(surface.mesh.points.size(), -1);
+/// Surface vertex -> the node whose vertex list holds it (the last one listed wins), -1 for none.
+std::vector<int> node_of_each_vertex(const WorkGraph& graph, std::size_t vertex_count) {
+  std::vector<int> node_of_vertex(vertex_count, -1);
   for (int n = 0; n < static_cast<int>(graph.nodes.size()); ++n)
-    for (int v : graph.nodes[n].vertices) node_of_vertex[v] = n;
+    if (graph.nodes[n].alive)
+      for (int v : graph.nodes[n].vertices) node_of_vertex[v] = n;
+  return node_of_vertex;
+}
+
+/// Rebuilds every node's vertex list from a vertex -> node map.
+void assign_vertices(WorkGraph& graph, const std::vector<int>& node_of_vertex) {
+  for (auto& node : graph.nodes) node.vertices.clear();
+  for (int v = 0; v < static_cast<int>(node_of_vertex.size()); ++v)
+    if (node_of_vertex[v] >= 0) graph.nodes[node_of_vertex[v]].vertices.push_back(v);
+}
+
+/// Median length of the skeleton's edges.
+double median_edge_length(const WorkGraph& graph) {
+  std::vector<double> lengths;
+  for (int a = 0; a < static_cast<int>(graph.nodes.size()); ++a)
+    for (int b : graph.neighbours[a])
+      if (a < b) lengths.push_back((graph.nodes[a].position - graph.nodes[b].position).norm());
+  if (lengths.empty()) return 0.0;
+  std::nth_element(lengths.begin(), lengths.begin() + static_cast<std::ptrdiff_t>(lengths.size() / 2), lengths.end());
+  return lengths[lengths.size() / 2];
+}
+
+/// Where the skeleton stops short of a vessel end (the flow shortened the end's branch or lost
+/// it), the end's edge is long: fills it with nodes at the skeleton's `spacing` and gives each
+/// the vertices alongside the edge that are nearer to it than to their own node.
+void bridge_to_end(WorkGraph& graph, const RepairResult& surface, int end_node, double spacing,
+                   std::vector<int>& node_of_vertex) {
+  const int from = *graph.neighbours[end_node].begin();
+  const Vec3 a = graph.nodes[from].position;
+  const Vec3 edge = graph.nodes[end_node].position - a;
+  const int steps = static_cast<int>(std::lround(edge.norm() / spacing));
+  if (steps < 2) return;
+  graph.neighbours[from].erase(end_node);
+  graph.neighbours[end_node].erase(from);
+  std::vector<int> chain;
+  int previous = from;
+  for (int i = 1; i < steps; ++i) {
+    chain.push_back(graph.add(a + (static_cast<double>(i) / steps) * edge));
+    graph.connect(previous, chain.back());
+    previous = chain.back();
+  }
+  graph.connect(previous, end_node);
+  chain.push_back(end_node);
+  for (int v = 0; v < static_cast<int>(node_of_vertex.size()); ++v) {
+    const Vec3& x = surface.mesh.points[v];
+    const double t = (x - a).dot(edge) / edge.squaredNorm();
+    if (t <= 0.0 || t > 1.0) continue;
+    const int nearest = chain[std::min(static_cast<std::size_t>(t * steps), chain.size() - 1)];
+    const int own = node_of_vertex[v];
+    if (own < 0 || (graph.nodes[nearest].position - x).squaredNorm() < (graph.nodes[own].position - x).squaredNorm())
+      node_of_vertex[v] = nearest;
+  }
+}
+
+/// One end node per vessel end, at its centre, joined to the nearest skeleton node among those
+/// that the end's rim (and cap) vertices map to; a long join is bridged by nodes.
+void attach_vessel_ends(WorkGraph& graph, const RepairResult& surface) {
+  std::vector<int> node_of_vertex = node_of_each_vertex(graph, surface.mesh.points.size());
+  const double spacing = median_edge_length(graph);
   const int skeleton_nodes = static_cast<int>(graph.nodes.size());
+  std::vector<int> end_nodes;
   for (int k = 0; k < static_cast<int>(surface.ends.size()); ++k) {
     const VesselEnd& end = surface.ends[k];
     std::set<int> candidates;
@@ -140,11 +201,16 @@ void attach_vessel_ends(WorkGraph& graph, const RepairResult& surface) {
     }
     const int node = graph.add(end.centre);
     graph.nodes[node].vessel_end = k;
-    // The cap faces and the rim belong to the end: their vertices map to the end node.
-    for (int f : end.cap_triangles)
-      for (int v : surface.mesh.triangles[f]) graph.nodes[node].vertices.push_back(v);
     graph.connect(node, nearest);
+    end_nodes.push_back(node);
   }
+  if (spacing > 0.0)
+    for (int node : end_nodes) bridge_to_end(graph, surface, node, spacing, node_of_vertex);
+  // The cap faces belong to their end: their vertices map to the end node.
+  for (int node : end_nodes)
+    for (int f : surface.ends[graph.nodes[node].vessel_end].cap_triangles)
+      for (int v : surface.mesh.triangles[f]) node_of_vertex[v] = node;
+  assign_vertices(graph, node_of_vertex);
 }
 
 /// Nodes from a dead end `leaf` up to (not including) the first node that is a junction or a
@@ -171,21 +237,61 @@ std::vector<int> twig_from(const WorkGraph& graph, int leaf, int& stop, double& 
   }
 }
 
-/// Removes, shortest first, the dead ends that are not vessel ends and shorter than
-/// `factor` x the radius where they join; the longer ones remain as blind ends.
-void prune_twigs(WorkGraph& graph, const RepairResult& surface, double factor) {
+/// Radius of the vessel a twig leaves at `stop`: the median radius of the nodes one to three stop
+/// radii away along the graph, not entering the twig.  The stop's own radius overstates it when a
+/// dome's vertices map to the stop.
+double vessel_radius_at(const WorkGraph& graph, const RepairResult& surface, int stop, const std::vector<int>& twig) {
+  const double stop_radius = node_radius(graph, surface, stop);
+  std::map<int, double> distance{{stop, 0.0}};
+  for (int n : twig) distance[n] = -1.0;  // never entered
+  std::set<std::pair<double, int>> queue{{0.0, stop}};
+  std::vector<double> radii;
+  while (!queue.empty()) {
+    const auto [d, v] = *queue.begin();
+    queue.erase(queue.begin());
+    if (d >= stop_radius) radii.push_back(node_radius(graph, surface, v));
+    for (int n : graph.neighbours[v]) {
+      const double through = d + (graph.nodes[n].position - graph.nodes[v].position).norm();
+      const auto it = distance.find(n);
+      if (through > 3.0 * stop_radius || (it != distance.end() && (it->second < 0.0 || it->second <= through)))
+        continue;
+      if (it != distance.end()) queue.erase({it->second, n});
+      distance[n] = through;
+      queue.insert({through, n});
+    }
+  }
+  if (radii.empty()) return stop_radius;
+  std::nth_element(radii.begin(), radii.begin() + static_cast<std::ptrdiff_t>(radii.size() / 2), radii.end());
+  return radii[radii.size() / 2];
+}
+
+/// How far the twig's surface reaches from `stop`, in radii of the vessel it leaves: about 1 for a
+/// skeleton artefact (its vertices lie on the vessel wall), 2 and more for a dome that bulges out.
+double protrusion(const WorkGraph& graph, const RepairResult& surface, int stop, const std::vector<int>& twig) {
+  double reach = 0.0;
+  for (int n : twig)
+    for (int s : graph.nodes[n].vertices)
+      reach = std::max(reach, (surface.mesh.points[s] - graph.nodes[stop].position).norm());
+  return reach / std::max(vessel_radius_at(graph, surface, stop, twig), 1e-300);
+}
+
+/// Removes, shortest first, the dead ends that are not vessel ends, are shorter than
+/// `options.twig_length` x the radius where they join and do not reach into a dome; the others
+/// remain as blind ends.
+void prune_twigs(WorkGraph& graph, const RepairResult& surface, const CenterlineOptions& options) {
+  std::set<int> kept;  // leaves already found to be blind ends
   while (true) {
     int best_leaf = -1;
     int best_stop = -1;
     double best_length = std::numeric_limits<double>::infinity();
     for (int v = 0; v < static_cast<int>(graph.nodes.size()); ++v) {
-      if (!graph.nodes[v].alive || graph.degree(v) != 1 || graph.nodes[v].vessel_end >= 0) continue;
+      if (!graph.nodes[v].alive || graph.degree(v) != 1 || graph.nodes[v].vessel_end >= 0 || kept.count(v)) continue;
       int stop = -1;
       double length = 0.0;
       (void)twig_from(graph, v, stop, length);
       if (stop < 0 || graph.degree(stop) < 3) continue;  // reaches a vessel end without a junction: keep
       const double radius = std::max(node_radius(graph, surface, stop), 1e-300);
-      if (length < factor * radius && length < best_length) {
+      if (length < options.twig_length * radius && length < best_length) {
         best_length = length;
         best_leaf = v;
         best_stop = stop;
@@ -194,7 +300,77 @@ void prune_twigs(WorkGraph& graph, const RepairResult& surface, double factor) {
     if (best_leaf < 0) return;
     int stop = -1;
     double length = 0.0;
-    for (int n : twig_from(graph, best_leaf, stop, length)) graph.absorb(n, best_stop);
+    const std::vector<int> twig = twig_from(graph, best_leaf, stop, length);
+    if (protrusion(graph, surface, best_stop, twig) >= options.dome_protrusion) {
+      kept.insert(best_leaf);
+      continue;
+    }
+    for (int n : twig) graph.absorb(n, best_stop);
+  }
+}
+
+/// Distance from `p` to the nearest surface vertex (the surfaces are fine enough for this to
+/// stand for the distance to the surface).
+double clearance(const RepairResult& surface, const Vec3& p) {
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const Vec3& q : surface.mesh.points) nearest = std::min(nearest, (q - p).squaredNorm());
+  return std::sqrt(nearest);
+}
+
+/// Carries a blind end on to the centre of its dome: the skeleton stops short of it, where the
+/// flow lost its speed.  Walks on along the twig's last direction while the clearance to the surface
+/// still grows, stops at its maximum (the last point within 3 % of it, so a stub's hemispherical
+/// tip gives the centre of the hemisphere), adds nodes along the way and maps each vertex of the
+/// twig to its nearest twig node.
+void extend_into_dome(WorkGraph& graph, const RepairResult& surface, int leaf) {
+  int stop = -1;
+  double length = 0.0;
+  std::vector<int> twig = twig_from(graph, leaf, stop, length);
+  if (stop < 0) return;
+  const double step = length / static_cast<double>(twig.size());
+  const double leaf_clearance = clearance(surface, graph.nodes[leaf].position);
+  // The direction over the last radius of the twig (or from the stop when the twig is shorter).
+  Vec3 back = graph.nodes[stop].position;
+  for (int n : twig)
+    if ((graph.nodes[n].position - graph.nodes[leaf].position).norm() >= leaf_clearance) {
+      back = graph.nodes[n].position;
+      break;
+    }
+  const Vec3 direction = (graph.nodes[leaf].position - back).normalized();
+  if (!direction.allFinite() || step <= 0.0) return;
+  double best = leaf_clearance;
+  double best_t = 0.0;
+  std::vector<std::pair<double, double>> samples;  // (t, clearance)
+  for (double t = step; t <= 4.0 * leaf_clearance; t += step) {
+    const double c = clearance(surface, graph.nodes[leaf].position + t * direction);
+    if (c < 0.5 * best) break;
+    samples.emplace_back(t, c);
+    if (c > best) best = c;
+  }
+  for (const auto& [t, c] : samples)
+    if (c >= 0.97 * best) best_t = t;
+  if (best_t < step) return;
+  int previous = leaf;
+  const Vec3 from = graph.nodes[leaf].position;
+  const int added = static_cast<int>(std::ceil(best_t / step));
+  for (int i = 1; i <= added; ++i) {
+    const int node = graph.add(from + (best_t * i / added) * direction);
+    graph.connect(previous, node);
+    twig.push_back(node);
+    previous = node;
+  }
+  std::vector<int> vertices;
+  for (int n : twig) {
+    vertices.insert(vertices.end(), graph.nodes[n].vertices.begin(), graph.nodes[n].vertices.end());
+    graph.nodes[n].vertices.clear();
+  }
+  for (int s : vertices) {
+    int nearest = twig.front();
+    for (int n : twig)
+      if ((graph.nodes[n].position - surface.mesh.points[s]).squaredNorm() <
+          (graph.nodes[nearest].position - surface.mesh.points[s]).squaredNorm())
+        nearest = n;
+    graph.nodes[nearest].vertices.push_back(s);
   }
 }
 
@@ -330,45 +506,74 @@ void build_result(const WorkGraph& work, const RepairResult& surface, Centerline
     if (graph.nodes[v].type == NodeType::junction) ++result.junction_valences[static_cast<int>(adjacent[v].size())];
 }
 
-/// Point at arc length `distance` from the start of `nodes` (clamped to the last node).
-Vec3 point_along(const CenterlineGraph& graph, const std::vector<int>& nodes, double distance) {
+struct Line {
+  Vec3 point;
+  Vec3 direction;  // unit
+};
+
+/// The axis of a branch next to the junction its `nodes` start at: the principal line of its nodes
+/// between arc lengths `from` and `to`.
+std::optional<Line> branch_axis(const CenterlineGraph& graph, const std::vector<int>& nodes, double from, double to) {
+  std::vector<Vec3> points;
   double walked = 0.0;
-  for (std::size_t i = 1; i < nodes.size(); ++i) {
-    const Vec3& a = graph.nodes[nodes[i - 1]].position;
-    const Vec3& b = graph.nodes[nodes[i]].position;
-    const double step = (b - a).norm();
-    if (walked + step >= distance && step > 0.0) return a + (distance - walked) / step * (b - a);
-    walked += step;
+  for (std::size_t i = 0; i < nodes.size(); ++i) {
+    if (i > 0) walked += (graph.nodes[nodes[i]].position - graph.nodes[nodes[i - 1]].position).norm();
+    if (walked >= from && walked <= to) points.push_back(graph.nodes[nodes[i]].position);
   }
-  return graph.nodes[nodes.back()].position;
+  if (points.size() < 2) return std::nullopt;
+  Vec3 centroid = Vec3::Zero();
+  for (const Vec3& p : points) centroid += p;
+  centroid /= static_cast<double>(points.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const Vec3& p : points) scatter += (p - centroid) * (p - centroid).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> principal(scatter);
+  const Vec3 direction = principal.eigenvectors().col(2);
+  if (!direction.allFinite() || principal.eigenvalues()(2) <= 0.0) return std::nullopt;
+  return Line{centroid, direction};
+}
+
+/// Branches that start or end at node `j`, each as its node list starting at `j`, with its length.
+std::vector<std::pair<std::vector<int>, double>> branches_at(const CenterlineResult& result, int j) {
+  std::vector<std::pair<std::vector<int>, double>> found;
+  for (const CenterlineBranch& branch : result.branches) {
+    if (branch.nodes.front() == j) found.emplace_back(branch.nodes, branch.length);
+    if (branch.nodes.back() == j)
+      found.emplace_back(std::vector<int>(branch.nodes.rbegin(), branch.nodes.rend()), branch.length);
+  }
+  return found;
 }
 
 /// Moves each junction to where its branches' axes meet (least squares over the lines through
-/// each branch at one to two and a half radii out): the skeleton's own junction sits where the
-/// blended surface is widest, downstream of the branch point that the vessels' axes define.
+/// each branch from one and a half to three and a half radii out, clear of the junction's blend):
+/// the skeleton's own junction sits where the blended surface is widest, downstream of the branch
+/// point that the vessels' axes define, and a dome pulls it towards itself.
 void place_junctions_at_axis_crossings(CenterlineResult& result) {
   CenterlineGraph& graph = result.graph;
   for (int j = 0; j < static_cast<int>(graph.nodes.size()); ++j) {
     if (graph.nodes[j].type != NodeType::junction) continue;
     const double radius = graph.nodes[j].radius;
+    const auto incident = branches_at(result, j);
+    // A dome of radius R pulls the skeleton of the vessel it sits on over about R beyond the wall.
+    double dome = 0.0;
+    for (const auto& [nodes, length] : incident)
+      if (graph.nodes[nodes.back()].type == NodeType::blind_end)
+        dome = std::max(dome, graph.nodes[nodes.back()].radius);
+    const double clear_of_blend = std::max(1.5 * radius, radius + dome);
     Eigen::Matrix3d normal_matrix = Eigen::Matrix3d::Zero();
     Vec3 rhs = Vec3::Zero();
     int lines = 0;
-    for (const CenterlineBranch& branch : result.branches) {
-      for (const bool from_front : {true, false}) {
-        if ((from_front ? branch.nodes.front() : branch.nodes.back()) != j) continue;
-        std::vector<int> nodes = branch.nodes;
-        if (!from_front) std::reverse(nodes.begin(), nodes.end());
-        if (branch.length < 2.0 * radius) continue;  // too short to have an axis of its own
-        const Vec3 near = point_along(graph, nodes, 1.0 * radius);
-        const Vec3 far = point_along(graph, nodes, 2.5 * radius);
-        if ((near - far).norm() <= 0.0) continue;
-        const Vec3 d = (near - far).normalized();
-        const Eigen::Matrix3d projector = Eigen::Matrix3d::Identity() - d * d.transpose();
-        normal_matrix += projector;
-        rhs += projector * far;
-        ++lines;
-      }
+    for (const auto& [nodes, length] : incident) {
+      // A short branch has no axis of its own, except a stub into a dome, whose axis runs from
+      // the dome's centre to the vessel it sits on.
+      const bool into_dome = graph.nodes[nodes.back()].type == NodeType::blind_end;
+      if (length < 2.0 * radius && !into_dome) continue;
+      const double from = into_dome ? 0.5 * length : std::min(clear_of_blend, 0.5 * length);
+      const std::optional<Line> axis = branch_axis(graph, nodes, from, std::min(from + 2.0 * radius, length));
+      if (!axis) continue;
+      const Eigen::Matrix3d projector = Eigen::Matrix3d::Identity() - axis->direction * axis->direction.transpose();
+      normal_matrix += projector;
+      rhs += projector * axis->point;
+      ++lines;
     }
     if (lines < 2) continue;
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(normal_matrix);
@@ -385,7 +590,10 @@ CenterlineResult extract_centerline(const RepairResult& surface, const Centerlin
   CenterlineResult result;
   WorkGraph graph = raw_skeleton(surface, result.raw_skeleton_ends);
   attach_vessel_ends(graph, surface);
-  prune_twigs(graph, surface, options.twig_length);
+  prune_twigs(graph, surface, options);
+  for (int v = 0; v < static_cast<int>(graph.nodes.size()); ++v)
+    if (graph.nodes[v].alive && graph.degree(v) == 1 && graph.nodes[v].vessel_end < 0)
+      extend_into_dome(graph, surface, v);
   merge_close_junctions(graph, surface, options.junction_merge);
   build_result(graph, surface, result);
   place_junctions_at_axis_crossings(result);

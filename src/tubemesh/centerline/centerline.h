@@ -11,8 +11,10 @@ namespace tubemesh {
 
 /// \brief User intent for centerline extraction; lengths are relative to the local radius.
 struct CenterlineOptions {
-  double twig_length = 2.5;     ///< a dead end shorter than this x radius is a skeleton artefact
-  double junction_merge = 1.0;  ///< junctions closer than this x radius become one n-furcation
+  double twig_length = 2.5;      ///< a dead end shorter than this x radius is a skeleton artefact
+  double junction_merge = 1.0;   ///< junctions closer than this x radius become one n-furcation
+  double dome_protrusion = 1.8;  ///< a twig whose surface reaches this x the vessel radius from the
+                                 ///< vessel's axis ends in a dome: a blind end, never pruned
 };
 
 /// \brief One branch: the chain of nodes between two non-regular nodes.
@@ -32,8 +34,9 @@ struct CenterlineResult {
 
 /// \brief Centerline of a repaired tubular surface: CGAL's mean-curvature-flow skeleton of the
 /// surface with its open ends closed, then made right: one end node at the centre of every vessel
-/// end, dead-end twigs pruned (a long one is kept as a blind end inside a dome), junctions closer
-/// than their radius merged, loops kept.
+/// end (bridged with nodes where the skeleton stops short of it), dead-end twigs pruned, except
+/// a long one or one reaching into a dome, which becomes a blind end carried to the dome's centre;
+/// junctions closer than their radius merged and placed where the branch axes cross; loops kept.
 /// \cite Tagliasacchi et al. 2012, Mean curvature skeletons; Au et al. 2008
 /// \pre `surface` comes from repair_surface (one manifold, outward-oriented component)
 /// \throw NotMeshableError (stage "centerline") when the surface has no tubular structure

@@ -58,9 +58,9 @@ auto timed(const std::string& stage, Progress& progress, Timings& timings, Run r
 void check_tubular(const RepairResult& repaired) {
   if (repaired.ends.empty())
     throw NotMeshableError("repair",
-                           "no vessel end found (no open boundary loop and no flat cap): "
-                           "not a tubular structure (closed surface of genus " +
-                               std::to_string(repaired.genus) + ")");
+                           "no tubular structure: no vessel end found (no open boundary loop and no flat "
+                           "cap) on a closed surface of genus " +
+                               std::to_string(repaired.genus));
   // A vessel tree has at most about as many loops as ends (each anastomosis joins two vessels
   // that lead somewhere); a surface with more handles than ends is a CAD part, not a network.
   if (repaired.genus > static_cast<int>(repaired.ends.size()))
