@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Time per stage on real models (skipped when ../shared/data/real is absent) and on synthetic
-// trees.  Run: build/bench/tubemesh_bench [--benchmark_filter=Centerline]
+// trees.  Run: build/bench/tubemesh_bench [--benchmark_filter=centerline]
 #include <benchmark/benchmark.h>
 
 #include <filesystem>

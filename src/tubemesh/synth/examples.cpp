@@ -131,6 +131,14 @@ TubeTree loop() {
   return tree;
 }
 
+TubeTree closed_stub() {
+  // The y with its smaller child closed by the tube's own round end: a blind end at the centre of
+  // the hemisphere, where the child's axis stops.
+  TubeTree tree = y_bifurcation();
+  tree.key_nodes.back().type = NodeType::blind_end;
+  return tree;
+}
+
 TubeTree aneurysm() {
   // Straight tube with a sphere on its side; the true centerline has a stub from the axis to the
   // dome centre (a blind end), which is not part of the implicit surface.
@@ -178,6 +186,9 @@ const std::map<std::string, Entry>& registry() {
       {"aneurysm",
        {"tube with a saccular side aneurysm (blind-end stub in the dome)",
         [](const ExampleOptions&) { return aneurysm(); }}},
+      {"stub",
+       {"the y with one child closed by a round end (a blind end)",
+        [](const ExampleOptions&) { return closed_stub(); }}},
       {"capped", {"the y with flat end caps", [](const ExampleOptions&) { return y_bifurcation(); }, true}},
       {"random",
        {"random tree: --seed, --branches, --tortuosity; Murray radii, no self-contact",
@@ -198,7 +209,8 @@ const Entry& find_entry(const std::string& name) {
 }  // namespace
 
 std::vector<std::string> example_names() {
-  return {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop", "aneurysm", "capped", "random"};
+  return {"cylinder", "bent",     "tortuous", "y",      "trifurcation", "quadfurcation",
+          "loop",     "aneurysm", "stub",     "capped", "random"};
 }
 
 std::string example_description(const std::string& name) {
