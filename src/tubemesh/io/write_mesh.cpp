@@ -183,6 +183,11 @@ void write_vtp(const std::filesystem::path& path, const CenterlineGraph& centerl
   write_polydata(path, points, centerline.edges, attributes, true);
 }
 
+void write_vtp_lines(const std::filesystem::path& path, const std::vector<Vec3>& points,
+                     const std::vector<std::array<int, 2>>& segments, const Attributes& attributes) {
+  write_polydata(path, points, segments, attributes, true);
+}
+
 void write_vtu(const std::filesystem::path& path, const HexMesh& mesh) {
   check_fields(mesh.attributes, mesh.points.size(), mesh.hexes.size(), path);
   VtkXmlFile file;

@@ -19,6 +19,9 @@ void write_vtp(const std::filesystem::path& path, const QuadMesh& mesh);
 /// \brief VTK XML PolyData (.vtp) of the centerline: one polyline per edge, point data `Radius`
 /// and `NodeType`, cell data `BranchId`.
 void write_vtp(const std::filesystem::path& path, const CenterlineGraph& centerline);
+/// \brief VTK XML PolyData (.vtp) of line segments, with the given point and cell data.
+void write_vtp_lines(const std::filesystem::path& path, const std::vector<Vec3>& points,
+                     const std::vector<std::array<int, 2>>& segments, const Attributes& attributes);
 /// \brief VTK XML UnstructuredGrid (.vtu) of hexahedra (VTK type 12) with point and cell data.
 void write_vtu(const std::filesystem::path& path, const HexMesh& mesh);
 

@@ -2,6 +2,7 @@
 #include "tubemesh/pipeline/pipeline.h"
 
 #include <fstream>
+#include <map>
 
 #include "tubemesh/core/error.h"
 #include "tubemesh/io/read_surface.h"
@@ -31,6 +32,41 @@ TriangleMesh labelled_surface(const RepairResult& repaired) {
     for (int f : repaired.ends[k].cap_triangles) end_id[f] = static_cast<std::int32_t>(k + 1);
   mesh.attributes.cell_data.push_back({"VesselEndId", end_id});
   return mesh;
+}
+
+/// The decomposed surface with cell data `BranchId` (and `BlindCap`: 1 on a blind end's disk).
+TriangleMesh branch_surface(const DecompositionResult& decomposition) {
+  TriangleMesh mesh = decomposition.mesh;
+  std::vector<std::int32_t> branch(decomposition.triangle_branch.begin(), decomposition.triangle_branch.end());
+  std::vector<std::int32_t> cap(decomposition.triangle_is_cap.begin(), decomposition.triangle_is_cap.end());
+  mesh.attributes.cell_data = {{"BranchId", branch}, {"BlindCap", cap}};
+  return mesh;
+}
+
+/// Every contour edge as a line, cell data `BranchId` (the patch it bounds) and `NeighbourId`
+/// (the branch across it; -1 at an open end).
+void write_contours(const std::filesystem::path& path, const DecompositionResult& decomposition) {
+  std::vector<Vec3> points;
+  std::vector<std::array<int, 2>> segments;
+  std::vector<std::int32_t> branch;
+  std::vector<std::int32_t> neighbour;
+  std::map<int, int> index;
+  auto point = [&](int v) {
+    const auto [it, added] = index.emplace(v, static_cast<int>(points.size()));
+    if (added) points.push_back(decomposition.mesh.points[v]);
+    return it->second;
+  };
+  for (int b = 0; b < static_cast<int>(decomposition.branches.size()); ++b)
+    for (const Contour& contour : decomposition.branches[b].contours)
+      for (const ContourSegment& s : contour.segments)
+        for (std::size_t i = 0; i + 1 < s.points.size(); ++i) {
+          segments.push_back({point(s.points[i]), point(s.points[i + 1])});
+          branch.push_back(b);
+          neighbour.push_back(s.neighbour);
+        }
+  Attributes attributes;
+  attributes.cell_data = {{"BranchId", branch}, {"NeighbourId", neighbour}};
+  write_vtp_lines(path, points, segments, attributes);
 }
 
 void report_repairs(const RepairResult& repaired, Progress& progress) {
@@ -72,7 +108,7 @@ void check_tubular(const RepairResult& repaired) {
 }  // namespace
 
 std::vector<Stage> available_stages() {
-  return {Stage::repair, Stage::centerline};
+  return {Stage::repair, Stage::centerline, Stage::decomposition};
 }
 
 std::string stage_name(Stage stage) {
@@ -113,6 +149,16 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     write_vtp(staging.file("centerline.vtp"), result.centerline->graph);
     result.report["centerline"] = centerline_report(*result.centerline);
     progress.note("centerline: " + result.report["centerline"].dump());
+  }
+
+  if (last >= Stage::decomposition) {
+    result.decomposition = timed("decomposition", progress, timings,
+                                 [&] { return decompose(result.repaired, *result.centerline, options.decomposition); });
+    write_vtp(staging.file("branches.vtp"), branch_surface(*result.decomposition));
+    write_contours(staging.file("contours.vtp"), *result.decomposition);
+    result.report["decomposition"] = decomposition_report(*result.decomposition);
+    progress.note("decomposition: " + std::to_string(result.decomposition->branches.size()) + " branch patches, " +
+                  std::to_string(result.decomposition->mesh.triangles.size()) + " triangles");
   }
 
   timings.emplace_back("total", total.seconds());

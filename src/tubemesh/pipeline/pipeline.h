@@ -9,6 +9,7 @@
 
 #include "tubemesh/centerline/centerline.h"
 #include "tubemesh/core/progress.h"
+#include "tubemesh/decomposition/decomposition.h"
 #include "tubemesh/repair/repair.h"
 
 namespace tubemesh {
@@ -26,12 +27,14 @@ enum class Stage { repair, centerline, decomposition, parameterization, quad, su
 struct PipelineOptions {
   RepairOptions repair;
   CenterlineOptions centerline;
+  DecompositionOptions decomposition;
   std::optional<Stage> stop_after;  ///< default: the last available stage
 };
 
 struct PipelineResult {
   RepairResult repaired;
   std::optional<CenterlineResult> centerline;
+  std::optional<DecompositionResult> decomposition;
   nlohmann::json report;  ///< also written to OUTDIR/report.json
 };
 

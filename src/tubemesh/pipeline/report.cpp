@@ -54,6 +54,35 @@ nlohmann::json centerline_report(const CenterlineResult& centerline) {
           {"raw_skeleton_ends", centerline.raw_skeleton_ends}};
 }
 
+nlohmann::json decomposition_report(const DecompositionResult& decomposition) {
+  nlohmann::json branches = nlohmann::json::array();
+  double patch_area = 0.0;
+  for (const BranchPatch& patch : decomposition.branches) {
+    nlohmann::json contours = nlohmann::json::array();
+    for (const Contour& c : patch.contours) {
+      nlohmann::json segments = nlohmann::json::array();
+      for (const ContourSegment& s : c.segments) segments.push_back({{"neighbour", s.neighbour}, {"length", s.length}});
+      contours.push_back({{"kind", c.kind == ContourKind::junction     ? "junction"
+                                   : c.kind == ContourKind::vessel_end ? "vessel_end"
+                                                                       : "blind_cap"},
+                          {"length", c.length},
+                          {"turning_angle", c.turning_angle},
+                          {"segments", segments}});
+    }
+    branches.push_back({{"triangles", patch.triangles.size()},
+                        {"cap_triangles", patch.cap_triangles.size()},
+                        {"area", patch.area},
+                        {"contours", contours}});
+    patch_area += patch.area;
+  }
+  return {{"branches", decomposition.branches.size()},
+          {"triangles", decomposition.mesh.triangles.size()},
+          {"trimmed_area", decomposition.trimmed_area},
+          {"removed_area", decomposition.removed_area},
+          {"patch_area", patch_area},
+          {"patches", branches}};
+}
+
 nlohmann::json timings_report(const Timings& timings) {
   nlohmann::json timing = nlohmann::json::object();
   for (const auto& [stage, seconds] : timings) timing[stage] = seconds;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "tubemesh/centerline/centerline.h"
+#include "tubemesh/decomposition/decomposition.h"
 #include "tubemesh/repair/repair.h"
 
 namespace tubemesh {
@@ -20,6 +21,9 @@ using Timings = std::vector<std::pair<std::string, double>>;
 
 /// \brief The `centerline` block of report.json.
 [[nodiscard]] nlohmann::json centerline_report(const CenterlineResult& centerline);
+
+/// \brief The `decomposition` block of report.json: per branch its area and its two contours.
+[[nodiscard]] nlohmann::json decomposition_report(const DecompositionResult& decomposition);
 
 /// \brief The `timings_s` block of report.json.
 [[nodiscard]] nlohmann::json timings_report(const Timings& timings);

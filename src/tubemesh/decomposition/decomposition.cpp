@@ -1,0 +1,423 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Decomposition in three cuts, each a split of the triangles along a label boundary: first the
+// branches (labels from the centerline's vertex map, the junction regions decided by a random
+// walk), then the vessel ends (trimmed by a plane), then the blind ends (a plane near the tip
+// separates a disk cap).  Each cut keeps the parent triangle of every piece, so labels carry over.
+#include "tubemesh/decomposition/decomposition.h"
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <map>
+#include <numeric>
+#include <string>
+
+#include "tubemesh/core/error.h"
+#include "tubemesh/decomposition/random_walk.h"
+#include "tubemesh/decomposition/split_triangles.h"
+
+namespace tubemesh {
+namespace {
+
+constexpr const char* kStage = "decomposition";
+constexpr int kRemoved = 1;
+
+/// Per node, the branches whose polyline holds it (one for a regular node).
+std::vector<std::vector<int>> branches_of_nodes(const CenterlineResult& centerline) {
+  std::vector<std::vector<int>> of(centerline.graph.nodes.size());
+  for (int b = 0; b < static_cast<int>(centerline.branches.size()); ++b)
+    for (int n : centerline.branches[b].nodes)
+      if (of[n].empty() || of[n].back() != b) of[n].push_back(b);
+  return of;
+}
+
+/// Branch label per vertex from the vertex -> node map; -1 in the junction regions: the junction
+/// node's vertices and those of the nodes within `reach` x its radius along every branch (at most
+/// 40 % of the branch, so each keeps a ring of seeds).
+std::vector<int> initial_labels(const CenterlineResult& centerline, double reach) {
+  const CenterlineGraph& graph = centerline.graph;
+  const auto of = branches_of_nodes(centerline);
+  std::vector<bool> undecided(graph.nodes.size(), false);
+  for (const CenterlineBranch& branch : centerline.branches) {
+    for (const bool from_front : {true, false}) {
+      const int end = from_front ? branch.nodes.front() : branch.nodes.back();
+      if (graph.nodes[end].type != NodeType::junction) continue;
+      undecided[end] = true;
+      const double limit = std::min(reach * graph.nodes[end].radius, 0.4 * branch.length);
+      double walked = 0.0;
+      for (std::size_t i = 1; i + 1 < branch.nodes.size(); ++i) {
+        const int n = from_front ? branch.nodes[i] : branch.nodes[branch.nodes.size() - 1 - i];
+        const int previous = from_front ? branch.nodes[i - 1] : branch.nodes[branch.nodes.size() - i];
+        walked += (graph.nodes[n].position - graph.nodes[previous].position).norm();
+        if (walked > limit) break;
+        undecided[n] = true;
+      }
+    }
+  }
+  std::vector<int> label(graph.vertex_to_node.size(), -1);
+  for (std::size_t v = 0; v < label.size(); ++v) {
+    const int n = graph.vertex_to_node[v];
+    if (!undecided[n] && !of[n].empty()) label[v] = of[n].front();
+  }
+  return label;
+}
+
+/// Vertex neighbours over the triangles' edges.
+std::vector<std::vector<int>> vertex_neighbours(const TriangleMesh& mesh) {
+  std::vector<std::vector<int>> neighbours(mesh.points.size());
+  for (const auto& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      neighbours[t[k]].push_back(t[(k + 1) % 3]);
+      neighbours[t[(k + 1) % 3]].push_back(t[k]);
+    }
+  for (auto& list : neighbours) {
+    std::sort(list.begin(), list.end());
+    list.erase(std::unique(list.begin(), list.end()), list.end());
+  }
+  return neighbours;
+}
+
+/// Outward unit tangent of the branch at its end node `node`.
+Vec3 outward_tangent(const CenterlineResult& centerline, int branch, int node) {
+  const CenterlineBranch& b = centerline.branches[branch];
+  return node == b.nodes.back() ? b.tangents.back() : Vec3(-b.tangents.front());
+}
+
+/// The triangles of `surface` kept by `keep`, with their labels, points compacted.
+struct Labelled {
+  TriangleMesh mesh;
+  std::vector<int> branch;
+  std::vector<bool> cap;
+};
+
+Labelled carry(const LabelledSurface& split, const std::vector<int>& branch, const std::vector<bool>& cap,
+               bool drop_removed) {
+  Labelled out;
+  std::vector<int> index(split.mesh.points.size(), -1);
+  for (int f = 0; f < static_cast<int>(split.mesh.triangles.size()); ++f) {
+    if (drop_removed && split.triangle_label[f] == kRemoved) continue;
+    std::array<int, 3> t{};
+    for (int k = 0; k < 3; ++k) {
+      int& i = index[split.mesh.triangles[f][k]];
+      if (i < 0) {
+        i = static_cast<int>(out.mesh.points.size());
+        out.mesh.points.push_back(split.mesh.points[split.mesh.triangles[f][k]]);
+      }
+      t[k] = i;
+    }
+    out.mesh.triangles.push_back(t);
+    out.branch.push_back(branch[split.parent_triangle[f]]);
+    out.cap.push_back(cap[split.parent_triangle[f]] || (!drop_removed && split.triangle_label[f] == kRemoved));
+  }
+  return out;
+}
+
+/// A plane cut near one end of a branch: the region beyond it (positive side, reached from
+/// `start` through vertices of `branch`'s triangles) gets label 1.
+struct PlaneCut {
+  Vec3 point;
+  Vec3 normal;
+  int branch;
+  std::vector<int> start;
+  std::string where;  // names the end in errors
+};
+
+/// Splits along every cut; `drop` removes the far side, otherwise it becomes cap.
+Labelled cut_by_planes(const Labelled& in, const std::vector<PlaneCut>& cuts, bool drop) {
+  const int n = static_cast<int>(in.mesh.points.size());
+  std::vector<int> label(n, 0);
+  std::vector<int> cut_of(n, -1);
+  std::vector<bool> in_branch_only(n, true);  // every triangle at the vertex belongs to the cut's branch
+  std::vector<int> branch_at(n, -2);
+  for (int f = 0; f < static_cast<int>(in.mesh.triangles.size()); ++f)
+    for (int v : in.mesh.triangles[f]) {
+      if (branch_at[v] == -2) branch_at[v] = in.branch[f];
+      if (branch_at[v] != in.branch[f]) in_branch_only[v] = false;
+    }
+  const auto neighbours = vertex_neighbours(in.mesh);
+  for (int c = 0; c < static_cast<int>(cuts.size()); ++c) {
+    const PlaneCut& cut = cuts[c];
+    auto side = [&](int v) { return (in.mesh.points[v] - cut.point).dot(cut.normal); };
+    std::deque<int> queue;
+    for (int v : cut.start)
+      if (v >= 0 && v < n && side(v) > 0.0 && cut_of[v] < 0) {
+        cut_of[v] = c;
+        queue.push_back(v);
+      }
+    while (!queue.empty()) {
+      const int v = queue.front();
+      queue.pop_front();
+      if (!in_branch_only[v] || branch_at[v] != cut.branch)
+        throw NotMeshableError(kStage, cut.where + ": the cut plane through " + format_position(cut.point) +
+                                           " reaches the junction region at " + format_position(in.mesh.points[v]) +
+                                           " (the branch is too short to trim)");
+      label[v] = kRemoved;
+      for (int w : neighbours[v]) {
+        if (cut_of[w] >= 0 || side(w) <= 0.0) {
+          if (cut_of[w] >= 0 && cut_of[w] != c)
+            throw NotMeshableError(kStage, cut.where + ": its cut meets another end's cut at " +
+                                               format_position(in.mesh.points[w]));
+          continue;
+        }
+        cut_of[w] = c;
+        queue.push_back(w);
+      }
+    }
+  }
+  const EdgeCrossing crossing = [&](int a, int b) {
+    const PlaneCut& cut = cuts[cut_of[a] >= 0 ? cut_of[a] : cut_of[b]];
+    const double sa = (in.mesh.points[a] - cut.point).dot(cut.normal);
+    const double sb = (in.mesh.points[b] - cut.point).dot(cut.normal);
+    return sa == sb ? 0.5 : sa / (sa - sb);
+  };
+  return carry(split_triangles(in.mesh, label, crossing, 0.1), in.branch, in.cap, drop);
+}
+
+/// Vessel-end cuts: through the end node, normal to the centerline there, moved inward just far
+/// enough that the whole rim lies beyond it, so the new end is planar; a flat cap goes with it.
+std::vector<PlaneCut> vessel_end_cuts(const RepairResult& surface, const CenterlineResult& centerline) {
+  const auto of = branches_of_nodes(centerline);
+  std::vector<PlaneCut> cuts;
+  for (int k = 0; k < static_cast<int>(surface.ends.size()); ++k) {
+    const VesselEnd& end = surface.ends[k];
+    const int node = centerline.end_node_of_vessel_end[k];
+    PlaneCut cut;
+    cut.branch = of[node].front();
+    cut.normal = outward_tangent(centerline, cut.branch, node);
+    cut.point = centerline.graph.nodes[node].position;
+    std::vector<int> rim = end.rim;
+    for (int f : end.cap_triangles)
+      for (int v : surface.mesh.triangles[f]) rim.push_back(v);
+    double inward = 0.0;
+    for (int v : rim) inward = std::max(inward, -(surface.mesh.points[v] - cut.point).dot(cut.normal));
+    // A hair more, so the rim itself is cut away, not kept as a ragged boundary.
+    cut.point -= (inward + 1e-3 * end.radius) * cut.normal;
+    cut.start = rim;
+    cut.where = "vessel end " + std::to_string(k) + " at " + format_position(end.centre);
+    cuts.push_back(std::move(cut));
+  }
+  return cuts;
+}
+
+/// Blind-end cuts: a plane through the blind end node (the dome's centre), normal to the branch;
+/// what lies beyond, around the branch's farthest vertex, is the disk cap.
+std::vector<PlaneCut> blind_end_cuts(const Labelled& in, const CenterlineResult& centerline) {
+  const auto of = branches_of_nodes(centerline);
+  std::vector<PlaneCut> cuts;
+  for (int n = 0; n < static_cast<int>(centerline.graph.nodes.size()); ++n) {
+    if (centerline.graph.nodes[n].type != NodeType::blind_end) continue;
+    PlaneCut cut;
+    cut.branch = of[n].front();
+    cut.normal = outward_tangent(centerline, cut.branch, n);
+    cut.point = centerline.graph.nodes[n].position;
+    int farthest = -1;
+    double best = 0.0;
+    for (int f = 0; f < static_cast<int>(in.mesh.triangles.size()); ++f) {
+      if (in.branch[f] != cut.branch) continue;
+      for (int v : in.mesh.triangles[f]) {
+        const double s = (in.mesh.points[v] - cut.point).dot(cut.normal);
+        if (s > best) {
+          best = s;
+          farthest = v;
+        }
+      }
+    }
+    if (farthest < 0)
+      throw NotMeshableError(kStage, "blind end at " + format_position(cut.point) + ": no wall beyond its centre");
+    cut.start = {farthest};
+    cut.where = "blind end at " + format_position(cut.point);
+    cuts.push_back(std::move(cut));
+  }
+  return cuts;
+}
+
+/// Total turning of a closed polyline, in radians.
+double turning_angle(const TriangleMesh& mesh, const std::vector<int>& loop) {
+  double total = 0.0;
+  const std::size_t n = loop.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 a = mesh.points[loop[i]] - mesh.points[loop[(i + n - 1) % n]];
+    const Vec3 b = mesh.points[loop[(i + 1) % n]] - mesh.points[loop[i]];
+    if (a.norm() > 0.0 && b.norm() > 0.0) total += std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0));
+  }
+  return total;
+}
+
+/// The patch of `branch` (its cap or its cylinder), checked for its topology, with its contours.
+struct PatchShape {
+  int components = 0;
+  int euler = 0;
+  std::vector<std::vector<int>> loops;           // vertex loops
+  std::vector<std::vector<int>> loop_neighbours;  // per loop edge: BranchId across, -1 open, -2 cap
+};
+
+PatchShape patch_shape(const Labelled& all, const TriangleAdjacency& adjacency, const std::vector<int>& triangles,
+                       int branch, bool cap) {
+  PatchShape shape;
+  TriangleMesh patch;
+  patch.points = all.mesh.points;
+  for (int f : triangles) patch.triangles.push_back(all.mesh.triangles[f]);
+  const TriangleAdjacency patch_adjacency = triangle_adjacency(patch);
+  std::vector<int> component;
+  shape.components = triangle_components(patch, patch_adjacency, component);
+  std::vector<bool> used(patch.points.size(), false);
+  int edges2 = 0;
+  std::vector<int> boundary_out(patch.points.size(), 0);
+  for (int h = 0; h < static_cast<int>(patch_adjacency.opposite.size()); ++h) {
+    for (int v : halfedge_vertices(patch, h)) used[v] = true;
+    edges2 += patch_adjacency.opposite[h] >= 0 ? 1 : 2;
+    if (patch_adjacency.opposite[h] == TriangleAdjacency::kBoundary) ++boundary_out[halfedge_vertices(patch, h)[0]];
+  }
+  const int vertices = static_cast<int>(std::count(used.begin(), used.end(), true));
+  shape.euler = vertices - edges2 / 2 + static_cast<int>(patch.triangles.size());
+  for (std::size_t v = 0; v < boundary_out.size(); ++v)
+    if (boundary_out[v] > 1)
+      throw NotMeshableError(kStage, std::string(cap ? "cap" : "patch") + " of branch " + std::to_string(branch) +
+                                         " pinches at " + format_position(patch.points[v]) +
+                                         " (two boundary loops touch)");
+  shape.loops = boundary_loops(patch, patch_adjacency);
+  // Across each boundary edge, the full surface's neighbour triangle says what lies there.
+  std::map<std::pair<int, int>, int> neighbour_of_edge;
+  for (std::size_t i = 0; i < triangles.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const int h = static_cast<int>(3 * i) + k;
+      if (patch_adjacency.opposite[h] != TriangleAdjacency::kBoundary) continue;
+      const int full = adjacency.opposite[3 * triangles[i] + k];
+      const int across = full < 0 ? -1 : TriangleAdjacency::face(full);
+      const auto [a, b] = halfedge_vertices(patch, h);
+      neighbour_of_edge[{a, b}] = across < 0 ? -1 : (all.branch[across] == branch ? -2 : all.branch[across]);
+    }
+  for (const auto& loop : shape.loops) {
+    std::vector<int> neighbours;
+    for (std::size_t i = 0; i < loop.size(); ++i) neighbours.push_back(neighbour_of_edge[{loop[i], loop[(i + 1) % loop.size()]}]);
+    shape.loop_neighbours.push_back(std::move(neighbours));
+  }
+  return shape;
+}
+
+/// Splits a loop into runs of edges with the same neighbour.
+std::vector<ContourSegment> segments_of(const TriangleMesh& mesh, const std::vector<int>& loop,
+                                        const std::vector<int>& neighbours, int branch) {
+  const std::size_t n = loop.size();
+  std::size_t start = 0;
+  while (start < n && neighbours[start] == neighbours[(start + n - 1) % n]) ++start;
+  std::vector<ContourSegment> segments;
+  if (start == n) start = 0;  // one neighbour all round: a single closed segment
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t e = (start + i) % n;
+    if (i == 0 || neighbours[e] != neighbours[(e + n - 1) % n]) {
+      segments.emplace_back();
+      segments.back().neighbour = neighbours[e] == -2 ? branch : neighbours[e];
+      segments.back().points.push_back(loop[e]);
+    }
+    ContourSegment& s = segments.back();
+    s.points.push_back(loop[(e + 1) % n]);
+    s.length += (mesh.points[loop[(e + 1) % n]] - mesh.points[loop[e]]).norm();
+  }
+  return segments;
+}
+
+std::string describe(const CenterlineResult& centerline, int branch) {
+  const auto& nodes = centerline.branches[branch].nodes;
+  return "branch " + std::to_string(branch) + " (from " + format_position(centerline.graph.nodes[nodes.front()].position) +
+         " to " + format_position(centerline.graph.nodes[nodes.back()].position) + ")";
+}
+
+/// Builds the patches and contours, and refuses any patch that is not a cylinder (or a disk cap).
+void build_patches(const Labelled& all, const CenterlineResult& centerline, DecompositionResult& result) {
+  const int branch_count = static_cast<int>(centerline.branches.size());
+  result.branches.assign(branch_count, {});
+  for (int f = 0; f < static_cast<int>(all.mesh.triangles.size()); ++f) {
+    BranchPatch& patch = result.branches[all.branch[f]];
+    (all.cap[f] ? patch.cap_triangles : patch.triangles).push_back(f);
+    const double area = 0.5 * triangle_area_normal(all.mesh, f).norm();
+    patch.area += area;
+  }
+  const TriangleAdjacency adjacency = triangle_adjacency(all.mesh);
+  for (int b = 0; b < branch_count; ++b) {
+    BranchPatch& patch = result.branches[b];
+    const auto& nodes = centerline.branches[b].nodes;
+    if (patch.triangles.empty())
+      throw NotMeshableError(kStage, describe(centerline, b) + " got no surface: the random walk gave it away");
+    const PatchShape shape = patch_shape(all, adjacency, patch.triangles, b, false);
+    if (shape.components != 1 || shape.euler != 0 || shape.loops.size() != 2)
+      throw NotMeshableError(kStage, describe(centerline, b) + " is not a cylinder: " +
+                                         std::to_string(shape.components) + " component(s), Euler characteristic " +
+                                         std::to_string(shape.euler) + ", " + std::to_string(shape.loops.size()) +
+                                         " boundary loop(s)");
+    if (!patch.cap_triangles.empty()) {
+      const PatchShape cap = patch_shape(all, adjacency, patch.cap_triangles, b, true);
+      if (cap.components != 1 || cap.euler != 1 || cap.loops.size() != 1)
+        throw NotMeshableError(kStage, "cap of " + describe(centerline, b) + " is not a disk: " +
+                                           std::to_string(cap.components) + " component(s), Euler characteristic " +
+                                           std::to_string(cap.euler) + ", " + std::to_string(cap.loops.size()) +
+                                           " boundary loop(s)");
+    }
+    // Which loop is at the branch's first node: the one whose centroid is nearer to it.
+    std::array<Contour, 2> contours;
+    for (std::size_t i = 0; i < 2; ++i) {
+      Contour c;
+      c.loop = shape.loops[i];
+      c.segments = segments_of(all.mesh, c.loop, shape.loop_neighbours[i], b);
+      for (const ContourSegment& s : c.segments) c.length += s.length;
+      c.turning_angle = turning_angle(all.mesh, c.loop);
+      const auto& across = shape.loop_neighbours[i];
+      const bool open = std::all_of(across.begin(), across.end(), [](int x) { return x == -1; });
+      const bool capped = std::all_of(across.begin(), across.end(), [](int x) { return x == -2; });
+      c.kind = open ? ContourKind::vessel_end : capped ? ContourKind::blind_cap : ContourKind::junction;
+      if (!open && !capped && std::any_of(across.begin(), across.end(), [](int x) { return x < 0; }))
+        throw NotMeshableError(kStage, describe(centerline, b) + ": a junction contour meets an end (the branch is too short)");
+      contours[i] = std::move(c);
+    }
+    Vec3 centroid0 = Vec3::Zero();
+    for (int v : contours[0].loop) centroid0 += all.mesh.points[v];
+    centroid0 /= static_cast<double>(contours[0].loop.size());
+    const Vec3& first = centerline.graph.nodes[nodes.front()].position;
+    const Vec3& last = centerline.graph.nodes[nodes.back()].position;
+    if ((centroid0 - first).squaredNorm() > (centroid0 - last).squaredNorm()) std::swap(contours[0], contours[1]);
+    contours[0].node = nodes.front();
+    contours[1].node = nodes.back();
+    patch.contours = std::move(contours);
+  }
+}
+
+}  // namespace
+
+DecompositionResult decompose(const RepairResult& surface, const CenterlineResult& centerline,
+                              const DecompositionOptions& options) {
+  ensure(centerline.graph.vertex_to_node.size() == surface.mesh.points.size(), kStage,
+         "the centerline maps " + std::to_string(centerline.graph.vertex_to_node.size()) + " vertices, the surface has " +
+             std::to_string(surface.mesh.points.size()));
+  // 1. Branches: seeds from the vertex map, junction regions by the random walk.
+  const RandomWalkLabels walk =
+      random_walk_labels(surface.mesh, initial_labels(centerline, options.junction_reach), options.crease_sigma);
+  const EdgeCrossing equal_likelihood = [&](int a, int b) {
+    const int la = walk.label[a], lb = walk.label[b];
+    const double da = walk.likelihood(a, la) - walk.likelihood(a, lb);
+    const double db = walk.likelihood(b, la) - walk.likelihood(b, lb);
+    return da == db ? 0.5 : da / (da - db);
+  };
+  const LabelledSurface by_branch = split_triangles(surface.mesh, walk.label, equal_likelihood, options.snap);
+  Labelled labelled;
+  labelled.mesh = by_branch.mesh;
+  labelled.branch = by_branch.triangle_label;
+  labelled.cap.assign(labelled.branch.size(), false);
+
+  // 2. Vessel ends: trimmed flat, caps included.
+  DecompositionResult result;
+  const double before_trim = surface_area(labelled.mesh);
+  labelled = cut_by_planes(labelled, vessel_end_cuts(surface, centerline), true);
+  result.trimmed_area = surface_area(labelled.mesh);
+  result.removed_area = before_trim - result.trimmed_area;
+
+  // 3. Blind ends: a disk cap beyond the dome's centre.
+  labelled = cut_by_planes(labelled, blind_end_cuts(labelled, centerline), false);
+
+  build_patches(labelled, centerline, result);
+  result.mesh = std::move(labelled.mesh);
+  result.triangle_branch = std::move(labelled.branch);
+  result.triangle_is_cap = std::move(labelled.cap);
+  return result;
+}
+
+}  // namespace tubemesh

@@ -1,0 +1,104 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tubemesh/decomposition/split_triangles.h"
+
+#include <algorithm>
+#include <map>
+
+namespace tubemesh {
+namespace {
+
+/// Builds the output mesh: points are the input's plus the cut and centre points.
+class Splitter {
+ public:
+  Splitter(const TriangleMesh& mesh, const std::vector<int>& label, const EdgeCrossing& crossing, double snap)
+      : mesh_(mesh), label_(label), crossing_(crossing), snap_(snap) {
+    out_.mesh.points = mesh.points;
+  }
+
+  LabelledSurface run() {
+    for (int f = 0; f < static_cast<int>(mesh_.triangles.size()); ++f) split(f);
+    return std::move(out_);
+  }
+
+ private:
+  /// The point where the boundary crosses edge a-b: a new point, or `a` or `b` when the crossing
+  /// is within `snap` of it.  Computed once per edge, from its lower-numbered end.
+  int cut(int a, int b) {
+    const auto key = std::minmax(a, b);
+    const auto found = cuts_.find(key);
+    if (found != cuts_.end()) return found->second;
+    const double t = std::clamp(crossing_(key.first, key.second), 0.0, 1.0);
+    int point = key.first;
+    if (t >= 1.0 - snap_) {
+      point = key.second;
+    } else if (t > snap_) {
+      const Vec3& p = mesh_.points[key.first];
+      const Vec3& q = mesh_.points[key.second];
+      out_.mesh.points.push_back(p + t * (q - p));
+      point = static_cast<int>(out_.mesh.points.size() - 1);
+    }
+    cuts_.emplace(key, point);
+    return point;
+  }
+
+  void emit(int a, int b, int c, int label, int parent) {
+    if (a == b || b == c || c == a) return;  // collapsed by a snapped cut
+    out_.mesh.triangles.push_back({a, b, c});
+    out_.triangle_label.push_back(label);
+    out_.parent_triangle.push_back(parent);
+  }
+
+  /// Quad a-b-c-d split along its shorter diagonal.
+  void emit_quad(int a, int b, int c, int d, int label, int parent) {
+    const auto& p = out_.mesh.points;
+    if ((p[a] - p[c]).squaredNorm() <= (p[b] - p[d]).squaredNorm()) {
+      emit(a, b, c, label, parent);
+      emit(a, c, d, label, parent);
+    } else {
+      emit(a, b, d, label, parent);
+      emit(b, c, d, label, parent);
+    }
+  }
+
+  void split(int f) {
+    const auto& v = mesh_.triangles[f];
+    const int l0 = label_[v[0]], l1 = label_[v[1]], l2 = label_[v[2]];
+    if (l0 == l1 && l1 == l2) {
+      emit(v[0], v[1], v[2], l0, f);
+      return;
+    }
+    if (l0 != l1 && l1 != l2 && l0 != l2) {
+      // Three regions meet inside: each corner keeps the quad up to the centre of the cuts.
+      const int c01 = cut(v[0], v[1]), c12 = cut(v[1], v[2]), c20 = cut(v[2], v[0]);
+      const auto& p = out_.mesh.points;
+      out_.mesh.points.push_back((p[c01] + p[c12] + p[c20]) / 3.0);
+      const int centre = static_cast<int>(out_.mesh.points.size() - 1);
+      emit_quad(v[0], c01, centre, c20, l0, f);
+      emit_quad(v[1], c12, centre, c01, l1, f);
+      emit_quad(v[2], c20, centre, c12, l2, f);
+      return;
+    }
+    // Two labels: the lone corner k keeps a triangle, the other two a quad.
+    const int k = l1 == l2 ? 0 : (l0 == l2 ? 1 : 2);
+    const int a = v[k], b = v[(k + 1) % 3], c = v[(k + 2) % 3];
+    const int ab = cut(a, b), ca = cut(c, a);
+    emit(a, ab, ca, label_[a], f);
+    emit_quad(ab, b, c, ca, label_[b], f);
+  }
+
+  const TriangleMesh& mesh_;
+  const std::vector<int>& label_;
+  const EdgeCrossing& crossing_;
+  double snap_;
+  std::map<std::pair<int, int>, int> cuts_;
+  LabelledSurface out_;
+};
+
+}  // namespace
+
+LabelledSurface split_triangles(const TriangleMesh& mesh, const std::vector<int>& vertex_label,
+                                const EdgeCrossing& crossing, double snap) {
+  return Splitter(mesh, vertex_label, crossing, snap).run();
+}
+
+}  // namespace tubemesh
