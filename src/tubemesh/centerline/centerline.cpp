@@ -237,18 +237,45 @@ std::vector<int> twig_from(const WorkGraph& graph, int leaf, int& stop, double& 
   }
 }
 
-/// Radius of the vessel a twig leaves at `stop`: the median radius of the nodes one to three stop
-/// radii away along the graph, not entering the twig.  The stop's own radius overstates it when a
-/// dome's vertices map to the stop.
-double vessel_radius_at(const WorkGraph& graph, const RepairResult& surface, int stop, const std::vector<int>& twig) {
+struct Line {
+  Vec3 point;
+  Vec3 direction;  // unit
+};
+
+/// The least-squares line through `points`: their centroid and principal direction; none when
+/// they span no direction.
+std::optional<Line> principal_line(const std::vector<Vec3>& points) {
+  if (points.size() < 2) return std::nullopt;
+  Vec3 centroid = Vec3::Zero();
+  for (const Vec3& p : points) centroid += p;
+  centroid /= static_cast<double>(points.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const Vec3& p : points) scatter += (p - centroid) * (p - centroid).transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> principal(scatter);
+  const Vec3 direction = principal.eigenvectors().col(2);
+  if (!direction.allFinite() || principal.eigenvalues()(2) <= 0.0) return std::nullopt;
+  return Line{centroid, direction};
+}
+
+/// The vessel a twig leaves at `stop`: its radius (the median radius of the nodes one to three
+/// stop radii away along the graph, not entering the twig; the stop's own radius overstates it
+/// when a dome's vertices map to the stop) and its axis (the principal line of those nodes).
+struct Vessel {
+  double radius = 0.0;
+  Vec3 axis = Vec3::Zero();  // unit, or zero when the nodes give no direction
+};
+
+Vessel vessel_at(const WorkGraph& graph, const RepairResult& surface, int stop, const std::vector<int>& twig) {
   const double stop_radius = node_radius(graph, surface, stop);
   std::map<int, double> distance{{stop, 0.0}};
   for (int n : twig) distance[n] = -1.0;  // never entered
   std::set<std::pair<double, int>> queue{{0.0, stop}};
   std::vector<double> radii;
+  std::vector<Vec3> points;
   while (!queue.empty()) {
     const auto [d, v] = *queue.begin();
     queue.erase(queue.begin());
+    points.push_back(graph.nodes[v].position);
     if (d >= stop_radius) radii.push_back(node_radius(graph, surface, v));
     for (int n : graph.neighbours[v]) {
       const double through = d + (graph.nodes[n].position - graph.nodes[v].position).norm();
@@ -260,24 +287,42 @@ double vessel_radius_at(const WorkGraph& graph, const RepairResult& surface, int
       queue.insert({through, n});
     }
   }
-  if (radii.empty()) return stop_radius;
-  std::nth_element(radii.begin(), radii.begin() + static_cast<std::ptrdiff_t>(radii.size() / 2), radii.end());
-  return radii[radii.size() / 2];
+  Vessel vessel;
+  vessel.radius = stop_radius;
+  if (!radii.empty()) {
+    std::nth_element(radii.begin(), radii.begin() + static_cast<std::ptrdiff_t>(radii.size() / 2), radii.end());
+    vessel.radius = radii[radii.size() / 2];
+  }
+  if (const auto axis = principal_line(points)) vessel.axis = axis->direction;
+  return vessel;
 }
 
-/// How far the twig's surface reaches from `stop`, in radii of the vessel it leaves: about 1 for a
-/// skeleton artefact (its vertices lie on the vessel wall), 2 and more for a dome that bulges out.
+/// How far the twig's surface reaches out from the axis of the vessel it leaves, in radii of that
+/// vessel: about 1 for a skeleton artefact (its vertices lie on the vessel wall, even when the twig
+/// runs along the vessel into the corner of an end), 2 and more for a dome that bulges out.
 double protrusion(const WorkGraph& graph, const RepairResult& surface, int stop, const std::vector<int>& twig) {
+  const Vessel vessel = vessel_at(graph, surface, stop, twig);
+  const Vec3& origin = graph.nodes[stop].position;
   double reach = 0.0;
   for (int n : twig)
-    for (int s : graph.nodes[n].vertices)
-      reach = std::max(reach, (surface.mesh.points[s] - graph.nodes[stop].position).norm());
-  return reach / std::max(vessel_radius_at(graph, surface, stop, twig), 1e-300);
+    for (int s : graph.nodes[n].vertices) {
+      const Vec3 offset = surface.mesh.points[s] - origin;
+      reach = std::max(reach, (offset - offset.dot(vessel.axis) * vessel.axis).norm());
+    }
+  return reach / std::max(vessel.radius, 1e-300);
+}
+
+/// Whether dead end `leaf` lies within one and a half radii of a vessel end's centre: a prong of
+/// the fork the skeleton makes towards the rim of a flat end, however long.
+bool forks_an_end(const WorkGraph& graph, const RepairResult& surface, int leaf) {
+  for (const VesselEnd& end : surface.ends)
+    if ((graph.nodes[leaf].position - end.centre).norm() < 1.5 * end.radius) return true;
+  return false;
 }
 
 /// Removes, shortest first, the dead ends that are not vessel ends, are shorter than
-/// `options.twig_length` x the radius where they join and do not reach into a dome; the others
-/// remain as blind ends.
+/// `options.twig_length` x the radius of the vessel they leave (or fork a vessel end) and do not
+/// reach into a dome; the others remain as blind ends.
 void prune_twigs(WorkGraph& graph, const RepairResult& surface, const CenterlineOptions& options) {
   std::set<int> kept;  // leaves already found to be blind ends
   while (true) {
@@ -288,10 +333,11 @@ void prune_twigs(WorkGraph& graph, const RepairResult& surface, const Centerline
       if (!graph.nodes[v].alive || graph.degree(v) != 1 || graph.nodes[v].vessel_end >= 0 || kept.count(v)) continue;
       int stop = -1;
       double length = 0.0;
-      (void)twig_from(graph, v, stop, length);
+      const std::vector<int> twig = twig_from(graph, v, stop, length);
       if (stop < 0 || graph.degree(stop) < 3) continue;  // reaches a vessel end without a junction: keep
-      const double radius = std::max(node_radius(graph, surface, stop), 1e-300);
-      if (length < options.twig_length * radius && length < best_length) {
+      // The vessel's radius, not the stop's own (a fork node near a flat cap has few vertices).
+      const double radius = std::max(vessel_at(graph, surface, stop, twig).radius, 1e-300);
+      if ((length < options.twig_length * radius || forks_an_end(graph, surface, v)) && length < best_length) {
         best_length = length;
         best_leaf = v;
         best_stop = stop;
@@ -327,8 +373,9 @@ void extend_into_dome(WorkGraph& graph, const RepairResult& surface, int leaf) {
   double length = 0.0;
   std::vector<int> twig = twig_from(graph, leaf, stop, length);
   if (stop < 0) return;
-  const double step = length / static_cast<double>(twig.size());
   const double leaf_clearance = clearance(surface, graph.nodes[leaf].position);
+  // The skeleton's spacing, but never finer than 1/50 of the clearance (at most 200 samples).
+  const double step = std::max(length / static_cast<double>(twig.size()), 0.02 * leaf_clearance);
   // The direction over the last radius of the twig (or from the stop when the twig is shorter).
   Vec3 back = graph.nodes[stop].position;
   for (int n : twig)
@@ -337,7 +384,7 @@ void extend_into_dome(WorkGraph& graph, const RepairResult& surface, int leaf) {
       break;
     }
   const Vec3 direction = (graph.nodes[leaf].position - back).normalized();
-  if (!direction.allFinite() || step <= 0.0) return;
+  if (!direction.allFinite() || !(step > 0.0)) return;
   double best = leaf_clearance;
   double best_t = 0.0;
   std::vector<std::pair<double, double>> samples;  // (t, clearance)
@@ -506,11 +553,6 @@ void build_result(const WorkGraph& work, const RepairResult& surface, Centerline
     if (graph.nodes[v].type == NodeType::junction) ++result.junction_valences[static_cast<int>(adjacent[v].size())];
 }
 
-struct Line {
-  Vec3 point;
-  Vec3 direction;  // unit
-};
-
 /// The axis of a branch next to the junction its `nodes` start at: the principal line of its nodes
 /// between arc lengths `from` and `to`.
 std::optional<Line> branch_axis(const CenterlineGraph& graph, const std::vector<int>& nodes, double from, double to) {
@@ -520,16 +562,7 @@ std::optional<Line> branch_axis(const CenterlineGraph& graph, const std::vector<
     if (i > 0) walked += (graph.nodes[nodes[i]].position - graph.nodes[nodes[i - 1]].position).norm();
     if (walked >= from && walked <= to) points.push_back(graph.nodes[nodes[i]].position);
   }
-  if (points.size() < 2) return std::nullopt;
-  Vec3 centroid = Vec3::Zero();
-  for (const Vec3& p : points) centroid += p;
-  centroid /= static_cast<double>(points.size());
-  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-  for (const Vec3& p : points) scatter += (p - centroid) * (p - centroid).transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> principal(scatter);
-  const Vec3 direction = principal.eigenvectors().col(2);
-  if (!direction.allFinite() || principal.eigenvalues()(2) <= 0.0) return std::nullopt;
-  return Line{centroid, direction};
+  return principal_line(points);
 }
 
 /// Branches that start or end at node `j`, each as its node list starting at `j`, with its length.
@@ -591,13 +624,38 @@ CenterlineResult extract_centerline(const RepairResult& surface, const Centerlin
   WorkGraph graph = raw_skeleton(surface, result.raw_skeleton_ends);
   attach_vessel_ends(graph, surface);
   prune_twigs(graph, surface, options);
-  for (int v = 0; v < static_cast<int>(graph.nodes.size()); ++v)
+  const int pruned_nodes = static_cast<int>(graph.nodes.size());  // extensions add leaves: not these again
+  for (int v = 0; v < pruned_nodes; ++v)
     if (graph.nodes[v].alive && graph.degree(v) == 1 && graph.nodes[v].vessel_end < 0)
       extend_into_dome(graph, surface, v);
   merge_close_junctions(graph, surface, options.junction_merge);
   build_result(graph, surface, result);
   place_junctions_at_axis_crossings(result);
   return result;
+}
+
+CenterlineResult merge_junctions_along(const CenterlineResult& centerline, const RepairResult& surface, int branch) {
+  const CenterlineGraph& graph = centerline.graph;
+  const std::vector<int>& chain = centerline.branches.at(static_cast<std::size_t>(branch)).nodes;
+  const int a = chain.front();
+  const int b = chain.back();
+  ensure(a != b && graph.nodes[a].type == NodeType::junction && graph.nodes[b].type == NodeType::junction, kStage,
+         "branch " + std::to_string(branch) + " does not join two junctions; nothing to merge");
+  WorkGraph work;
+  for (const CenterlineNode& node : graph.nodes) work.add(node.position);
+  for (const auto& [p, q] : graph.edges) work.connect(p, q);
+  for (int v = 0; v < static_cast<int>(graph.vertex_to_node.size()); ++v)
+    work.nodes[graph.vertex_to_node[v]].vertices.push_back(v);
+  for (int k = 0; k < static_cast<int>(centerline.end_node_of_vessel_end.size()); ++k)
+    work.nodes[centerline.end_node_of_vessel_end[k]].vessel_end = k;
+  const Vec3 middle = 0.5 * (graph.nodes[a].position + graph.nodes[b].position);
+  for (std::size_t i = 1; i < chain.size(); ++i) work.absorb(chain[i], a);
+  work.nodes[a].position = middle;
+  CenterlineResult merged;
+  merged.raw_skeleton_ends = centerline.raw_skeleton_ends;
+  build_result(work, surface, merged);
+  place_junctions_at_axis_crossings(merged);
+  return merged;
 }
 
 }  // namespace tubemesh

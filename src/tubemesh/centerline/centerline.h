@@ -13,7 +13,7 @@ namespace tubemesh {
 struct CenterlineOptions {
   double twig_length = 2.5;      ///< a dead end shorter than this x radius is a skeleton artefact
   double junction_merge = 1.0;   ///< junctions closer than this x radius become one n-furcation
-  double dome_protrusion = 1.8;  ///< a twig whose surface reaches this x the vessel radius from the
+  double dome_protrusion = 2.4;  ///< a twig whose surface reaches this x the vessel radius from the
                                  ///< vessel's axis ends in a dome: a blind end, never pruned
 };
 
@@ -41,5 +41,12 @@ struct CenterlineResult {
 /// \pre `surface` comes from repair_surface (one manifold, outward-oriented component)
 /// \throw NotMeshableError (stage "centerline") when the surface has no tubular structure
 [[nodiscard]] CenterlineResult extract_centerline(const RepairResult& surface, const CenterlineOptions& options = {});
+
+/// \brief The centerline with `branch`, which joins two different junctions, contracted into one
+/// junction at its middle: junctions too close to separate become one n-furcation (paper 4.2).
+/// Branch ids are renumbered; every vertex of the contracted branch maps to the new junction.
+/// \throw InternalError when `branch` does not join two junctions
+[[nodiscard]] CenterlineResult merge_junctions_along(const CenterlineResult& centerline, const RepairResult& surface,
+                                                     int branch);
 
 }  // namespace tubemesh

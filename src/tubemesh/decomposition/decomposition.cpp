@@ -22,6 +22,12 @@ namespace {
 constexpr const char* kStage = "decomposition";
 constexpr int kRemoved = 1;
 
+/// A branch whose patch came out wrong; decompose() may merge its junctions and try again.
+struct PatchError {
+  int branch;
+  std::string message;
+};
+
 /// Per node, the branches whose polyline holds it (one for a regular node).
 std::vector<std::vector<int>> branches_of_nodes(const CenterlineResult& centerline) {
   std::vector<std::vector<int>> of(centerline.graph.nodes.size());
@@ -77,39 +83,86 @@ std::vector<std::vector<int>> vertex_neighbours(const TriangleMesh& mesh) {
   return neighbours;
 }
 
+/// Frees (-1) every seed vertex outside the largest connected region of its label: a vertex the
+/// skeleton mapped to a far node would otherwise seed an island of that label.
+void keep_largest_seed_regions(const std::vector<std::vector<int>>& neighbours, std::vector<int>& label) {
+  const int n = static_cast<int>(label.size());
+  std::vector<int> region(n, -1);
+  std::vector<int> region_size;
+  std::map<int, int> largest_of_label;  // label -> region
+  for (int start = 0; start < n; ++start) {
+    if (label[start] < 0 || region[start] >= 0) continue;
+    const int id = static_cast<int>(region_size.size());
+    region_size.push_back(0);
+    std::vector<int> stack{start};
+    region[start] = id;
+    while (!stack.empty()) {
+      const int v = stack.back();
+      stack.pop_back();
+      ++region_size[id];
+      for (int w : neighbours[v])
+        if (region[w] < 0 && label[w] == label[start]) {
+          region[w] = id;
+          stack.push_back(w);
+        }
+    }
+    const auto it = largest_of_label.find(label[start]);
+    if (it == largest_of_label.end() || region_size[it->second] < region_size[id]) largest_of_label[label[start]] = id;
+  }
+  for (int v = 0; v < n; ++v)
+    if (label[v] >= 0 && largest_of_label[label[v]] != region[v]) label[v] = -1;
+}
+
 /// Outward unit tangent of the branch at its end node `node`.
 Vec3 outward_tangent(const CenterlineResult& centerline, int branch, int node) {
   const CenterlineBranch& b = centerline.branches[branch];
   return node == b.nodes.back() ? b.tangents.back() : Vec3(-b.tangents.front());
 }
 
-/// The triangles of `surface` kept by `keep`, with their labels, points compacted.
+/// A surface with a branch and a cap flag per triangle.  Its points keep their indices through
+/// every cut (cuts only append points), so the vessel ends' rims stay valid; unused points are
+/// dropped once at the end.
 struct Labelled {
   TriangleMesh mesh;
   std::vector<int> branch;
   std::vector<bool> cap;
 };
 
+/// The labels of `split`'s parents carried to its triangles; label kRemoved triangles are dropped
+/// (`drop_removed`) or become cap.
 Labelled carry(const LabelledSurface& split, const std::vector<int>& branch, const std::vector<bool>& cap,
                bool drop_removed) {
   Labelled out;
-  std::vector<int> index(split.mesh.points.size(), -1);
+  out.mesh.points = split.mesh.points;
   for (int f = 0; f < static_cast<int>(split.mesh.triangles.size()); ++f) {
-    if (drop_removed && split.triangle_label[f] == kRemoved) continue;
-    std::array<int, 3> t{};
-    for (int k = 0; k < 3; ++k) {
-      int& i = index[split.mesh.triangles[f][k]];
-      if (i < 0) {
-        i = static_cast<int>(out.mesh.points.size());
-        out.mesh.points.push_back(split.mesh.points[split.mesh.triangles[f][k]]);
-      }
-      t[k] = i;
-    }
-    out.mesh.triangles.push_back(t);
+    const bool removed = split.triangle_label[f] == kRemoved;
+    if (drop_removed && removed) continue;
+    out.mesh.triangles.push_back(split.mesh.triangles[f]);
     out.branch.push_back(branch[split.parent_triangle[f]]);
-    out.cap.push_back(cap[split.parent_triangle[f]] || (!drop_removed && split.triangle_label[f] == kRemoved));
+    out.cap.push_back(cap[split.parent_triangle[f]] || removed);
   }
   return out;
+}
+
+/// Drops the points no triangle uses.
+void compact_points(TriangleMesh& mesh) {
+  std::vector<int> index(mesh.points.size(), -1);
+  std::vector<Vec3> points;
+  for (auto& t : mesh.triangles)
+    for (int& v : t) {
+      if (index[v] < 0) {
+        index[v] = static_cast<int>(points.size());
+        points.push_back(mesh.points[v]);
+      }
+      v = index[v];
+    }
+  mesh.points = std::move(points);
+}
+
+std::vector<int> identity(std::size_t n) {
+  std::vector<int> ids(n);
+  std::iota(ids.begin(), ids.end(), 0);
+  return ids;
 }
 
 /// A plane cut near one end of a branch: the region beyond it (positive side, reached from
@@ -117,13 +170,14 @@ Labelled carry(const LabelledSurface& split, const std::vector<int>& branch, con
 struct PlaneCut {
   Vec3 point;
   Vec3 normal;
+  double tolerance;  // a vertex this close to the plane stays (an end cut flat already keeps its rim)
   int branch;
   std::vector<int> start;
   std::string where;  // names the end in errors
 };
 
 /// Splits along every cut; `drop` removes the far side, otherwise it becomes cap.
-Labelled cut_by_planes(const Labelled& in, const std::vector<PlaneCut>& cuts, bool drop) {
+Labelled cut_by_planes(const Labelled& in, const std::vector<PlaneCut>& cuts, bool drop, double snap) {
   const int n = static_cast<int>(in.mesh.points.size());
   std::vector<int> label(n, 0);
   std::vector<int> cut_of(n, -1);
@@ -137,7 +191,7 @@ Labelled cut_by_planes(const Labelled& in, const std::vector<PlaneCut>& cuts, bo
   const auto neighbours = vertex_neighbours(in.mesh);
   for (int c = 0; c < static_cast<int>(cuts.size()); ++c) {
     const PlaneCut& cut = cuts[c];
-    auto side = [&](int v) { return (in.mesh.points[v] - cut.point).dot(cut.normal); };
+    auto side = [&](int v) { return (in.mesh.points[v] - cut.point).dot(cut.normal) - cut.tolerance; };
     std::deque<int> queue;
     for (int v : cut.start)
       if (v >= 0 && v < n && side(v) > 0.0 && cut_of[v] < 0) {
@@ -155,8 +209,8 @@ Labelled cut_by_planes(const Labelled& in, const std::vector<PlaneCut>& cuts, bo
       for (int w : neighbours[v]) {
         if (cut_of[w] >= 0 || side(w) <= 0.0) {
           if (cut_of[w] >= 0 && cut_of[w] != c)
-            throw NotMeshableError(kStage, cut.where + ": its cut meets another end's cut at " +
-                                               format_position(in.mesh.points[w]));
+            throw NotMeshableError(
+                kStage, cut.where + ": its cut meets another end's cut at " + format_position(in.mesh.points[w]));
           continue;
         }
         cut_of[w] = c;
@@ -166,16 +220,34 @@ Labelled cut_by_planes(const Labelled& in, const std::vector<PlaneCut>& cuts, bo
   }
   const EdgeCrossing crossing = [&](int a, int b) {
     const PlaneCut& cut = cuts[cut_of[a] >= 0 ? cut_of[a] : cut_of[b]];
-    const double sa = (in.mesh.points[a] - cut.point).dot(cut.normal);
-    const double sb = (in.mesh.points[b] - cut.point).dot(cut.normal);
+    const double sa = (in.mesh.points[a] - cut.point).dot(cut.normal) - cut.tolerance;
+    const double sb = (in.mesh.points[b] - cut.point).dot(cut.normal) - cut.tolerance;
     return sa == sb ? 0.5 : sa / (sa - sb);
   };
-  return carry(split_triangles(in.mesh, label, crossing, 0.1), in.branch, in.cap, drop);
+  return carry(split_triangles(in.mesh, label, crossing, snap), in.branch, in.cap, drop);
 }
 
-/// Vessel-end cuts: through the end node, normal to the centerline there, moved inward just far
-/// enough that the whole rim lies beyond it, so the new end is planar; a flat cap goes with it.
-std::vector<PlaneCut> vessel_end_cuts(const RepairResult& surface, const CenterlineResult& centerline) {
+/// Direction of the branch over its last `span` of arc length towards its end node `node`: the
+/// centerline's own tangent at an end is as noisy as the skeleton there.
+Vec3 end_direction(const CenterlineResult& centerline, int branch, int node, double span) {
+  std::vector<int> nodes = centerline.branches[branch].nodes;
+  if (nodes.back() != node) std::reverse(nodes.begin(), nodes.end());
+  const auto& graph = centerline.graph;
+  double walked = 0.0;
+  std::size_t i = nodes.size() - 1;
+  while (i > 0 && walked < span) {
+    walked += (graph.nodes[nodes[i]].position - graph.nodes[nodes[i - 1]].position).norm();
+    --i;
+  }
+  const Vec3 chord = graph.nodes[node].position - graph.nodes[nodes[i]].position;
+  return chord.norm() > 0.0 ? Vec3(chord.normalized()) : outward_tangent(centerline, branch, node);
+}
+
+/// Vessel-end cuts: through the end node, normal to the centerline there (or to the end's own
+/// plane when that is within 15 degrees of it, so an end cut flat already stays as it is), moved
+/// inward just far enough that the whole rim lies on or beyond it: the new end is planar.
+std::vector<PlaneCut> vessel_end_cuts(const RepairResult& surface, const CenterlineResult& centerline,
+                                      const std::vector<std::vector<int>>& rims) {
   const auto of = branches_of_nodes(centerline);
   std::vector<PlaneCut> cuts;
   for (int k = 0; k < static_cast<int>(surface.ends.size()); ++k) {
@@ -183,16 +255,15 @@ std::vector<PlaneCut> vessel_end_cuts(const RepairResult& surface, const Centerl
     const int node = centerline.end_node_of_vessel_end[k];
     PlaneCut cut;
     cut.branch = of[node].front();
-    cut.normal = outward_tangent(centerline, cut.branch, node);
+    cut.normal = end_direction(centerline, cut.branch, node, 1.5 * end.radius);
+    const Vec3 rim_normal = end.normal.dot(cut.normal) < 0.0 ? Vec3(-end.normal) : end.normal;
+    if (rim_normal.dot(cut.normal) > std::cos(15.0 * M_PI / 180.0)) cut.normal = rim_normal;
     cut.point = centerline.graph.nodes[node].position;
-    std::vector<int> rim = end.rim;
-    for (int f : end.cap_triangles)
-      for (int v : surface.mesh.triangles[f]) rim.push_back(v);
     double inward = 0.0;
-    for (int v : rim) inward = std::max(inward, -(surface.mesh.points[v] - cut.point).dot(cut.normal));
-    // A hair more, so the rim itself is cut away, not kept as a ragged boundary.
-    cut.point -= (inward + 1e-3 * end.radius) * cut.normal;
-    cut.start = rim;
+    for (int v : rims[k]) inward = std::max(inward, -(surface.mesh.points[v] - cut.point).dot(cut.normal));
+    cut.point -= inward * cut.normal;
+    cut.tolerance = 1e-6 * end.radius;
+    cut.start = rims[k];
     cut.where = "vessel end " + std::to_string(k) + " at " + format_position(end.centre);
     cuts.push_back(std::move(cut));
   }
@@ -210,6 +281,7 @@ std::vector<PlaneCut> blind_end_cuts(const Labelled& in, const CenterlineResult&
     cut.branch = of[n].front();
     cut.normal = outward_tangent(centerline, cut.branch, n);
     cut.point = centerline.graph.nodes[n].position;
+    cut.tolerance = 0.0;
     int farthest = -1;
     double best = 0.0;
     for (int f = 0; f < static_cast<int>(in.mesh.triangles.size()); ++f) {
@@ -247,7 +319,7 @@ double turning_angle(const TriangleMesh& mesh, const std::vector<int>& loop) {
 struct PatchShape {
   int components = 0;
   int euler = 0;
-  std::vector<std::vector<int>> loops;           // vertex loops
+  std::vector<std::vector<int>> loops;            // vertex loops
   std::vector<std::vector<int>> loop_neighbours;  // per loop edge: BranchId across, -1 open, -2 cap
 };
 
@@ -272,9 +344,8 @@ PatchShape patch_shape(const Labelled& all, const TriangleAdjacency& adjacency, 
   shape.euler = vertices - edges2 / 2 + static_cast<int>(patch.triangles.size());
   for (std::size_t v = 0; v < boundary_out.size(); ++v)
     if (boundary_out[v] > 1)
-      throw NotMeshableError(kStage, std::string(cap ? "cap" : "patch") + " of branch " + std::to_string(branch) +
-                                         " pinches at " + format_position(patch.points[v]) +
-                                         " (two boundary loops touch)");
+      throw PatchError{branch, std::string(cap ? "cap" : "patch") + " of branch " + std::to_string(branch) +
+                                   " pinches at " + format_position(patch.points[v]) + " (two boundary loops touch)"};
   shape.loops = boundary_loops(patch, patch_adjacency);
   // Across each boundary edge, the full surface's neighbour triangle says what lies there.
   std::map<std::pair<int, int>, int> neighbour_of_edge;
@@ -289,7 +360,8 @@ PatchShape patch_shape(const Labelled& all, const TriangleAdjacency& adjacency, 
     }
   for (const auto& loop : shape.loops) {
     std::vector<int> neighbours;
-    for (std::size_t i = 0; i < loop.size(); ++i) neighbours.push_back(neighbour_of_edge[{loop[i], loop[(i + 1) % loop.size()]}]);
+    for (std::size_t i = 0; i < loop.size(); ++i)
+      neighbours.push_back(neighbour_of_edge[{loop[i], loop[(i + 1) % loop.size()]}]);
     shape.loop_neighbours.push_back(std::move(neighbours));
   }
   return shape;
@@ -319,8 +391,9 @@ std::vector<ContourSegment> segments_of(const TriangleMesh& mesh, const std::vec
 
 std::string describe(const CenterlineResult& centerline, int branch) {
   const auto& nodes = centerline.branches[branch].nodes;
-  return "branch " + std::to_string(branch) + " (from " + format_position(centerline.graph.nodes[nodes.front()].position) +
-         " to " + format_position(centerline.graph.nodes[nodes.back()].position) + ")";
+  return "branch " + std::to_string(branch) + " (from " +
+         format_position(centerline.graph.nodes[nodes.front()].position) + " to " +
+         format_position(centerline.graph.nodes[nodes.back()].position) + ")";
 }
 
 /// Builds the patches and contours, and refuses any patch that is not a cylinder (or a disk cap).
@@ -338,20 +411,18 @@ void build_patches(const Labelled& all, const CenterlineResult& centerline, Deco
     BranchPatch& patch = result.branches[b];
     const auto& nodes = centerline.branches[b].nodes;
     if (patch.triangles.empty())
-      throw NotMeshableError(kStage, describe(centerline, b) + " got no surface: the random walk gave it away");
+      throw PatchError{b, describe(centerline, b) + " got no surface: the random walk gave it away"};
     const PatchShape shape = patch_shape(all, adjacency, patch.triangles, b, false);
     if (shape.components != 1 || shape.euler != 0 || shape.loops.size() != 2)
-      throw NotMeshableError(kStage, describe(centerline, b) + " is not a cylinder: " +
-                                         std::to_string(shape.components) + " component(s), Euler characteristic " +
-                                         std::to_string(shape.euler) + ", " + std::to_string(shape.loops.size()) +
-                                         " boundary loop(s)");
+      throw PatchError{b, describe(centerline, b) + " is not a cylinder: " + std::to_string(shape.components) +
+                              " component(s), Euler characteristic " + std::to_string(shape.euler) + ", " +
+                              std::to_string(shape.loops.size()) + " boundary loop(s)"};
     if (!patch.cap_triangles.empty()) {
       const PatchShape cap = patch_shape(all, adjacency, patch.cap_triangles, b, true);
       if (cap.components != 1 || cap.euler != 1 || cap.loops.size() != 1)
-        throw NotMeshableError(kStage, "cap of " + describe(centerline, b) + " is not a disk: " +
-                                           std::to_string(cap.components) + " component(s), Euler characteristic " +
-                                           std::to_string(cap.euler) + ", " + std::to_string(cap.loops.size()) +
-                                           " boundary loop(s)");
+        throw PatchError{b, "cap of " + describe(centerline, b) + " is not a disk: " + std::to_string(cap.components) +
+                                " component(s), Euler characteristic " + std::to_string(cap.euler) + ", " +
+                                std::to_string(cap.loops.size()) + " boundary loop(s)"};
     }
     // Which loop is at the branch's first node: the one whose centroid is nearer to it.
     std::array<Contour, 2> contours;
@@ -366,7 +437,8 @@ void build_patches(const Labelled& all, const CenterlineResult& centerline, Deco
       const bool capped = std::all_of(across.begin(), across.end(), [](int x) { return x == -2; });
       c.kind = open ? ContourKind::vessel_end : capped ? ContourKind::blind_cap : ContourKind::junction;
       if (!open && !capped && std::any_of(across.begin(), across.end(), [](int x) { return x < 0; }))
-        throw NotMeshableError(kStage, describe(centerline, b) + ": a junction contour meets an end (the branch is too short)");
+        throw NotMeshableError(kStage,
+                               describe(centerline, b) + ": a junction contour meets an end (the branch is too short)");
       contours[i] = std::move(c);
     }
     Vec3 centroid0 = Vec3::Zero();
@@ -383,41 +455,86 @@ void build_patches(const Labelled& all, const CenterlineResult& centerline, Deco
 
 }  // namespace
 
-DecompositionResult decompose(const RepairResult& surface, const CenterlineResult& centerline,
-                              const DecompositionOptions& options) {
+static DecompositionResult decompose_once(const RepairResult& surface, const CenterlineResult& centerline,
+                                          const DecompositionOptions& options) {
   ensure(centerline.graph.vertex_to_node.size() == surface.mesh.points.size(), kStage,
-         "the centerline maps " + std::to_string(centerline.graph.vertex_to_node.size()) + " vertices, the surface has " +
-             std::to_string(surface.mesh.points.size()));
+         "the centerline maps " + std::to_string(centerline.graph.vertex_to_node.size()) +
+             " vertices, the surface has " + std::to_string(surface.mesh.points.size()));
   // 1. Branches: seeds from the vertex map, junction regions by the random walk.
-  const RandomWalkLabels walk =
-      random_walk_labels(surface.mesh, initial_labels(centerline, options.junction_reach), options.crease_sigma);
+  std::vector<int> seeds = initial_labels(centerline, options.junction_reach);
+  keep_largest_seed_regions(vertex_neighbours(surface.mesh), seeds);
+  const RandomWalkLabels walk = random_walk_labels(surface.mesh, seeds, options.crease_sigma);
   const EdgeCrossing equal_likelihood = [&](int a, int b) {
     const int la = walk.label[a], lb = walk.label[b];
     const double da = walk.likelihood(a, la) - walk.likelihood(a, lb);
     const double db = walk.likelihood(b, la) - walk.likelihood(b, lb);
     return da == db ? 0.5 : da / (da - db);
   };
-  const LabelledSurface by_branch = split_triangles(surface.mesh, walk.label, equal_likelihood, options.snap);
+  LabelledSurface by_branch = split_triangles(surface.mesh, walk.label, equal_likelihood, options.snap);
+  // Snapping can make a region touch itself at a vertex; cut exactly around such vertices.
+  std::vector<bool> pinched = pinched_vertices(by_branch);
+  pinched.resize(surface.mesh.points.size());  // only input vertices are snap targets
+  if (std::find(pinched.begin(), pinched.end(), true) != pinched.end())
+    by_branch = split_triangles(surface.mesh, walk.label, equal_likelihood, options.snap, pinched);
   Labelled labelled;
   labelled.mesh = by_branch.mesh;
   labelled.branch = by_branch.triangle_label;
   labelled.cap.assign(labelled.branch.size(), false);
 
-  // 2. Vessel ends: trimmed flat, caps included.
+  // 2. Vessel ends: flat caps removed, then every end trimmed flat.
   DecompositionResult result;
   const double before_trim = surface_area(labelled.mesh);
-  labelled = cut_by_planes(labelled, vessel_end_cuts(surface, centerline), true);
+  std::vector<bool> on_cap(surface.mesh.triangles.size(), false);
+  std::vector<std::vector<int>> rims;  // the boundary of each end once its cap is gone
+  for (const VesselEnd& end : surface.ends) {
+    rims.push_back(end.rim);
+    for (int f : end.cap_triangles) on_cap[f] = true;
+  }
+  std::vector<int> drop(labelled.branch.size(), 0);
+  for (std::size_t f = 0; f < drop.size(); ++f) drop[f] = on_cap[by_branch.parent_triangle[f]] ? kRemoved : 0;
+  labelled = carry({labelled.mesh, drop, identity(drop.size())}, labelled.branch, labelled.cap, true);
+  labelled = cut_by_planes(labelled, vessel_end_cuts(surface, centerline, rims), true, options.snap);
   result.trimmed_area = surface_area(labelled.mesh);
   result.removed_area = before_trim - result.trimmed_area;
 
   // 3. Blind ends: a disk cap beyond the dome's centre.
-  labelled = cut_by_planes(labelled, blind_end_cuts(labelled, centerline), false);
+  labelled = cut_by_planes(labelled, blind_end_cuts(labelled, centerline), false, options.snap);
 
+  compact_points(labelled.mesh);
   build_patches(labelled, centerline, result);
   result.mesh = std::move(labelled.mesh);
   result.triangle_branch = std::move(labelled.branch);
   result.triangle_is_cap = std::move(labelled.cap);
   return result;
+}
+
+DecompositionResult decompose(const RepairResult& surface, const CenterlineResult& centerline,
+                              const DecompositionOptions& options) {
+  CenterlineResult current = centerline;
+  for (int merged = 0;; ++merged) {
+    try {
+      DecompositionResult result = decompose_once(surface, current, options);
+      result.centerline = std::move(current);
+      result.merged_junctions = merged;
+      return result;
+    } catch (const PatchError& error) {
+      // A branch between two junctions that will not come out a cylinder is too short to
+      // separate them: the two become one n-furcation.  Each merge removes a branch, so this ends.
+      const auto& nodes = current.branches[error.branch].nodes;
+      const auto& graph = current.graph;
+      const bool between_junctions = nodes.front() != nodes.back() &&
+                                     graph.nodes[nodes.front()].type == NodeType::junction &&
+                                     graph.nodes[nodes.back()].type == NodeType::junction;
+      if (!between_junctions)
+        throw NotMeshableError(
+            kStage,
+            error.message + "; near the junction at " +
+                format_position(
+                    graph.nodes[graph.nodes[nodes.front()].type == NodeType::junction ? nodes.front() : nodes.back()]
+                        .position));
+      current = merge_junctions_along(current, surface, error.branch);
+    }
+  }
 }
 
 }  // namespace tubemesh

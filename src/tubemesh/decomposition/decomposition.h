@@ -28,8 +28,8 @@ enum class ContourKind { junction, vessel_end, blind_cap };
 /// \brief One boundary loop of a branch patch.
 struct Contour {
   ContourKind kind = ContourKind::junction;
-  int node = -1;            ///< centerline node at this end of the branch
-  std::vector<int> loop;    ///< points in the patch's boundary order (each once)
+  int node = -1;          ///< centerline node at this end of the branch
+  std::vector<int> loop;  ///< points in the patch's boundary order (each once)
   std::vector<ContourSegment> segments;
   double length = 0.0;
   double turning_angle = 0.0;  ///< total turning of the loop in radians (2 pi for a planar circle)
@@ -37,9 +37,9 @@ struct Contour {
 
 /// \brief A branch cut out as a topological cylinder, and at a blind end its disk cap.
 struct BranchPatch {
-  std::vector<int> triangles;      ///< into DecompositionResult::mesh
-  std::vector<int> cap_triangles;  ///< the disk beyond a blind end's plane; empty otherwise
-  std::array<Contour, 2> contours; ///< at the branch's first node, then at its last node
+  std::vector<int> triangles;       ///< into DecompositionResult::mesh
+  std::vector<int> cap_triangles;   ///< the disk beyond a blind end's plane; empty otherwise
+  std::array<Contour, 2> contours;  ///< at the branch's first node, then at its last node
   double area = 0.0;
 };
 
@@ -50,14 +50,18 @@ struct DecompositionResult {
   std::vector<BranchPatch> branches;  ///< indexed by BranchId
   double trimmed_area = 0.0;          ///< area of the trimmed surface
   double removed_area = 0.0;          ///< area cut away at the vessel ends (caps included)
+  CenterlineResult centerline;        ///< the centerline the branches follow (junctions merged, if any)
+  int merged_junctions = 0;           ///< junction pairs too close to separate, merged into one
 };
 
 /// \brief Cuts the surface into one cylinder per branch (paper section 4.2): random walks
 /// (Lai et al. 2008) decide the junction regions, triangles split along the label boundaries,
 /// vessel ends trimmed by a plane through their end node normal to the centerline, blind ends cut
 /// into a cylinder and a disk cap.
-/// \throw NotMeshableError (stage "decomposition") naming the branch and where it is when a patch
-/// is not a cylinder
+/// A branch between two junctions that does not come out a cylinder makes them one n-furcation
+/// (`merge_junctions_along`) and the decomposition is run again.
+/// \throw NotMeshableError (stage "decomposition") naming the branch and the junction where it is
+/// when a patch is still not a cylinder
 [[nodiscard]] DecompositionResult decompose(const RepairResult& surface, const CenterlineResult& centerline,
                                             const DecompositionOptions& options = {});
 

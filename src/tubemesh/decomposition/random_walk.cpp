@@ -77,10 +77,11 @@ RandomWalkLabels random_walk_labels(const TriangleMesh& mesh, const std::vector<
     for (const auto& [l, w] : pulls)
       if (result.column_of_label[l] < 0) result.column_of_label[l] = columns++;
   if (columns == 0)
-    throw NotMeshableError(kStage, std::to_string(unknowns) + " junction vertices touch no branch (first at " +
-                                       format_position(mesh.points[std::find(seed_label.begin(), seed_label.end(), -1) -
-                                                                   seed_label.begin()]) +
-                                       ")");
+    throw NotMeshableError(
+        kStage,
+        std::to_string(unknowns) + " junction vertices touch no branch (first at " +
+            format_position(mesh.points[std::find(seed_label.begin(), seed_label.end(), -1) - seed_label.begin()]) +
+            ")");
   for (int u = 0; u < unknowns; ++u) entries.emplace_back(u, u, diagonal[u]);
   Eigen::SparseMatrix<double> laplacian(unknowns, unknowns);
   laplacian.setFromTriplets(entries.begin(), entries.end());

@@ -13,8 +13,8 @@ struct RandomWalkLabels {
   /// Likelihood that a walk from vertex v first reaches a seed of `l` (1 or 0 at seeds).
   [[nodiscard]] double likelihood(int v, int l) const;
 
-  std::vector<int> unknown_index;      ///< vertex -> row of `values`, -1 for a seed
-  std::vector<int> column_of_label;    ///< label -> column of `values`, -1 when no seed touches the unknowns
+  std::vector<int> unknown_index;           ///< vertex -> row of `values`, -1 for a seed
+  std::vector<int> column_of_label;         ///< label -> column of `values`, -1 when no seed touches the unknowns
   std::vector<std::vector<double>> values;  ///< [row][column]
 };
 

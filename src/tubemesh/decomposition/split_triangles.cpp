@@ -10,8 +10,9 @@ namespace {
 /// Builds the output mesh: points are the input's plus the cut and centre points.
 class Splitter {
  public:
-  Splitter(const TriangleMesh& mesh, const std::vector<int>& label, const EdgeCrossing& crossing, double snap)
-      : mesh_(mesh), label_(label), crossing_(crossing), snap_(snap) {
+  Splitter(const TriangleMesh& mesh, const std::vector<int>& label, const EdgeCrossing& crossing, double snap,
+           const std::vector<bool>& keep_apart)
+      : mesh_(mesh), label_(label), crossing_(crossing), snap_(snap), keep_apart_(keep_apart) {
     out_.mesh.points = mesh.points;
   }
 
@@ -27,11 +28,12 @@ class Splitter {
     const auto key = std::minmax(a, b);
     const auto found = cuts_.find(key);
     if (found != cuts_.end()) return found->second;
-    const double t = std::clamp(crossing_(key.first, key.second), 0.0, 1.0);
+    const double t = std::clamp(crossing_(key.first, key.second), 1e-9, 1.0 - 1e-9);
+    auto apart = [&](int v) { return v < static_cast<int>(keep_apart_.size()) && keep_apart_[v]; };
     int point = key.first;
-    if (t >= 1.0 - snap_) {
+    if (t >= 1.0 - snap_ && !apart(key.second)) {
       point = key.second;
-    } else if (t > snap_) {
+    } else if (t > snap_ || apart(key.first)) {
       const Vec3& p = mesh_.points[key.first];
       const Vec3& q = mesh_.points[key.second];
       out_.mesh.points.push_back(p + t * (q - p));
@@ -90,6 +92,7 @@ class Splitter {
   const std::vector<int>& label_;
   const EdgeCrossing& crossing_;
   double snap_;
+  const std::vector<bool>& keep_apart_;
   std::map<std::pair<int, int>, int> cuts_;
   LabelledSurface out_;
 };
@@ -97,8 +100,23 @@ class Splitter {
 }  // namespace
 
 LabelledSurface split_triangles(const TriangleMesh& mesh, const std::vector<int>& vertex_label,
-                                const EdgeCrossing& crossing, double snap) {
-  return Splitter(mesh, vertex_label, crossing, snap).run();
+                                const EdgeCrossing& crossing, double snap, const std::vector<bool>& keep_apart) {
+  return Splitter(mesh, vertex_label, crossing, snap, keep_apart).run();
+}
+
+std::vector<bool> pinched_vertices(const LabelledSurface& surface) {
+  const TriangleAdjacency adjacency = triangle_adjacency(surface.mesh);
+  std::map<std::pair<int, int>, int> leaving;  // (vertex, label) -> boundary half-edges leaving it
+  for (int h = 0; h < static_cast<int>(adjacency.opposite.size()); ++h) {
+    const int f = TriangleAdjacency::face(h);
+    const int o = adjacency.opposite[h];
+    if (o >= 0 && surface.triangle_label[TriangleAdjacency::face(o)] == surface.triangle_label[f]) continue;
+    ++leaving[{halfedge_vertices(surface.mesh, h)[0], surface.triangle_label[f]}];
+  }
+  std::vector<bool> pinched(surface.mesh.points.size(), false);
+  for (const auto& [key, count] : leaving)
+    if (count > 1) pinched[key.first] = true;
+  return pinched;
 }
 
 }  // namespace tubemesh

@@ -24,8 +24,14 @@ using EdgeCrossing = std::function<double(int a, int b)>;
 ///
 /// A cut point on an edge is shared by both triangles of the edge; it snaps to the edge's end
 /// when within `snap` of it (no slivers).  A triangle with three labels gets a centre point where
-/// the three regions meet.  The pieces partition each triangle and keep its orientation.
+/// the three regions meet.  The pieces partition each triangle and keep its orientation.  No cut
+/// snaps to a vertex flagged in `keep_apart` (where snapping made a region touch itself).
 [[nodiscard]] LabelledSurface split_triangles(const TriangleMesh& mesh, const std::vector<int>& vertex_label,
-                                              const EdgeCrossing& crossing, double snap = 0.1);
+                                              const EdgeCrossing& crossing, double snap = 0.1,
+                                              const std::vector<bool>& keep_apart = {});
+
+/// \brief Vertices where a label region's boundary passes more than once (the region touches
+/// itself there): the vertices to keep apart in a second split.
+[[nodiscard]] std::vector<bool> pinched_vertices(const LabelledSurface& surface);
 
 }  // namespace tubemesh

@@ -154,6 +154,13 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
   if (last >= Stage::decomposition) {
     result.decomposition = timed("decomposition", progress, timings,
                                  [&] { return decompose(result.repaired, *result.centerline, options.decomposition); });
+    if (result.decomposition->merged_junctions > 0) {  // the branches now follow the merged centerline
+      result.centerline = result.decomposition->centerline;
+      write_vtp(staging.file("centerline.vtp"), result.centerline->graph);
+      result.report["centerline"] = centerline_report(*result.centerline);
+      progress.warning("decomposition: " + std::to_string(result.decomposition->merged_junctions) +
+                       " pair(s) of junctions too close to separate merged into one n-furcation");
+    }
     write_vtp(staging.file("branches.vtp"), branch_surface(*result.decomposition));
     write_contours(staging.file("contours.vtp"), *result.decomposition);
     result.report["decomposition"] = decomposition_report(*result.decomposition);

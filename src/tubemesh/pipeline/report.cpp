@@ -80,6 +80,7 @@ nlohmann::json decomposition_report(const DecompositionResult& decomposition) {
           {"trimmed_area", decomposition.trimmed_area},
           {"removed_area", decomposition.removed_area},
           {"patch_area", patch_area},
+          {"merged_junctions", decomposition.merged_junctions},
           {"patches", branches}};
 }
 

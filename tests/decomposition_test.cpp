@@ -1,0 +1,229 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Decomposition: every branch a cylinder (a disk cap at a blind end), nothing lost or doubled,
+// contours that pair up across junctions, on the synthetic examples, random trees and real models.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+
+#include "test_support.h"
+#include "tubemesh/decomposition/decomposition.h"
+#include "tubemesh/decomposition/split_triangles.h"
+#include "tubemesh/io/read_surface.h"
+#include "tubemesh/synth/examples.h"
+
+namespace tubemesh {
+namespace {
+
+struct Topology {
+  int components = 0;
+  int euler = 0;
+  int loops = 0;
+};
+
+/// Components, Euler characteristic and boundary loops of the triangles `faces` of `mesh`.
+Topology topology_of(const TriangleMesh& mesh, const std::vector<int>& faces) {
+  TriangleMesh patch;
+  patch.points = mesh.points;
+  for (int f : faces) patch.triangles.push_back(mesh.triangles[f]);
+  const TriangleAdjacency adjacency = triangle_adjacency(patch);
+  std::vector<int> component;
+  Topology t;
+  t.components = triangle_components(patch, adjacency, component);
+  std::map<std::pair<int, int>, int> edges;
+  std::vector<bool> used(patch.points.size(), false);
+  for (const auto& tri : patch.triangles)
+    for (int k = 0; k < 3; ++k) {
+      used[tri[k]] = true;
+      ++edges[std::minmax(tri[k], tri[(k + 1) % 3])];
+    }
+  t.euler = static_cast<int>(std::count(used.begin(), used.end(), true)) - static_cast<int>(edges.size()) +
+            static_cast<int>(patch.triangles.size());
+  t.loops = static_cast<int>(boundary_loops(patch, adjacency).size());
+  return t;
+}
+
+/// The checks every decomposition must pass; returns the worst junction contour turning (x 2 pi).
+double expect_valid(const DecompositionResult& d, const CenterlineResult& centerline) {
+  EXPECT_EQ(d.branches.size(), centerline.branches.size());
+  std::vector<int> seen(d.mesh.triangles.size(), 0);
+  double area = 0.0;
+  double worst_turning = 0.0;
+  for (int b = 0; b < static_cast<int>(d.branches.size()); ++b) {
+    SCOPED_TRACE("branch " + std::to_string(b));
+    const BranchPatch& patch = d.branches[b];
+    const Topology cylinder = topology_of(d.mesh, patch.triangles);
+    EXPECT_EQ(cylinder.components, 1);
+    EXPECT_EQ(cylinder.euler, 0);
+    EXPECT_EQ(cylinder.loops, 2);
+    if (!patch.cap_triangles.empty()) {
+      const Topology disk = topology_of(d.mesh, patch.cap_triangles);
+      EXPECT_EQ(disk.components, 1);
+      EXPECT_EQ(disk.euler, 1);
+      EXPECT_EQ(disk.loops, 1);
+    }
+    for (const auto* faces : {&patch.triangles, &patch.cap_triangles})
+      for (int f : *faces) {
+        ++seen[f];
+        area += 0.5 * triangle_area_normal(d.mesh, f).norm();
+        EXPECT_EQ(d.triangle_branch[f], b);
+      }
+    for (const Contour& c : patch.contours) {
+      EXPECT_FALSE(c.segments.empty());
+      // Each junction segment has a twin on the neighbouring branch, facing back at this one.
+      for (const ContourSegment& s : c.segments) {
+        if (c.kind != ContourKind::junction) continue;
+        EXPECT_GE(s.neighbour, 0);
+        if (s.neighbour < 0) continue;
+        bool twin = false;
+        for (const Contour& other : d.branches[s.neighbour].contours)
+          for (const ContourSegment& t : other.segments) twin |= t.neighbour == b;
+        EXPECT_TRUE(twin) << "segment towards branch " << s.neighbour;
+      }
+      if (c.kind == ContourKind::junction) worst_turning = std::max(worst_turning, c.turning_angle / (2.0 * M_PI));
+    }
+  }
+  for (std::size_t f = 0; f < seen.size(); ++f) EXPECT_EQ(seen[f], 1) << "triangle " << f;
+  EXPECT_NEAR(area, d.trimmed_area, 1e-9 * d.trimmed_area) << "patch areas against the trimmed surface";
+  return worst_turning;
+}
+
+DecompositionResult decomposed(const synth::Example& example, CenterlineResult& centerline) {
+  const RepairResult surface = repair_surface(testing::soup_of(example.surface));
+  centerline = extract_centerline(surface);
+  return decompose(surface, centerline);
+}
+
+TEST(Decomposition, EverySyntheticExampleGivesCylinders) {
+  for (const char* name :
+       {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop", "aneurysm", "stub", "capped"}) {
+    SCOPED_TRACE(name);
+    CenterlineResult centerline;
+    const DecompositionResult d = decomposed(synth::make_example(name), centerline);
+    const double turning = expect_valid(d, centerline);
+    int caps = 0;
+    for (const BranchPatch& p : d.branches) caps += p.cap_triangles.empty() ? 0 : 1;
+    EXPECT_EQ(caps, node_count(centerline.graph, NodeType::blind_end));
+    std::printf("decomposition %-14s %zu patches, worst junction contour turning %.2f x 2 pi\n", name,
+                d.branches.size(), turning);
+  }
+}
+
+TEST(Decomposition, RandomTreesGiveCylinders) {
+  for (unsigned seed = 1; seed <= 6; ++seed) {
+    synth::ExampleOptions options;
+    options.seed = seed;
+    options.branches = 10 + static_cast<int>(6 * seed);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    CenterlineResult centerline;
+    (void)expect_valid(decomposed(synth::make_example("random", options), centerline), centerline);
+  }
+}
+
+TEST(Decomposition, FlatCapsAreTrimmedAway) {
+  const synth::Example example = synth::make_example("capped");
+  const RepairResult surface = repair_surface(testing::soup_of(example.surface));
+  const CenterlineResult centerline = extract_centerline(surface);
+  const DecompositionResult d = decompose(surface, centerline);
+  double cap_area = 0.0;
+  for (const VesselEnd& end : surface.ends)
+    for (int f : end.cap_triangles) cap_area += 0.5 * triangle_area_normal(surface.mesh, f).norm();
+  EXPECT_GT(cap_area, 0.0);
+  EXPECT_NEAR(d.removed_area, cap_area, 0.02 * cap_area);
+  int open_contours = 0;
+  for (const BranchPatch& p : d.branches)
+    for (const Contour& c : p.contours) open_contours += c.kind == ContourKind::vessel_end ? 1 : 0;
+  EXPECT_EQ(open_contours, 3);
+}
+
+/// Turning (x 2 pi) of the true junction curves of the synthetic Y traced on the same triangles:
+/// each vertex labelled by the tube whose wall it is nearest (distance to the true axis minus the
+/// radius), the label boundary cut where two such distances are equal.
+double true_junction_turning(const synth::Example& example, const RepairResult& surface) {
+  const CenterlineGraph& truth = example.centerline;
+  const int branches = branch_count(truth);
+  auto wall_distance = [&](const Vec3& p, int branch) {
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t e = 0; e < truth.edges.size(); ++e) {
+      if (truth.edge_branch[e] != branch) continue;
+      const auto& a = truth.nodes[truth.edges[e][0]];
+      const auto& b = truth.nodes[truth.edges[e][1]];
+      const Vec3 ab = b.position - a.position;
+      const double t = std::clamp((p - a.position).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+      best = std::min(best, (a.position + t * ab - p).norm() - ((1 - t) * a.radius + t * b.radius));
+    }
+    return best;
+  };
+  const TriangleMesh& mesh = surface.mesh;
+  std::vector<std::vector<double>> distance(mesh.points.size(), std::vector<double>(branches));
+  std::vector<int> label(mesh.points.size());
+  for (std::size_t v = 0; v < mesh.points.size(); ++v) {
+    for (int b = 0; b < branches; ++b) distance[v][b] = wall_distance(mesh.points[v], b);
+    label[v] = static_cast<int>(std::min_element(distance[v].begin(), distance[v].end()) - distance[v].begin());
+  }
+  const LabelledSurface split = split_triangles(
+      mesh, label,
+      [&](int a, int b) {
+        const double da = distance[a][label[a]] - distance[a][label[b]];
+        const double db = distance[b][label[a]] - distance[b][label[b]];
+        return da == db ? 0.5 : da / (da - db);
+      },
+      0.0);
+  double worst = 0.0;
+  for (int b = 0; b < branches; ++b) {
+    TriangleMesh patch;
+    patch.points = split.mesh.points;
+    for (std::size_t f = 0; f < split.mesh.triangles.size(); ++f)
+      if (split.triangle_label[f] == b) patch.triangles.push_back(split.mesh.triangles[f]);
+    for (const auto& loop : boundary_loops(patch, triangle_adjacency(patch))) {
+      double turning = 0.0;
+      bool open_end = true;
+      for (std::size_t i = 0; i < loop.size(); ++i) {
+        const Vec3& p = patch.points[loop[i]];
+        const Vec3 in = p - patch.points[loop[(i + loop.size() - 1) % loop.size()]];
+        const Vec3 out = patch.points[loop[(i + 1) % loop.size()]] - p;
+        if (in.norm() > 0 && out.norm() > 0)
+          turning += std::acos(std::clamp(in.normalized().dot(out.normalized()), -1.0, 1.0));
+        open_end &= loop[i] < static_cast<int>(mesh.points.size());  // an end rim: input vertices only
+      }
+      if (!open_end) worst = std::max(worst, turning / (2.0 * M_PI));
+    }
+  }
+  return worst;
+}
+
+TEST(Decomposition, JunctionContoursAreAsSmoothAsTheTrueJunctionCurve) {
+  const synth::Example example = synth::make_example("y");
+  const RepairResult surface = repair_surface(testing::soup_of(example.surface));
+  const CenterlineResult centerline = extract_centerline(surface);
+  const DecompositionResult d = decompose(surface, centerline);
+  const double ours = expect_valid(d, centerline);
+  const double truth = true_junction_turning(example, surface);
+  std::printf("Y junction contours: worst total turning %.2f x 2 pi; true junction curve on the same mesh %.2f x 2 pi\n",
+              ours, truth);
+  EXPECT_GT(truth, 1.0);
+  EXPECT_LT(ours, 1.5 * truth) << "a staircase along triangle edges turns far more than the true curve";
+}
+
+TEST(Decomposition, RealModelsGiveCylinders) {
+  TUBEMESH_REQUIRE_REAL_DATA();
+  for (const char* file :
+       {"vmtk_aorta-surface.stl", "vmtk_aorta-surface-open-ends.stl", "v4a_aneurysm_vascular_model.stl",
+        "sv_demo_aorta_iliac.vtp", "sv_mel_bifurcation_aneurysm.vtp", "gmsh_carotid.stl", "gmsh_aorta2.stl",
+        "gmsh_cerebral.stl", "gmsh_bypass.stl", "gmsh_bypass_v2012a.stl", "vampy_aneurisk_C0015_artery.vtp",
+        "vampy_artery_tiny.stl", "xray_phantom_coronary_TRI3_coarse.stl", "openfoam_torus.obj",
+        "openfoam_pipeWall.obj"}) {
+    SCOPED_TRACE(file);
+    const RepairResult surface = repair_surface(read_polygon_soup(testing::real_data_dir() / file));
+    const CenterlineResult centerline = extract_centerline(surface);
+    const DecompositionResult d = decompose(surface, centerline);
+    const double turning = expect_valid(d, centerline);
+    std::printf("decomposition %-38s %2zu patches, worst junction contour turning %.2f x 2 pi, trimmed %.2g%% of the area\n",
+                file, d.branches.size(), turning, 100.0 * d.removed_area / (d.removed_area + d.trimmed_area));
+  }
+}
+
+}  // namespace
+}  // namespace tubemesh
