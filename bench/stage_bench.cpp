@@ -1,11 +1,12 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Time per stage on real models (skipped when ../shared/data/real is absent) and on synthetic
-// trees.  Run: build/bench/tubemesh_bench [--benchmark_filter=centerline]
+// trees.  Run: build/bench/tubemesh_bench [--benchmark_filter=centerline|decomposition]
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
 
 #include "tubemesh/centerline/centerline.h"
+#include "tubemesh/decomposition/decomposition.h"
 #include "tubemesh/io/read_surface.h"
 #include "tubemesh/synth/examples.h"
 
@@ -31,6 +32,14 @@ void centerline_real(benchmark::State& state, const char* file) {
   state.counters["triangles"] = static_cast<double>(surface.mesh.triangles.size());
 }
 
+void decomposition_real(benchmark::State& state, const char* file) {
+  if (!std::filesystem::exists(real(file))) return state.SkipWithError("real data absent");
+  const RepairResult surface = repair_surface(read_polygon_soup(real(file)));
+  const CenterlineResult centerline = extract_centerline(surface);
+  for (auto _ : state) benchmark::DoNotOptimize(decompose(surface, centerline));
+  state.counters["triangles"] = static_cast<double>(surface.mesh.triangles.size());
+}
+
 void centerline_random_tree(benchmark::State& state) {
   synth::ExampleOptions options;
   options.branches = static_cast<int>(state.range(0));
@@ -48,6 +57,7 @@ void centerline_random_tree(benchmark::State& state) {
 BENCHMARK_CAPTURE(repair_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(centerline_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(centerline_real, Aorta2, "gmsh_aorta2.stl")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(decomposition_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK(centerline_random_tree)->Arg(10)->Arg(40)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -201,8 +201,9 @@ TEST(Decomposition, JunctionContoursAreAsSmoothAsTheTrueJunctionCurve) {
   const DecompositionResult d = decompose(surface, centerline);
   const double ours = expect_valid(d, centerline);
   const double truth = true_junction_turning(example, surface);
-  std::printf("Y junction contours: worst total turning %.2f x 2 pi; true junction curve on the same mesh %.2f x 2 pi\n",
-              ours, truth);
+  std::printf(
+      "Y junction contours: worst total turning %.2f x 2 pi; true junction curve on the same mesh %.2f x 2 pi\n", ours,
+      truth);
   EXPECT_GT(truth, 1.0);
   EXPECT_LT(ours, 1.5 * truth) << "a staircase along triangle edges turns far more than the true curve";
 }
@@ -220,8 +221,9 @@ TEST(Decomposition, RealModelsGiveCylinders) {
     const CenterlineResult centerline = extract_centerline(surface);
     const DecompositionResult d = decompose(surface, centerline);
     const double turning = expect_valid(d, centerline);
-    std::printf("decomposition %-38s %2zu patches, worst junction contour turning %.2f x 2 pi, trimmed %.2g%% of the area\n",
-                file, d.branches.size(), turning, 100.0 * d.removed_area / (d.removed_area + d.trimmed_area));
+    std::printf(
+        "decomposition %-38s %2zu patches, worst junction contour turning %.2f x 2 pi, trimmed %.2g%% of the area\n",
+        file, d.branches.size(), turning, 100.0 * d.removed_area / (d.removed_area + d.trimmed_area));
   }
 }
 
