@@ -1,6 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The command line as a user meets it: exit codes, one error line, nothing half-written.
 #include <gtest/gtest.h>
+#include <vtkCellData.h>
+#include <vtkDataArray.h>
+#include <vtkNew.h>
+#include <vtkPolyData.h>
+#include <vtkXMLPolyDataReader.h>
 
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -192,6 +197,37 @@ TEST(Cli, MeshWritesReportAndLabelledSurfaceWithTimings) {
   const auto quiet = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "out") + " --stop-after repair -q");
   EXPECT_EQ(quiet.exit_code, 0);
   EXPECT_TRUE(quiet.stderr_text.empty()) << quiet.stderr_text;
+}
+
+TEST(Cli, DecompositionWritesBranchPatchesContoursAndItsReport) {
+  const auto dir = fresh_temp_dir("cli_decomposition");
+  ASSERT_EQ(run_cli("example y -o " + quoted(dir / "y.stl") + " -q").exit_code, 0);
+  const auto r =
+      run_cli("mesh " + quoted(dir / "y.stl") + " -o " + quoted(dir / "out") + " --stop-after decomposition -q");
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  std::ifstream in(dir / "out" / "report.json");
+  const auto report = nlohmann::json::parse(in);
+  const auto& block = report["decomposition"];
+  EXPECT_EQ(block["branches"], 3);
+  EXPECT_NEAR(block["patch_area"].get<double>(), block["trimmed_area"].get<double>(),
+              1e-9 * block["trimmed_area"].get<double>());
+  for (const auto& patch : block["patches"]) EXPECT_EQ(patch["contours"].size(), 2u);
+  EXPECT_GE(report["timings_s"]["decomposition"].get<double>(), 0.0);
+  for (const char* file : {"branches.vtp", "contours.vtp"}) {
+    SCOPED_TRACE(file);
+    vtkNew<vtkXMLPolyDataReader> reader;
+    reader->SetFileName((dir / "out" / file).c_str());
+    reader->Update();
+    vtkPolyData* data = reader->GetOutput();
+    ASSERT_GT(data->GetNumberOfCells(), 0);
+    vtkDataArray* branch = data->GetCellData()->GetArray("BranchId");
+    ASSERT_NE(branch, nullptr);
+    ASSERT_EQ(branch->GetNumberOfTuples(), data->GetNumberOfCells());
+    double range[2];
+    branch->GetRange(range);
+    EXPECT_EQ(range[0], 0.0);
+    EXPECT_EQ(range[1], 2.0);
+  }
 }
 
 TEST(Cli, QualityOfAHexAndQuadFile) {
