@@ -175,6 +175,39 @@ TEST(Centerline, FollowsTheTrueCenterlineAndJunctions) {
   }
 }
 
+TEST(Centerline, ContractingABranchMergesItsJunctionsOrDropsItsBlindEnd) {
+  synth::ExampleOptions options;
+  options.seed = 3;
+  options.branches = 12;
+  const RepairResult tree = repaired(synth::make_example("random", options));
+  const CenterlineResult c = extract_centerline(tree);
+  int inner = -1;
+  for (int b = 0; b < static_cast<int>(c.branches.size()) && inner < 0; ++b)
+    if (c.graph.nodes[c.branches[b].nodes.front()].type == NodeType::junction &&
+        c.graph.nodes[c.branches[b].nodes.back()].type == NodeType::junction)
+      inner = b;
+  ASSERT_GE(inner, 0);
+  const CenterlineResult merged = merge_junctions_along(c, tree, inner);
+  EXPECT_EQ(merged.branches.size(), c.branches.size() - 1);
+  EXPECT_EQ(node_count(merged.graph, NodeType::junction), node_count(c.graph, NodeType::junction) - 1);
+  EXPECT_EQ(node_count(merged.graph, NodeType::vessel_end), node_count(c.graph, NodeType::vessel_end));
+  for (int node : merged.graph.vertex_to_node) EXPECT_GE(node, 0);
+
+  const RepairResult aneurysm = repaired(synth::make_example("aneurysm"));
+  const CenterlineResult with_dome = extract_centerline(aneurysm);
+  int stub = -1;
+  for (int b = 0; b < static_cast<int>(with_dome.branches.size()); ++b)
+    if (with_dome.graph.nodes[with_dome.branches[b].nodes.back()].type == NodeType::blind_end ||
+        with_dome.graph.nodes[with_dome.branches[b].nodes.front()].type == NodeType::blind_end)
+      stub = b;
+  ASSERT_GE(stub, 0);
+  const CenterlineResult without = merge_junctions_along(with_dome, aneurysm, stub);
+  EXPECT_EQ(without.branches.size(), 1u);
+  EXPECT_EQ(node_count(without.graph, NodeType::blind_end), 0);
+  EXPECT_EQ(node_count(without.graph, NodeType::junction), 0);
+  EXPECT_THROW((void)merge_junctions_along(without, aneurysm, 0), InternalError);
+}
+
 TEST(Centerline, AClosedBlobIsNotTubular) {
   RepairResult blob;  // no vessel end at all
   blob.mesh = testing::open_cylinder();

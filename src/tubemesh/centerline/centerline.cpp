@@ -367,7 +367,7 @@ double clearance(const RepairResult& surface, const Vec3& p) {
 /// flow lost its speed.  Walks on along the twig's last direction while the clearance to the surface
 /// still grows, stops at its maximum (the last point within 3 % of it, so a stub's hemispherical
 /// tip gives the centre of the hemisphere), adds nodes along the way and maps each vertex of the
-/// twig to its nearest twig node.
+/// twig to its nearest twig node.  A twig whose dome centre lies next to its junction is pruned instead.
 void extend_into_dome(WorkGraph& graph, const RepairResult& surface, int leaf) {
   int stop = -1;
   double length = 0.0;
@@ -396,6 +396,13 @@ void extend_into_dome(WorkGraph& graph, const RepairResult& surface, int leaf) {
   }
   for (const auto& [t, c] : samples)
     if (c >= 0.97 * best) best_t = t;
+  // A dome whose centre lies within half its radius of the junction it hangs from is no dome but
+  // the junction's own bulge.
+  const Vec3 tip = graph.nodes[leaf].position + best_t * direction;
+  if (graph.degree(stop) >= 3 && (tip - graph.nodes[stop].position).norm() < 0.5 * best) {
+    for (int n : twig) graph.absorb(n, stop);
+    return;
+  }
   if (best_t < step) return;
   int previous = leaf;
   const Vec3 from = graph.nodes[leaf].position;
@@ -637,10 +644,14 @@ CenterlineResult extract_centerline(const RepairResult& surface, const Centerlin
 CenterlineResult merge_junctions_along(const CenterlineResult& centerline, const RepairResult& surface, int branch) {
   const CenterlineGraph& graph = centerline.graph;
   const std::vector<int>& chain = centerline.branches.at(static_cast<std::size_t>(branch)).nodes;
-  const int a = chain.front();
-  const int b = chain.back();
-  ensure(a != b && graph.nodes[a].type == NodeType::junction && graph.nodes[b].type == NodeType::junction, kStage,
-         "branch " + std::to_string(branch) + " does not join two junctions; nothing to merge");
+  int a = chain.front();
+  int b = chain.back();
+  if (graph.nodes[a].type == NodeType::blind_end) std::swap(a, b);
+  const bool two_junctions = graph.nodes[b].type == NodeType::junction;
+  ensure(a != b && graph.nodes[a].type == NodeType::junction &&
+             (two_junctions || graph.nodes[b].type == NodeType::blind_end),
+         kStage,
+         "branch " + std::to_string(branch) + " joins no junction to a junction or blind end; nothing to merge");
   WorkGraph work;
   for (const CenterlineNode& node : graph.nodes) work.add(node.position);
   for (const auto& [p, q] : graph.edges) work.connect(p, q);
@@ -648,9 +659,12 @@ CenterlineResult merge_junctions_along(const CenterlineResult& centerline, const
     work.nodes[graph.vertex_to_node[v]].vertices.push_back(v);
   for (int k = 0; k < static_cast<int>(centerline.end_node_of_vessel_end.size()); ++k)
     work.nodes[centerline.end_node_of_vessel_end[k]].vessel_end = k;
-  const Vec3 middle = 0.5 * (graph.nodes[a].position + graph.nodes[b].position);
-  for (std::size_t i = 1; i < chain.size(); ++i) work.absorb(chain[i], a);
-  work.nodes[a].position = middle;
+  // Two junctions meet in the middle; a stub into a blind end goes back into its junction.
+  const Vec3 merged_at =
+      two_junctions ? Vec3(0.5 * (graph.nodes[a].position + graph.nodes[b].position)) : graph.nodes[a].position;
+  for (int n : chain)
+    if (n != a) work.absorb(n, a);
+  work.nodes[a].position = merged_at;
   CenterlineResult merged;
   merged.raw_skeleton_ends = centerline.raw_skeleton_ends;
   build_result(work, surface, merged);

@@ -42,10 +42,11 @@ struct CenterlineResult {
 /// \throw NotMeshableError (stage "centerline") when the surface has no tubular structure
 [[nodiscard]] CenterlineResult extract_centerline(const RepairResult& surface, const CenterlineOptions& options = {});
 
-/// \brief The centerline with `branch`, which joins two different junctions, contracted into one
-/// junction at its middle: junctions too close to separate become one n-furcation (paper 4.2).
-/// Branch ids are renumbered; every vertex of the contracted branch maps to the new junction.
-/// \throw InternalError when `branch` does not join two junctions
+/// \brief The centerline with `branch` contracted into its junction: two different junctions it
+/// joins become one n-furcation at its middle (junctions too close to separate, paper 4.2); a stub
+/// from a junction to a blind end goes back into the junction (a dome too small to cut apart).
+/// Branch ids are renumbered; every vertex of the contracted branch maps to the junction.
+/// \throw InternalError when `branch` joins no junction to a junction or blind end
 [[nodiscard]] CenterlineResult merge_junctions_along(const CenterlineResult& centerline, const RepairResult& surface,
                                                      int branch);
 

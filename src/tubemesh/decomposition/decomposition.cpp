@@ -173,7 +173,8 @@ struct PlaneCut {
   double tolerance;  // a vertex this close to the plane stays (an end cut flat already keeps its rim)
   int branch;
   std::vector<int> start;
-  std::string where;  // names the end in errors
+  std::string where;   // names the end in errors
+  bool blind = false;  // a blind end's cap: a failure is the branch's (its dome is too small)
 };
 
 /// Splits along every cut; `drop` removes the far side, otherwise it becomes cap.
@@ -201,10 +202,13 @@ Labelled cut_by_planes(const Labelled& in, const std::vector<PlaneCut>& cuts, bo
     while (!queue.empty()) {
       const int v = queue.front();
       queue.pop_front();
-      if (!in_branch_only[v] || branch_at[v] != cut.branch)
-        throw NotMeshableError(kStage, cut.where + ": the cut plane through " + format_position(cut.point) +
-                                           " reaches the junction region at " + format_position(in.mesh.points[v]) +
-                                           " (the branch is too short to trim)");
+      if (!in_branch_only[v] || branch_at[v] != cut.branch) {
+        const std::string message = cut.where + ": the cut plane through " + format_position(cut.point) +
+                                    " reaches the junction region at " + format_position(in.mesh.points[v]) +
+                                    " (the branch is too short to trim)";
+        if (cut.blind) throw PatchError{cut.branch, message};
+        throw NotMeshableError(kStage, message);
+      }
       label[v] = kRemoved;
       for (int w : neighbours[v]) {
         if (cut_of[w] >= 0 || side(w) <= 0.0) {
@@ -298,6 +302,7 @@ std::vector<PlaneCut> blind_end_cuts(const Labelled& in, const CenterlineResult&
       throw NotMeshableError(kStage, "blind end at " + format_position(cut.point) + ": no wall beyond its centre");
     cut.start = {farthest};
     cut.where = "blind end at " + format_position(cut.point);
+    cut.blind = true;
     cuts.push_back(std::move(cut));
   }
   return cuts;
@@ -519,19 +524,20 @@ DecompositionResult decompose(const RepairResult& surface, const CenterlineResul
       return result;
     } catch (const PatchError& error) {
       // A branch between two junctions that will not come out a cylinder is too short to
-      // separate them: the two become one n-furcation.  Each merge removes a branch, so this ends.
+      // separate them: the two become one n-furcation.  A dome too small to cut apart from its
+      // junction goes back into it.  Each merge removes a branch, so this ends.
       const auto& nodes = current.branches[error.branch].nodes;
       const auto& graph = current.graph;
-      const bool between_junctions = nodes.front() != nodes.back() &&
-                                     graph.nodes[nodes.front()].type == NodeType::junction &&
-                                     graph.nodes[nodes.back()].type == NodeType::junction;
-      if (!between_junctions)
+      const NodeType front = graph.nodes[nodes.front()].type, back = graph.nodes[nodes.back()].type;
+      const bool contractible =
+          nodes.front() != nodes.back() && ((front == NodeType::junction && back == NodeType::junction) ||
+                                            (front == NodeType::junction && back == NodeType::blind_end) ||
+                                            (front == NodeType::blind_end && back == NodeType::junction));
+      if (!contractible)
         throw NotMeshableError(
             kStage,
             error.message + "; near the junction at " +
-                format_position(
-                    graph.nodes[graph.nodes[nodes.front()].type == NodeType::junction ? nodes.front() : nodes.back()]
-                        .position));
+                format_position(graph.nodes[front == NodeType::junction ? nodes.front() : nodes.back()].position));
       current = merge_junctions_along(current, surface, error.branch);
     }
   }

@@ -51,7 +51,7 @@ struct DecompositionResult {
   double trimmed_area = 0.0;          ///< area of the trimmed surface
   double removed_area = 0.0;          ///< area cut away at the vessel ends (caps included)
   CenterlineResult centerline;        ///< the centerline the branches follow (junctions merged, if any)
-  int merged_junctions = 0;           ///< junction pairs too close to separate, merged into one
+  int merged_junctions = 0;           ///< branches contracted into their junction (too short to cut)
 };
 
 /// \brief Cuts the surface into one cylinder per branch (paper section 4.2): random walks

@@ -159,7 +159,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
       write_vtp(staging.file("centerline.vtp"), result.centerline->graph);
       result.report["centerline"] = centerline_report(*result.centerline);
       progress.warning("decomposition: " + std::to_string(result.decomposition->merged_junctions) +
-                       " pair(s) of junctions too close to separate merged into one n-furcation");
+                       " branch(es) too short to cut contracted into their junction");
     }
     write_vtp(staging.file("branches.vtp"), branch_surface(*result.decomposition));
     write_contours(staging.file("contours.vtp"), *result.decomposition);
