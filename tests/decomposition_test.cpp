@@ -102,10 +102,11 @@ TEST(Decomposition, EverySyntheticExampleGivesCylinders) {
     SCOPED_TRACE(name);
     CenterlineResult centerline;
     const DecompositionResult d = decomposed(synth::make_example(name), centerline);
-    const double turning = expect_valid(d, centerline);
+    const double turning = expect_valid(d, d.centerline);  // the centerline after any merge
     int caps = 0;
     for (const BranchPatch& p : d.branches) caps += p.cap_triangles.empty() ? 0 : 1;
-    EXPECT_EQ(caps, node_count(centerline.graph, NodeType::blind_end));
+    EXPECT_EQ(caps, node_count(d.centerline.graph, NodeType::blind_end));
+    EXPECT_EQ(d.merged_junctions, 0) << "every synthetic junction and dome is far enough apart to cut";
     std::printf("decomposition %-14s %zu patches, worst junction contour turning %.2f x 2 pi\n", name,
                 d.branches.size(), turning);
   }
@@ -118,7 +119,8 @@ TEST(Decomposition, RandomTreesGiveCylinders) {
     options.branches = 10 + static_cast<int>(6 * seed);
     SCOPED_TRACE("seed " + std::to_string(seed));
     CenterlineResult centerline;
-    (void)expect_valid(decomposed(synth::make_example("random", options), centerline), centerline);
+    const DecompositionResult d = decomposed(synth::make_example("random", options), centerline);
+    (void)expect_valid(d, d.centerline);
   }
 }
 
@@ -199,7 +201,7 @@ TEST(Decomposition, JunctionContoursAreAsSmoothAsTheTrueJunctionCurve) {
   const RepairResult surface = repair_surface(testing::soup_of(example.surface));
   const CenterlineResult centerline = extract_centerline(surface);
   const DecompositionResult d = decompose(surface, centerline);
-  const double ours = expect_valid(d, centerline);
+  const double ours = expect_valid(d, d.centerline);
   const double truth = true_junction_turning(example, surface);
   std::printf(
       "Y junction contours: worst total turning %.2f x 2 pi; true junction curve on the same mesh %.2f x 2 pi\n", ours,
@@ -220,7 +222,7 @@ TEST(Decomposition, RealModelsGiveCylinders) {
     const RepairResult surface = repair_surface(read_polygon_soup(testing::real_data_dir() / file));
     const CenterlineResult centerline = extract_centerline(surface);
     const DecompositionResult d = decompose(surface, centerline);
-    const double turning = expect_valid(d, centerline);
+    const double turning = expect_valid(d, d.centerline);  // the centerline after any merge
     std::printf(
         "decomposition %-38s %2zu patches, worst junction contour turning %.2f x 2 pi, trimmed %.2g%% of the area\n",
         file, d.branches.size(), turning, 100.0 * d.removed_area / (d.removed_area + d.trimmed_area));

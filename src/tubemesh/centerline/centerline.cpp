@@ -398,8 +398,13 @@ void extend_into_dome(WorkGraph& graph, const RepairResult& surface, int leaf) {
     if (c >= 0.97 * best) best_t = t;
   // A dome whose centre lies within half its radius of the junction it hangs from is no dome but
   // the junction's own bulge.
+  // Nor is one with no wall of its own beyond its centre: a dome's cap reaches about its radius
+  // beyond it.
   const Vec3 tip = graph.nodes[leaf].position + best_t * direction;
-  if (graph.degree(stop) >= 3 && (tip - graph.nodes[stop].position).norm() < 0.5 * best) {
+  double beyond = 0.0;
+  for (int n : twig)
+    for (int s : graph.nodes[n].vertices) beyond = std::max(beyond, (surface.mesh.points[s] - tip).dot(direction));
+  if (graph.degree(stop) >= 3 && ((tip - graph.nodes[stop].position).norm() < 0.5 * best || beyond < 0.5 * best)) {
     for (int n : twig) graph.absorb(n, stop);
     return;
   }
