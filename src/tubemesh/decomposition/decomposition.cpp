@@ -179,6 +179,7 @@ struct PlaneCut {
 
 /// Splits along every cut; `drop` removes the far side, otherwise it becomes cap.
 Labelled cut_by_planes(const Labelled& in, const std::vector<PlaneCut>& cuts, bool drop, double snap) {
+  if (cuts.empty()) return in;  // most trees have no blind end: no split, no copy of the surface
   const int n = static_cast<int>(in.mesh.points.size());
   std::vector<int> label(n, 0);
   std::vector<int> cut_of(n, -1);
