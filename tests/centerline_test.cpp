@@ -208,6 +208,27 @@ TEST(Centerline, ContractingABranchMergesItsJunctionsOrDropsItsBlindEnd) {
   EXPECT_THROW((void)merge_junctions_along(without, aneurysm, 0), InternalError);
 }
 
+TEST(Centerline, ASideBranchHungFromAnotherBranchMakesAJunctionThere) {
+  const RepairResult tree = repaired(synth::make_example("trifurcation"));
+  const CenterlineResult c = extract_centerline(tree);
+  ASSERT_EQ(node_count(c.graph, NodeType::junction), 1);
+  ASSERT_EQ(c.branches.size(), 4u);  // every branch runs from the junction to a vessel end
+  const int side = 1, host = 2;
+  const auto& host_nodes = c.branches[host].nodes;
+  ASSERT_GE(host_nodes.size(), 5u);
+  const Vec3 opening = c.graph.nodes[host_nodes[host_nodes.size() / 2]].position;
+  const CenterlineResult moved = reattach_branch(c, tree, side, host, opening);
+  EXPECT_EQ(node_count(moved.graph, NodeType::junction), 2) << "the old 4-branch junction keeps three";
+  EXPECT_EQ(moved.branches.size(), 5u) << "the host is split in two at the new junction";
+  EXPECT_EQ(node_count(moved.graph, NodeType::vessel_end), 4);
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const CenterlineNode& node : moved.graph.nodes)
+    if (node.type == NodeType::junction) nearest = std::min(nearest, (node.position - opening).norm());
+  EXPECT_LT(nearest, 0.5 * c.graph.nodes[host_nodes[host_nodes.size() / 2]].radius);
+  for (int node : moved.graph.vertex_to_node) EXPECT_GE(node, 0);
+  EXPECT_THROW((void)reattach_branch(c, tree, side, side, opening), InternalError);
+}
+
 TEST(Centerline, AClosedBlobIsNotTubular) {
   RepairResult blob;  // no vessel end at all
   blob.mesh = testing::open_cylinder();

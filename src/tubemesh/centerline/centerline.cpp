@@ -628,6 +628,28 @@ void place_junctions_at_axis_crossings(CenterlineResult& result) {
   }
 }
 
+/// The editable graph of a finished centerline (nodes, edges, vertex lists, vessel ends).
+WorkGraph work_graph_of(const CenterlineResult& centerline) {
+  const CenterlineGraph& graph = centerline.graph;
+  WorkGraph work;
+  for (const CenterlineNode& node : graph.nodes) work.add(node.position);
+  for (const auto& [p, q] : graph.edges) work.connect(p, q);
+  for (int v = 0; v < static_cast<int>(graph.vertex_to_node.size()); ++v)
+    work.nodes[graph.vertex_to_node[v]].vertices.push_back(v);
+  for (int k = 0; k < static_cast<int>(centerline.end_node_of_vessel_end.size()); ++k)
+    work.nodes[centerline.end_node_of_vessel_end[k]].vessel_end = k;
+  return work;
+}
+
+/// The centerline of an edited graph: branches, radii and tangents recomputed, junctions placed.
+CenterlineResult rebuilt(const WorkGraph& work, const RepairResult& surface, const CenterlineResult& original) {
+  CenterlineResult result;
+  result.raw_skeleton_ends = original.raw_skeleton_ends;
+  build_result(work, surface, result);
+  place_junctions_at_axis_crossings(result);
+  return result;
+}
+
 }  // namespace
 
 CenterlineResult extract_centerline(const RepairResult& surface, const CenterlineOptions& options) {
@@ -657,24 +679,46 @@ CenterlineResult merge_junctions_along(const CenterlineResult& centerline, const
              (two_junctions || graph.nodes[b].type == NodeType::blind_end),
          kStage,
          "branch " + std::to_string(branch) + " joins no junction to a junction or blind end; nothing to merge");
-  WorkGraph work;
-  for (const CenterlineNode& node : graph.nodes) work.add(node.position);
-  for (const auto& [p, q] : graph.edges) work.connect(p, q);
-  for (int v = 0; v < static_cast<int>(graph.vertex_to_node.size()); ++v)
-    work.nodes[graph.vertex_to_node[v]].vertices.push_back(v);
-  for (int k = 0; k < static_cast<int>(centerline.end_node_of_vessel_end.size()); ++k)
-    work.nodes[centerline.end_node_of_vessel_end[k]].vessel_end = k;
+  WorkGraph work = work_graph_of(centerline);
   // Two junctions meet in the middle; a stub into a blind end goes back into its junction.
   const Vec3 merged_at =
       two_junctions ? Vec3(0.5 * (graph.nodes[a].position + graph.nodes[b].position)) : graph.nodes[a].position;
   for (int n : chain)
     if (n != a) work.absorb(n, a);
   work.nodes[a].position = merged_at;
-  CenterlineResult merged;
-  merged.raw_skeleton_ends = centerline.raw_skeleton_ends;
-  build_result(work, surface, merged);
-  place_junctions_at_axis_crossings(merged);
-  return merged;
+  return rebuilt(work, surface, centerline);
+}
+
+CenterlineResult reattach_branch(const CenterlineResult& centerline, const RepairResult& surface, int branch, int onto,
+                                 const Vec3& opening) {
+  const CenterlineGraph& graph = centerline.graph;
+  const auto count = static_cast<int>(centerline.branches.size());
+  ensure(branch >= 0 && branch < count && onto >= 0 && onto < count && branch != onto, kStage,
+         "cannot hang branch " + std::to_string(branch) + " from branch " + std::to_string(onto) + " of " +
+             std::to_string(count));
+  std::vector<int> chain = centerline.branches[branch].nodes;
+  if (graph.nodes[chain.front()].type != NodeType::junction) std::reverse(chain.begin(), chain.end());
+  const std::vector<int>& host = centerline.branches[onto].nodes;
+  ensure(graph.nodes[chain.front()].type == NodeType::junction &&
+             graph.nodes[chain.back()].type != NodeType::junction && host.size() >= 3,
+         kStage,
+         "branch " + std::to_string(branch) + " is no leaf, or branch " + std::to_string(onto) +
+             " has no inner node to hang it from");
+  auto nearest_to_opening = [&](auto first, auto last) {
+    return *std::min_element(first, last, [&](int p, int q) {
+      return (graph.nodes[p].position - opening).squaredNorm() < (graph.nodes[q].position - opening).squaredNorm();
+    });
+  };
+  // The new junction: the host's inner node nearest the opening.  The leaf now starts at its own
+  // node nearest the opening; the part of it from the old junction to there goes into that junction.
+  const int junction = nearest_to_opening(host.begin() + 1, host.end() - 1);
+  const auto start = std::find(chain.begin(), chain.end(), nearest_to_opening(chain.begin() + 1, chain.end()));
+  WorkGraph work = work_graph_of(centerline);
+  work.neighbours[*(start - 1)].erase(*start);
+  work.neighbours[*start].erase(*(start - 1));
+  for (auto it = chain.begin() + 1; it != start; ++it) work.absorb(*it, chain.front());
+  work.connect(junction, *start);
+  return rebuilt(work, surface, centerline);
 }
 
 }  // namespace tubemesh

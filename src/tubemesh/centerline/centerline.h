@@ -50,4 +50,13 @@ struct CenterlineResult {
 [[nodiscard]] CenterlineResult merge_junctions_along(const CenterlineResult& centerline, const RepairResult& surface,
                                                      int branch);
 
+/// \brief The centerline with the leaf `branch` (a junction to a vessel or blind end) hung from
+/// the inner node of branch `onto` nearest `opening` instead of from its junction: for a side
+/// branch whose opening on the surface lies wholly on `onto` (a thin side branch the skeleton lost
+/// and that was joined to the nearest junction).  `onto` splits there into two branches; the
+/// leaf's nodes between its old junction and its own node nearest `opening` go into the junction.
+/// \throw InternalError when `branch` is no leaf or `onto` has no inner node
+[[nodiscard]] CenterlineResult reattach_branch(const CenterlineResult& centerline, const RepairResult& surface,
+                                               int branch, int onto, const Vec3& opening);
+
 }  // namespace tubemesh

@@ -22,10 +22,13 @@ namespace {
 constexpr const char* kStage = "decomposition";
 constexpr int kRemoved = 1;
 
-/// A branch whose patch came out wrong; decompose() may merge its junctions and try again.
+/// A branch whose patch came out wrong; decompose() may merge its junctions, or hang a side
+/// branch from it, and try again.
 struct PatchError {
   int branch;
   std::string message;
+  int side_branch = -1;         ///< a leaf whose whole opening is a hole in this patch, or -1
+  Vec3 opening = Vec3::Zero();  ///< the centre of that hole
 };
 
 /// Per node, the branches whose polyline holds it (one for a regular node).
@@ -111,6 +114,43 @@ void keep_largest_seed_regions(const std::vector<std::vector<int>>& neighbours, 
   }
   for (int v = 0; v < n; ++v)
     if (label[v] >= 0 && largest_of_label[label[v]] != region[v]) label[v] = -1;
+}
+
+/// Gives every island of the walk's labels (a connected region without a seed of its own label,
+/// which argmax over several likelihoods can leave near a junction) to the label it borders most,
+/// so that every branch region is one piece around its seeds.
+void absorb_islands(const std::vector<std::vector<int>>& neighbours, const std::vector<int>& seeds,
+                    std::vector<int>& label) {
+  const int n = static_cast<int>(label.size());
+  for (bool changed = true; changed;) {
+    changed = false;
+    std::vector<bool> seen(n, false);
+    for (int start = 0; start < n; ++start) {
+      if (seen[start]) continue;
+      std::vector<int> region{start};
+      seen[start] = true;
+      bool seeded = false;
+      std::map<int, int> border;  // neighbouring label -> edges to it
+      for (std::size_t i = 0; i < region.size(); ++i) {
+        const int v = region[i];
+        seeded = seeded || seeds[v] == label[start];
+        for (int w : neighbours[v]) {
+          if (label[w] != label[start]) {
+            ++border[label[w]];
+          } else if (!seen[w]) {
+            seen[w] = true;
+            region.push_back(w);
+          }
+        }
+      }
+      if (seeded || border.empty()) continue;
+      const int into = std::max_element(border.begin(), border.end(), [](const auto& a, const auto& b) {
+                         return a.second < b.second;
+                       })->first;
+      for (int v : region) label[v] = into;
+      changed = true;
+    }
+  }
 }
 
 /// Outward unit tangent of the branch at its end node `node`.
@@ -402,6 +442,26 @@ std::string describe(const CenterlineResult& centerline, int branch) {
          format_position(centerline.graph.nodes[nodes.back()].position) + ")";
 }
 
+/// A patch with one loop too many whose extra loop borders a single leaf branch all round: that
+/// branch opens out of this one, not at the junction the centerline joined it to.
+void find_side_branch(const TriangleMesh& mesh, const CenterlineResult& centerline, const PatchShape& shape,
+                      PatchError& error) {
+  const auto is_junction = [&](int node) { return centerline.graph.nodes[node].type == NodeType::junction; };
+  for (std::size_t i = 0; i < shape.loops.size(); ++i) {
+    const auto& across = shape.loop_neighbours[i];
+    const int side = across.front();
+    if (side < 0 || side == error.branch || std::any_of(across.begin(), across.end(), [&](int x) { return x != side; }))
+      continue;
+    const auto& nodes = centerline.branches[side].nodes;
+    if (is_junction(nodes.front()) == is_junction(nodes.back())) continue;  // not a leaf
+    Vec3 centre = Vec3::Zero();
+    for (int v : shape.loops[i]) centre += mesh.points[v];
+    error.side_branch = side;
+    error.opening = centre / static_cast<double>(shape.loops[i].size());
+    return;
+  }
+}
+
 /// Builds the patches and contours, and refuses any patch that is not a cylinder (or a disk cap).
 void build_patches(const Labelled& all, const CenterlineResult& centerline, DecompositionResult& result) {
   const int branch_count = static_cast<int>(centerline.branches.size());
@@ -419,10 +479,13 @@ void build_patches(const Labelled& all, const CenterlineResult& centerline, Deco
     if (patch.triangles.empty())
       throw PatchError{b, describe(centerline, b) + " got no surface: the random walk gave it away"};
     const PatchShape shape = patch_shape(all, adjacency, patch.triangles, b, false);
-    if (shape.components != 1 || shape.euler != 0 || shape.loops.size() != 2)
-      throw PatchError{b, describe(centerline, b) + " is not a cylinder: " + std::to_string(shape.components) +
+    if (shape.components != 1 || shape.euler != 0 || shape.loops.size() != 2) {
+      PatchError error{b, describe(centerline, b) + " is not a cylinder: " + std::to_string(shape.components) +
                               " component(s), Euler characteristic " + std::to_string(shape.euler) + ", " +
                               std::to_string(shape.loops.size()) + " boundary loop(s)"};
+      if (shape.components == 1 && shape.loops.size() == 3) find_side_branch(all.mesh, centerline, shape, error);
+      throw error;
+    }
     if (!patch.cap_triangles.empty()) {
       const PatchShape cap = patch_shape(all, adjacency, patch.cap_triangles, b, true);
       if (cap.components != 1 || cap.euler != 1 || cap.loops.size() != 1)
@@ -468,8 +531,10 @@ static DecompositionResult decompose_once(const RepairResult& surface, const Cen
              " vertices, the surface has " + std::to_string(surface.mesh.points.size()));
   // 1. Branches: seeds from the vertex map, junction regions by the random walk.
   std::vector<int> seeds = initial_labels(centerline, options.junction_reach);
-  keep_largest_seed_regions(vertex_neighbours(surface.mesh), seeds);
-  const RandomWalkLabels walk = random_walk_labels(surface.mesh, seeds, options.crease_sigma);
+  const auto neighbours = vertex_neighbours(surface.mesh);
+  keep_largest_seed_regions(neighbours, seeds);
+  RandomWalkLabels walk = random_walk_labels(surface.mesh, seeds, options.crease_sigma);
+  absorb_islands(neighbours, seeds, walk.label);
   const EdgeCrossing equal_likelihood = [&](int a, int b) {
     const int la = walk.label[a], lb = walk.label[b];
     const double da = walk.likelihood(a, la) - walk.likelihood(a, lb);
@@ -517,13 +582,22 @@ static DecompositionResult decompose_once(const RepairResult& surface, const Cen
 DecompositionResult decompose(const RepairResult& surface, const CenterlineResult& centerline,
                               const DecompositionOptions& options) {
   CenterlineResult current = centerline;
-  for (int merged = 0;; ++merged) {
+  const int most_reattached = static_cast<int>(centerline.branches.size());
+  for (int merged = 0, reattached = 0;;) {
     try {
       DecompositionResult result = decompose_once(surface, current, options);
       result.centerline = std::move(current);
       result.merged_junctions = merged;
+      result.reattached_branches = reattached;
       return result;
     } catch (const PatchError& error) {
+      // A side branch that opens wholly out of this branch hangs from it, not from the junction.
+      // Each such move is bounded (at most one per original branch), so this ends.
+      if (error.side_branch >= 0 && reattached < most_reattached) {
+        current = reattach_branch(current, surface, error.side_branch, error.branch, error.opening);
+        ++reattached;
+        continue;
+      }
       // A branch between two junctions that will not come out a cylinder is too short to
       // separate them: the two become one n-furcation.  A dome too small to cut apart from its
       // junction goes back into it.  Each merge removes a branch, so this ends.
@@ -540,6 +614,7 @@ DecompositionResult decompose(const RepairResult& surface, const CenterlineResul
             error.message + "; near the junction at " +
                 format_position(graph.nodes[front == NodeType::junction ? nodes.front() : nodes.back()].position));
       current = merge_junctions_along(current, surface, error.branch);
+      ++merged;
     }
   }
 }

@@ -52,6 +52,7 @@ struct DecompositionResult {
   double removed_area = 0.0;          ///< area cut away at the vessel ends (caps included)
   CenterlineResult centerline;        ///< the centerline the branches follow (junctions merged, if any)
   int merged_junctions = 0;           ///< branches contracted into their junction (too short to cut)
+  int reattached_branches = 0;        ///< side branches moved from a junction onto the branch they open from
 };
 
 /// \brief Cuts the surface into one cylinder per branch (paper section 4.2): random walks

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tubemesh/pipeline/output_staging.h"
 
+#include <algorithm>
+
 #include <unistd.h>
 
 #include <fstream>
@@ -31,7 +33,8 @@ OutputStaging::~OutputStaging() {
 }
 
 std::filesystem::path OutputStaging::file(const std::string& name) {
-  names_.push_back(name);
+  // A file written again (the centerline after a junction merge) is moved into place once.
+  if (std::find(names_.begin(), names_.end(), name) == names_.end()) names_.push_back(name);
   return staging_dir_ / name;
 }
 

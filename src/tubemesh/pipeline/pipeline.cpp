@@ -154,13 +154,19 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
   if (last >= Stage::decomposition) {
     result.decomposition = timed("decomposition", progress, timings,
                                  [&] { return decompose(result.repaired, *result.centerline, options.decomposition); });
-    if (result.decomposition->merged_junctions > 0) {  // the branches now follow the merged centerline
-      result.centerline = result.decomposition->centerline;
+    const DecompositionResult& decomposition = *result.decomposition;
+    if (decomposition.merged_junctions > 0 || decomposition.reattached_branches > 0) {
+      // The branches now follow the edited centerline.
+      result.centerline = decomposition.centerline;
       write_vtp(staging.file("centerline.vtp"), result.centerline->graph);
       result.report["centerline"] = centerline_report(*result.centerline);
-      progress.warning("decomposition: " + std::to_string(result.decomposition->merged_junctions) +
-                       " branch(es) too short to cut contracted into their junction");
     }
+    if (decomposition.merged_junctions > 0)
+      progress.warning("decomposition: " + std::to_string(decomposition.merged_junctions) +
+                       " branch(es) too short to cut contracted into their junction");
+    if (decomposition.reattached_branches > 0)
+      progress.warning("decomposition: " + std::to_string(decomposition.reattached_branches) +
+                       " side branch(es) moved from a junction onto the branch they open from");
     write_vtp(staging.file("branches.vtp"), branch_surface(*result.decomposition));
     write_contours(staging.file("contours.vtp"), *result.decomposition);
     result.report["decomposition"] = decomposition_report(*result.decomposition);

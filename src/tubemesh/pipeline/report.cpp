@@ -81,6 +81,7 @@ nlohmann::json decomposition_report(const DecompositionResult& decomposition) {
           {"removed_area", decomposition.removed_area},
           {"patch_area", patch_area},
           {"merged_junctions", decomposition.merged_junctions},
+          {"reattached_branches", decomposition.reattached_branches},
           {"patches", branches}};
 }
 
