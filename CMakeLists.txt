@@ -16,6 +16,9 @@ option(TUBEMESH_BUILD_FUZZ "Build libFuzzer harnesses (needs clang)" OFF)
 # Every dependency comes from a Debian package (scripts/setup.sh installs them).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(CGAL 5.5 REQUIRED)
+# GLPK has no CMake package of its own; CGAL ships the find module.
+list(APPEND CMAKE_MODULE_PATH ${CGAL_MODULES_DIR})
+find_package(GLPK REQUIRED)
 find_package(TBB REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)

@@ -127,6 +127,16 @@ int main(int argc, char** argv) {
                    "merge vertices closer than this, relative to the bounding-box diagonal")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 0.01));
+  mesh_cmd
+      ->add_option("--circumferential", mesh.options.parameterization.circumferential,
+                   "fewest quads around any branch; the median branch gets this many")
+      ->capture_default_str()
+      ->check(CLI::Range(4, 10000));
+  mesh_cmd
+      ->add_option("--density", mesh.options.parameterization.density,
+                   "scales the number of quads along and around every branch")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 1000.0));
   mesh_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");
 
   ExampleArgs example;

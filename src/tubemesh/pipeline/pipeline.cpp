@@ -108,7 +108,7 @@ void check_tubular(const RepairResult& repaired) {
 }  // namespace
 
 std::vector<Stage> available_stages() {
-  return {Stage::repair, Stage::centerline, Stage::decomposition};
+  return {Stage::repair, Stage::centerline, Stage::decomposition, Stage::parameterization, Stage::quad};
 }
 
 std::string stage_name(Stage stage) {
@@ -172,6 +172,20 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     result.report["decomposition"] = decomposition_report(*result.decomposition);
     progress.note("decomposition: " + std::to_string(result.decomposition->branches.size()) + " branch patches, " +
                   std::to_string(result.decomposition->mesh.triangles.size()) + " triangles");
+  }
+
+  if (last >= Stage::parameterization) {
+    result.parameterization = timed("parameterization", progress, timings,
+                                    [&] { return parameterize(*result.decomposition, options.parameterization); });
+    result.report["parameterization"] = parameterization_report(*result.parameterization);
+  }
+
+  if (last >= Stage::quad) {
+    result.quad = timed("quad", progress, timings,
+                        [&] { return build_quad_mesh(*result.decomposition, *result.parameterization); });
+    write_vtp(staging.file("quad_initial.vtp"), result.quad->mesh);
+    result.report["quad"] = quad_report(*result.quad);
+    progress.note("quad: " + result.report["quad"].dump());
   }
 
   timings.emplace_back("total", total.seconds());

@@ -10,6 +10,8 @@
 #include "tubemesh/centerline/centerline.h"
 #include "tubemesh/core/progress.h"
 #include "tubemesh/decomposition/decomposition.h"
+#include "tubemesh/parameterization/parameterization.h"
+#include "tubemesh/quad/quad.h"
 #include "tubemesh/repair/repair.h"
 
 namespace tubemesh {
@@ -28,6 +30,7 @@ struct PipelineOptions {
   RepairOptions repair;
   CenterlineOptions centerline;
   DecompositionOptions decomposition;
+  ParameterizationOptions parameterization;
   std::optional<Stage> stop_after;  ///< default: the last available stage
 };
 
@@ -35,6 +38,8 @@ struct PipelineResult {
   RepairResult repaired;
   std::optional<CenterlineResult> centerline;
   std::optional<DecompositionResult> decomposition;
+  std::optional<ParameterizationResult> parameterization;
+  std::optional<QuadResult> quad;
   nlohmann::json report;  ///< also written to OUTDIR/report.json
 };
 

@@ -1,6 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tubemesh/pipeline/report.h"
 
+#include <algorithm>
+
+#include "tubemesh/quality/scaled_jacobian.h"
+
 namespace tubemesh {
 namespace {
 
@@ -83,6 +87,33 @@ nlohmann::json decomposition_report(const DecompositionResult& decomposition) {
           {"merged_junctions", decomposition.merged_junctions},
           {"reattached_branches", decomposition.reattached_branches},
           {"patches", branches}};
+}
+
+nlohmann::json parameterization_report(const ParameterizationResult& parameterization) {
+  nlohmann::json branches = nlohmann::json::array();
+  int clamped = 0;
+  for (const BranchParameterization& branch : parameterization.branches) {
+    branches.push_back({{"u_intervals", branch.u_intervals}, {"v_intervals", branch.v_intervals}});
+    clamped += branch.clamped_weights;
+  }
+  return {{"element_size", parameterization.element_size},
+          {"segments", parameterization.segment_intervals.size()},
+          {"clamped_weights", clamped},
+          {"branches", branches}};
+}
+
+nlohmann::json quad_report(const QuadResult& quad) {
+  const QualitySummary quality = summarize(scaled_jacobians(quad.mesh));
+  const QuadTopology topology = quad_topology(quad.mesh);
+  const auto cap_quads = std::count(quad.quad_on_cap.begin(), quad.quad_on_cap.end(), true);
+  return {{"count", quad.mesh.quads.size()},
+          {"points", quad.mesh.points.size()},
+          {"cap_quads", cap_quads},
+          {"scaled_jacobian", {{"min", quality.min}, {"median", quality.median}, {"max", quality.max}}},
+          {"inverted", quality.inverted},
+          {"boundary_loops", topology.boundary_loops},
+          {"non_manifold_edges", topology.non_manifold_edges},
+          {"misoriented_edges", topology.misoriented_edges}};
 }
 
 nlohmann::json timings_report(const Timings& timings) {

@@ -9,6 +9,8 @@
 
 #include "tubemesh/centerline/centerline.h"
 #include "tubemesh/decomposition/decomposition.h"
+#include "tubemesh/parameterization/parameterization.h"
+#include "tubemesh/quad/quad.h"
 #include "tubemesh/repair/repair.h"
 
 namespace tubemesh {
@@ -24,6 +26,12 @@ using Timings = std::vector<std::pair<std::string, double>>;
 
 /// \brief The `decomposition` block of report.json: per branch its area and its two contours.
 [[nodiscard]] nlohmann::json decomposition_report(const DecompositionResult& decomposition);
+
+/// \brief The `parameterization` block: element size, per branch its U x V.
+[[nodiscard]] nlohmann::json parameterization_report(const ParameterizationResult& parameterization);
+
+/// \brief The `quad` block: count, scaled Jacobian, the mesh's edges and boundary loops.
+[[nodiscard]] nlohmann::json quad_report(const QuadResult& quad);
 
 /// \brief The `timings_s` block of report.json.
 [[nodiscard]] nlohmann::json timings_report(const Timings& timings);

@@ -1,0 +1,293 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tubemesh/parameterization/harmonic_map.h"
+
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <queue>
+#include <set>
+
+#include "tubemesh/core/error.h"
+
+namespace tubemesh {
+namespace {
+
+constexpr const char* kStage = "parameterization";
+
+using Edge = std::pair<int, int>;  // (lower, higher) vertex
+
+Edge edge_of(int a, int b) {
+  return {std::min(a, b), std::max(a, b)};
+}
+
+/// Cotangent of the angle at `c` in triangle a-b-c, bounded so that slivers stay finite.
+double cotangent(const Vec3& a, const Vec3& b, const Vec3& c) {
+  const Vec3 x = a - c, y = b - c;
+  const double sine = x.cross(y).norm();
+  const double cosine = x.dot(y);
+  if (sine <= 1e-14 * x.norm() * y.norm()) return cosine > 0 ? 1e4 : -1e4;
+  return std::clamp(cosine / sine, -1e4, 1e4);
+}
+
+std::vector<std::set<int>> vertex_neighbours(const CylinderProblem& problem) {
+  std::vector<std::set<int>> neighbours(problem.points.size());
+  for (const auto& t : problem.triangles)
+    for (int k = 0; k < 3; ++k) {
+      neighbours[t[k]].insert(t[(k + 1) % 3]);
+      neighbours[t[(k + 1) % 3]].insert(t[k]);
+    }
+  return neighbours;
+}
+
+/// Cheapest path from `start` to `end` whose inner vertices are not on the boundary; then every
+/// shortcut (two path vertices joined by an edge) taken, so the seam is a simple cut.
+std::vector<int> find_seam(const CylinderProblem& problem, const std::vector<std::set<int>>& neighbours,
+                           const std::vector<bool>& on_boundary, const SeamCost& cost) {
+  const int n = static_cast<int>(problem.points.size());
+  std::vector<double> distance(n, std::numeric_limits<double>::infinity());
+  std::vector<int> previous(n, -1);
+  using Item = std::pair<double, int>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  distance[problem.seam_start] = 0.0;
+  queue.emplace(0.0, problem.seam_start);
+  while (!queue.empty()) {
+    const auto [d, a] = queue.top();
+    queue.pop();
+    if (d > distance[a] || a == problem.seam_end) continue;
+    if (a != problem.seam_start && on_boundary[a]) continue;
+    for (int b : neighbours[a]) {
+      if (on_boundary[b] && b != problem.seam_end) continue;
+      const double next = d + cost(a, b);
+      if (next < distance[b]) {
+        distance[b] = next;
+        previous[b] = a;
+        queue.emplace(next, b);
+      }
+    }
+  }
+  if (previous[problem.seam_end] < 0) return {};
+  std::vector<int> path;
+  for (int v = problem.seam_end; v >= 0; v = previous[v]) path.push_back(v);
+  std::reverse(path.begin(), path.end());
+  for (bool shortened = true; shortened;) {
+    shortened = false;
+    for (std::size_t i = 0; i + 2 < path.size() && !shortened; ++i)
+      for (std::size_t j = path.size() - 1; j > i + 1; --j)
+        if (neighbours[path[i]].count(path[j])) {
+          path.erase(path.begin() + static_cast<std::ptrdiff_t>(i) + 1, path.begin() + static_cast<std::ptrdiff_t>(j));
+          shortened = true;
+          break;
+        }
+  }
+  return path;
+}
+
+/// 1 at the corners of seam vertices in triangles on the seam's left (the side where v is near
+/// 1: the triangles holding the seam's half-edges, and the fans around each seam vertex up to
+/// the seam edges and the boundary), else 0.
+std::vector<std::array<double, 3>> seam_offsets(const CylinderProblem& problem, const std::vector<int>& seam) {
+  const int faces = static_cast<int>(problem.triangles.size());
+  std::vector<std::array<double, 3>> offset(faces, {0.0, 0.0, 0.0});
+  std::map<Edge, std::vector<int>> faces_of_edge;
+  std::map<std::pair<int, int>, int> face_of_halfedge;
+  std::vector<std::vector<int>> faces_of_vertex(problem.points.size());
+  for (int f = 0; f < faces; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int a = problem.triangles[f][k], b = problem.triangles[f][(k + 1) % 3];
+      faces_of_edge[edge_of(a, b)].push_back(f);
+      face_of_halfedge[{a, b}] = f;
+      faces_of_vertex[a].push_back(f);
+    }
+  std::set<Edge> seam_edges;
+  for (std::size_t i = 0; i + 1 < seam.size(); ++i) seam_edges.insert(edge_of(seam[i], seam[i + 1]));
+  for (std::size_t i = 0; i < seam.size(); ++i) {
+    const int s = seam[i];
+    std::vector<int> stack;
+    std::set<int> left;
+    auto seed = [&](int a, int b) {
+      const auto found = face_of_halfedge.find({a, b});
+      if (found != face_of_halfedge.end() && left.insert(found->second).second) stack.push_back(found->second);
+    };
+    if (i + 1 < seam.size()) seed(s, seam[i + 1]);
+    if (i > 0) seed(seam[i - 1], s);
+    while (!stack.empty()) {
+      const int f = stack.back();
+      stack.pop_back();
+      for (int w : problem.triangles[f]) {
+        if (w == s || seam_edges.count(edge_of(s, w))) continue;
+        for (int g : faces_of_edge[edge_of(s, w)])
+          if (left.insert(g).second) stack.push_back(g);
+      }
+    }
+    for (int f : left)
+      for (int k = 0; k < 3; ++k)
+        if (problem.triangles[f][k] == s) offset[f][k] = 1.0;
+  }
+  return offset;
+}
+
+}  // namespace
+
+std::map<std::pair<int, int>, double> positive_cotangent_weights(const std::vector<Vec3>& points,
+                                                                 const std::vector<std::array<int, 3>>& triangles,
+                                                                 int& clamped) {
+  std::map<Edge, double> weights;
+  for (const auto& t : triangles)
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3], c = t[(k + 2) % 3];
+      weights[edge_of(a, b)] += 0.5 * cotangent(points[a], points[b], points[c]);
+    }
+  double mean = 0.0;
+  for (const auto& [edge, weight] : weights) mean += std::abs(weight);
+  mean /= static_cast<double>(std::max<std::size_t>(weights.size(), 1));
+  clamped = 0;
+  for (auto& [edge, weight] : weights)
+    if (weight < 1e-3 * mean) {
+      weight = 1e-3 * mean;
+      ++clamped;
+    }
+  return weights;
+}
+
+std::vector<std::array<double, 2>> harmonic_disk_map(const std::vector<Vec3>& points,
+                                                     const std::vector<std::array<int, 3>>& triangles,
+                                                     const std::vector<int>& boundary) {
+  const int n = static_cast<int>(points.size());
+  ensure(boundary.size() >= 3, kStage, "disk map: a boundary of " + std::to_string(boundary.size()) + " vertices");
+  std::vector<std::array<double, 2>> position(n, {0.0, 0.0});
+  std::vector<int> unknown(n, 0);
+  double length = 0.0;
+  for (std::size_t i = 0; i < boundary.size(); ++i)
+    length += (points[boundary[(i + 1) % boundary.size()]] - points[boundary[i]]).norm();
+  double arc = 0.0;
+  for (std::size_t i = 0; i < boundary.size(); ++i) {
+    if (i > 0) arc += (points[boundary[i]] - points[boundary[i - 1]]).norm();
+    const double angle = 2.0 * std::numbers::pi * arc / length;
+    position[boundary[i]] = {std::cos(angle), std::sin(angle)};
+    unknown[boundary[i]] = -1;
+  }
+  int unknowns = 0;
+  for (int v = 0; v < n; ++v)
+    if (unknown[v] == 0)
+      unknown[v] = unknowns++;
+    else
+      unknown[v] = -1;
+  if (unknowns == 0) return position;
+  int clamped = 0;
+  std::vector<Eigen::Triplet<double>> entries;
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(unknowns, 2);
+  for (const auto& [edge, w] : positive_cotangent_weights(points, triangles, clamped))
+    for (const auto& [i, j] : {edge, Edge{edge.second, edge.first}}) {
+      if (unknown[i] < 0) continue;
+      entries.emplace_back(unknown[i], unknown[i], w);
+      if (unknown[j] >= 0) {
+        entries.emplace_back(unknown[i], unknown[j], -w);
+      } else {
+        rhs(unknown[i], 0) += w * position[j][0];
+        rhs(unknown[i], 1) += w * position[j][1];
+      }
+    }
+  Eigen::SparseMatrix<double> matrix(unknowns, unknowns);
+  matrix.setFromTriplets(entries.begin(), entries.end());
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(matrix);
+  if (solver.info() != Eigen::Success)
+    throw SolverError(
+        kStage, "the Laplacian of a disk (" + std::to_string(unknowns) + " inner vertices) could not be factored");
+  const Eigen::MatrixXd inner = solver.solve(rhs);
+  for (int v = 0; v < n; ++v)
+    if (unknown[v] >= 0) position[v] = {inner(unknown[v], 0), inner(unknown[v], 1)};
+  return position;
+}
+
+CylinderMap harmonic_cylinder_map(const CylinderProblem& problem, const SeamCost& cost) {
+  const int n = static_cast<int>(problem.points.size());
+  ensure(n > 0 && !problem.triangles.empty() && problem.boundary_v.size() == problem.points.size() &&
+             problem.seam_start >= 0 && problem.seam_start < n && problem.seam_end >= 0 && problem.seam_end < n,
+         kStage,
+         "cylinder map: " + std::to_string(n) + " points, " + std::to_string(problem.triangles.size()) +
+             " triangles, " + std::to_string(problem.boundary_v.size()) + " boundary values, seam " +
+             std::to_string(problem.seam_start) + " -> " + std::to_string(problem.seam_end));
+  std::vector<bool> on_boundary(n, false);
+  std::vector<double> fixed_u(n, 0.0);
+  for (int e = 0; e < 2; ++e)
+    for (int v : problem.boundary[e]) {
+      on_boundary[v] = true;
+      fixed_u[v] = e;
+    }
+  CylinderMap map;
+  const auto neighbours = vertex_neighbours(problem);
+  map.seam = find_seam(problem, neighbours, on_boundary, cost);
+  if (map.seam.empty())
+    throw NotMeshableError(kStage, "no seam joins the two contours of a branch through its inside (from " +
+                                       format_position(problem.points[problem.seam_start]) + " to " +
+                                       format_position(problem.points[problem.seam_end]) + ")");
+  const auto offset = seam_offsets(problem, map.seam);
+
+  // Edge weights and the jump of v along each edge, from lower to higher vertex.
+  std::map<Edge, std::pair<double, double>> edges;  // -> (weight, jump)
+  for (const auto& [edge, weight] : positive_cotangent_weights(problem.points, problem.triangles, map.clamped_weights))
+    edges[edge].first = weight;
+  for (std::size_t f = 0; f < problem.triangles.size(); ++f) {
+    const auto& t = problem.triangles[f];
+    for (int k = 0; k < 3; ++k) {
+      const int a = t[k], b = t[(k + 1) % 3];
+      edges[edge_of(a, b)].second =
+          a < b ? offset[f][(k + 1) % 3] - offset[f][k] : offset[f][k] - offset[f][(k + 1) % 3];
+    }
+  }
+
+  std::vector<int> unknown(n, -1);
+  int unknowns = 0;
+  for (int v = 0; v < n; ++v)
+    if (!on_boundary[v]) unknown[v] = unknowns++;
+  Eigen::VectorXd rhs_u = Eigen::VectorXd::Zero(unknowns), rhs_v = Eigen::VectorXd::Zero(unknowns);
+  std::vector<Eigen::Triplet<double>> entries;
+  // Row i of  sum_j w_ij (x_i - x_j - jump_ij) = 0, jump_ij the jump of v from i to j.
+  auto add = [&](int i, int j, double w, double jump) {
+    if (unknown[i] < 0) return;
+    entries.emplace_back(unknown[i], unknown[i], w);
+    rhs_v[unknown[i]] += w * jump;
+    if (unknown[j] >= 0) {
+      entries.emplace_back(unknown[i], unknown[j], -w);
+    } else {
+      rhs_u[unknown[i]] += w * fixed_u[j];
+      rhs_v[unknown[i]] += w * problem.boundary_v[j];
+    }
+  };
+  for (const auto& [edge, value] : edges) {
+    add(edge.first, edge.second, value.first, value.second);
+    add(edge.second, edge.first, value.first, -value.second);
+  }
+  std::vector<double> v(n, 0.0);
+  map.u = fixed_u;
+  for (int i = 0; i < n; ++i)
+    if (on_boundary[i]) v[i] = problem.boundary_v[i];
+  if (unknowns > 0) {
+    Eigen::SparseMatrix<double> matrix(unknowns, unknowns);
+    matrix.setFromTriplets(entries.begin(), entries.end());
+    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(matrix);
+    if (solver.info() != Eigen::Success)
+      throw SolverError(
+          kStage, "the Laplacian of a branch (" + std::to_string(unknowns) + " inner vertices) could not be factored");
+    const Eigen::VectorXd u_inner = solver.solve(rhs_u), v_inner = solver.solve(rhs_v);
+    for (int i = 0; i < n; ++i)
+      if (unknown[i] >= 0) {
+        map.u[i] = u_inner[unknown[i]];
+        v[i] = v_inner[unknown[i]];
+      }
+  }
+  map.corner_v.resize(problem.triangles.size());
+  for (std::size_t f = 0; f < problem.triangles.size(); ++f) {
+    const auto& t = problem.triangles[f];
+    for (int k = 0; k < 3; ++k) map.corner_v[f][k] = v[t[k]] + offset[f][k];
+    const double x1 = map.corner_v[f][1] - map.corner_v[f][0], y1 = map.u[t[1]] - map.u[t[0]];
+    const double x2 = map.corner_v[f][2] - map.corner_v[f][0], y2 = map.u[t[2]] - map.u[t[0]];
+    if (x1 * y2 - x2 * y1 < 0.0) ++map.flipped_triangles;
+  }
+  return map;
+}
+
+}  // namespace tubemesh

@@ -1,0 +1,134 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tubemesh/parameterization/interval_counts.h"
+
+#include <glpk.h>
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <optional>
+
+#include "tubemesh/core/error.h"
+
+namespace tubemesh {
+namespace {
+
+constexpr const char* kStage = "parameterization";
+
+struct ProblemDeleter {
+  void operator()(glp_prob* p) const { glp_delete_prob(p); }
+};
+
+/// One row of the constraint matrix.
+struct Row {
+  std::vector<std::pair<int, double>> terms;  // (column, coefficient), columns from 1
+  int type;                                   // GLP_FX, GLP_LO, GLP_UP
+  double bound;
+};
+
+/// Columns: 1..n the counts, n+1..2n the deviations, then one half-count per even segment.
+/// `skip` leaves out one branch's equal-sums row (to find which branch makes it infeasible).
+std::optional<std::vector<int>> solve(const IntervalProblem& problem, int skip) {
+  const int n = static_cast<int>(problem.target.size());
+  std::vector<Row> rows;
+  std::vector<int> half_count(n, 0);
+  int columns = 2 * n;
+  for (int s = 0; s < n; ++s) {
+    const double t = problem.target[s];
+    rows.push_back({{{s + 1, 1.0}, {n + s + 1, -1.0}}, GLP_UP, t});  // deviation >= count - target
+    rows.push_back({{{s + 1, 1.0}, {n + s + 1, 1.0}}, GLP_LO, t});   // deviation >= target - count
+    if (problem.even[s]) {
+      half_count[s] = ++columns;
+      rows.push_back({{{s + 1, 1.0}, {half_count[s], -2.0}}, GLP_FX, 0.0});
+    }
+  }
+  for (int b = 0; b < static_cast<int>(problem.contours.size()); ++b) {
+    const auto& [first, second] = problem.contours[b];
+    for (const auto* contour : {&first, &second}) {
+      Row around{{}, GLP_LO, static_cast<double>(problem.minimum)};
+      for (int s : *contour) around.terms.emplace_back(s + 1, 1.0);
+      rows.push_back(around);
+    }
+    if (b == skip) continue;
+    Row equal{{}, GLP_FX, 0.0};
+    for (int s : first) equal.terms.emplace_back(s + 1, 1.0);
+    for (int s : second) equal.terms.emplace_back(s + 1, -1.0);
+    // A segment on both contours of one branch (a loop closing on itself) cancels out.
+    std::sort(equal.terms.begin(), equal.terms.end());
+    std::vector<std::pair<int, double>> merged;
+    for (const auto& term : equal.terms) {
+      if (!merged.empty() && merged.back().first == term.first)
+        merged.back().second += term.second;
+      else
+        merged.push_back(term);
+    }
+    std::erase_if(merged, [](const auto& term) { return term.second == 0.0; });
+    if (!merged.empty()) rows.push_back({merged, GLP_FX, 0.0});
+  }
+
+  std::unique_ptr<glp_prob, ProblemDeleter> lp(glp_create_prob());
+  glp_set_obj_dir(lp.get(), GLP_MIN);
+  glp_add_cols(lp.get(), columns);
+  for (int s = 0; s < n; ++s) {
+    glp_set_col_kind(lp.get(), s + 1, GLP_IV);
+    glp_set_col_bnds(lp.get(), s + 1, GLP_LO, 1.0, 0.0);
+    glp_set_col_bnds(lp.get(), n + s + 1, GLP_LO, 0.0, 0.0);
+    glp_set_obj_coef(lp.get(), n + s + 1, 1.0 / std::max(problem.target[s], 1.0));
+    if (half_count[s] > 0) {
+      glp_set_col_kind(lp.get(), half_count[s], GLP_IV);
+      glp_set_col_bnds(lp.get(), half_count[s], GLP_LO, 1.0, 0.0);
+    }
+  }
+  glp_add_rows(lp.get(), static_cast<int>(rows.size()));
+  std::vector<int> ia{0}, ja{0};
+  std::vector<double> ar{0.0};
+  for (int r = 0; r < static_cast<int>(rows.size()); ++r) {
+    glp_set_row_bnds(lp.get(), r + 1, rows[r].type, rows[r].bound, rows[r].bound);
+    for (const auto& [column, coefficient] : rows[r].terms) {
+      ia.push_back(r + 1);
+      ja.push_back(column);
+      ar.push_back(coefficient);
+    }
+  }
+  glp_load_matrix(lp.get(), static_cast<int>(ia.size()) - 1, ia.data(), ja.data(), ar.data());
+
+  glp_iocp parameters;
+  glp_init_iocp(&parameters);
+  parameters.presolve = GLP_ON;
+  parameters.msg_lev = GLP_MSG_OFF;
+  parameters.tm_lim = 20000;  // ms; tens of variables solve in milliseconds
+  parameters.mip_gap = 1e-6;
+  const int code = glp_intopt(lp.get(), &parameters);
+  const int status = code == 0 ? glp_mip_status(lp.get()) : GLP_UNDEF;
+  if (code == GLP_ENOPFS || code == GLP_ENODFS || status == GLP_NOFEAS) return std::nullopt;
+  if (status != GLP_OPT && status != GLP_FEAS)
+    throw SolverError(kStage, "GLPK did not solve the interval program of " + std::to_string(n) +
+                                  " segments (glp_intopt code " + std::to_string(code) + ")");
+  std::vector<int> count(n);
+  for (int s = 0; s < n; ++s) count[s] = static_cast<int>(std::lround(glp_mip_col_val(lp.get(), s + 1)));
+  return count;
+}
+
+}  // namespace
+
+std::vector<int> solve_interval_counts(const IntervalProblem& problem) {
+  const int n = static_cast<int>(problem.target.size());
+  ensure(static_cast<int>(problem.even.size()) == n && problem.where.size() == problem.contours.size(), kStage,
+         "interval program: " + std::to_string(n) + " targets, " + std::to_string(problem.even.size()) +
+             " parity flags, " + std::to_string(problem.contours.size()) + " branches, " +
+             std::to_string(problem.where.size()) + " places");
+  for (const auto& contours : problem.contours)
+    for (const auto& contour : contours)
+      for (int s : contour)
+        ensure(s >= 0 && s < n, kStage, "interval program: segment " + std::to_string(s) + " of " + std::to_string(n));
+  glp_term_out(GLP_OFF);
+  if (auto count = solve(problem, -1)) return *count;
+  for (int b = 0; b < static_cast<int>(problem.contours.size()); ++b)
+    if (solve(problem, b))
+      throw NotMeshableError(kStage, "no circumferential interval counts fit the junctions: " + problem.where[b] +
+                                         " cannot have equal counts on both contours");
+  throw NotMeshableError(kStage, "no circumferential interval counts fit the junctions (" + std::to_string(n) +
+                                     " segments, " + std::to_string(problem.contours.size()) + " branches)");
+}
+
+}  // namespace tubemesh

@@ -1,0 +1,53 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "tubemesh/decomposition/decomposition.h"
+
+namespace tubemesh {
+
+/// \brief User intent for the parameterization: how many quads, never their size in the
+/// input's units.
+struct ParameterizationOptions {
+  int circumferential = 12;  ///< fewest intervals around any contour; the median branch gets this many
+  double density = 1.0;      ///< scales the number of intervals in both directions
+};
+
+/// \brief One branch cylinder mapped to the unit square, periodic in v.
+struct BranchParameterization {
+  int u_intervals = 0;                          ///< U: along the branch
+  int v_intervals = 0;                          ///< V: around it, on both contours
+  std::vector<int> points;                      ///< local vertex -> DecompositionResult::mesh point
+  std::vector<std::array<int, 3>> triangles;    ///< the cylinder in local vertices
+  std::vector<double> u;                        ///< per local vertex: 0 on the first contour, 1 on the second
+  std::vector<std::array<double, 3>> corner_v;  ///< per triangle corner, the seam's jump of 1 applied
+  /// Per contour, the grid points v = j / V (j = 0..V-1) as ids into
+  /// ParameterizationResult::contour_points; shared with the patches across the contour.
+  std::array<std::vector<int>, 2> contour_grid;
+  std::vector<int> seam;  ///< local vertices from the first contour to the second
+  int clamped_weights = 0;
+};
+
+struct ParameterizationResult {
+  std::vector<Vec3> contour_points;              ///< the contours' grid points, each once
+  std::vector<BranchParameterization> branches;  ///< indexed by BranchId
+  double element_size = 0.0;           ///< target quad edge length (median contour / circumferential / density)
+  std::vector<int> segment_intervals;  ///< per distinct contour segment (twins counted once)
+};
+
+/// \brief Paper section 4.3.  Circumferential interval counts per contour segment from the
+/// integer program of eq. 2 (equal as seen from both sides, equal sums on both contours of a
+/// branch, close to the segment's length over the element size, even around a blind end's cap);
+/// the contours' grid points placed by arc length, shared across junctions; then per branch a
+/// harmonic u (0 and 1 on the contours) and v (the grid's values on the contours, a jump of 1
+/// across a seam found by Dijkstra with the cost of eq. 3).  The v = 0 points of the two
+/// contours face each other (a frame carried along the centerline), so the grid does not twist.
+/// U = the branch's length over its mean circumference x V, so quads are about square.
+/// \throw InvalidInputError for options out of range; NotMeshableError when the interval
+/// program is infeasible (naming the branch) or a branch has no room for a seam
+[[nodiscard]] ParameterizationResult parameterize(const DecompositionResult& decomposition,
+                                                  const ParameterizationOptions& options = {});
+
+}  // namespace tubemesh

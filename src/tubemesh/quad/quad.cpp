@@ -1,0 +1,270 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tubemesh/quad/quad.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <set>
+
+#include "tubemesh/core/error.h"
+#include "tubemesh/parameterization/harmonic_map.h"
+
+namespace tubemesh {
+namespace {
+
+constexpr const char* kStage = "quad";
+constexpr double kInside = -1e-9;  // barycentric tolerance: a point on an edge is in both triangles
+
+/// Barycentric coordinates of (x, y) in the triangle with 2-D corners `c`; all -inf if degenerate.
+std::array<double, 3> barycentric(const std::array<std::array<double, 2>, 3>& c, double x, double y) {
+  const double det = (c[1][0] - c[0][0]) * (c[2][1] - c[0][1]) - (c[2][0] - c[0][0]) * (c[1][1] - c[0][1]);
+  if (std::abs(det) < 1e-300) return {-std::numeric_limits<double>::infinity(), 0.0, 0.0};
+  const double l1 = ((x - c[0][0]) * (c[2][1] - c[0][1]) - (c[2][0] - c[0][0]) * (y - c[0][1])) / det;
+  const double l2 = ((c[1][0] - c[0][0]) * (y - c[0][1]) - (x - c[0][0]) * (c[1][1] - c[0][1])) / det;
+  return {1.0 - l1 - l2, l1, l2};
+}
+
+/// The best location found so far of one grid point: its triangle's weights, the worst of them.
+struct Location {
+  double worst = -std::numeric_limits<double>::infinity();
+  Vec3 point = Vec3::Zero();
+  void offer(const std::array<double, 3>& weights, const std::array<Vec3, 3>& corners) {
+    const double w = std::min({weights[0], weights[1], weights[2]});
+    if (w <= worst) return;
+    worst = w;
+    point = weights[0] * corners[0] + weights[1] * corners[1] + weights[2] * corners[2];
+  }
+  [[nodiscard]] bool found() const { return worst >= kInside; }
+};
+
+/// The inner rows (0 < i < U) of a branch's grid, located in its (v, u) parameter triangles.
+std::vector<Location> locate_inner_rows(const DecompositionResult& decomposition,
+                                        const BranchParameterization& branch) {
+  const int U = branch.u_intervals, V = branch.v_intervals;
+  std::vector<Location> located(static_cast<std::size_t>(std::max(U - 1, 0)) * V);
+  for (std::size_t f = 0; f < branch.triangles.size(); ++f) {
+    const auto& t = branch.triangles[f];
+    std::array<std::array<double, 2>, 3> corner;
+    std::array<Vec3, 3> position;
+    for (int k = 0; k < 3; ++k) {
+      corner[k] = {branch.corner_v[f][k], branch.u[t[k]]};
+      position[k] = decomposition.mesh.points[branch.points[t[k]]];
+    }
+    const auto [v_low, v_high] = std::minmax({corner[0][0], corner[1][0], corner[2][0]});
+    const auto [u_low, u_high] = std::minmax({corner[0][1], corner[1][1], corner[2][1]});
+    const int i_first = std::max(1, static_cast<int>(std::ceil(u_low * U - 1e-9)));
+    const int i_last = std::min(U - 1, static_cast<int>(std::floor(u_high * U + 1e-9)));
+    const int j_first = static_cast<int>(std::ceil(v_low * V - 1e-9));
+    const int j_last = static_cast<int>(std::floor(v_high * V + 1e-9));
+    for (int i = i_first; i <= i_last; ++i)
+      for (int j = j_first; j <= j_last; ++j) {
+        const auto weights = barycentric(corner, static_cast<double>(j) / V, static_cast<double>(i) / U);
+        located[static_cast<std::size_t>(i - 1) * V + ((j % V) + V) % V].offer(weights, position);
+      }
+  }
+  return located;
+}
+
+std::string describe_branch(const CenterlineResult& centerline, int b) {
+  const auto& nodes = centerline.branches[b].nodes;
+  return "branch " + std::to_string(b) + " (from " + format_position(centerline.graph.nodes[nodes.front()].position) +
+         " to " + format_position(centerline.graph.nodes[nodes.back()].position) + ")";
+}
+
+/// Arc position (fraction of the loop's length, from its first vertex) of the loop point nearest `p`.
+double arc_fraction(const std::vector<Vec3>& points, const std::vector<int>& loop, const Vec3& p) {
+  double total = 0.0, best_arc = 0.0, best = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < loop.size(); ++i) {
+    const Vec3& a = points[loop[i]];
+    const Vec3& b = points[loop[(i + 1) % loop.size()]];
+    const double l2 = (b - a).squaredNorm();
+    const double t = l2 > 0.0 ? std::clamp((p - a).dot(b - a) / l2, 0.0, 1.0) : 0.0;
+    const double d = (a + t * (b - a) - p).squaredNorm();
+    if (d < best) {
+      best = d;
+      best_arc = total + t * std::sqrt(l2);
+    }
+    total += std::sqrt(l2);
+  }
+  return total > 0.0 ? best_arc / total : 0.0;
+}
+
+/// A blind end's disk cap: boundary grid points `ring` (counter-clockwise seen from outside),
+/// a central n x m grid inside, and quads between; new points appended to `mesh`.
+void mesh_cap(const DecompositionResult& decomposition, const BranchPatch& patch, std::vector<int> ring, int branch,
+              QuadResult& result) {
+  const int V = static_cast<int>(ring.size());
+  // The cap in its own numbering, mapped onto the unit disk.
+  std::map<int, int> local;
+  std::vector<Vec3> points;
+  std::vector<std::array<int, 3>> triangles;
+  auto local_of = [&](int p) {
+    const auto [found, inserted] = local.emplace(p, static_cast<int>(points.size()));
+    if (inserted) points.push_back(decomposition.mesh.points[p]);
+    return found->second;
+  };
+  for (int f : patch.cap_triangles) {
+    const auto& t = decomposition.mesh.triangles[f];
+    triangles.push_back({local_of(t[0]), local_of(t[1]), local_of(t[2])});
+  }
+  TriangleMesh cap{points, triangles, {}};
+  const auto loops = boundary_loops(cap, triangle_adjacency(cap));
+  if (loops.size() != 1)
+    throw InternalError(kStage, "the cap of " + describe_branch(decomposition.centerline, branch) + " has " +
+                                    std::to_string(loops.size()) + " boundary loops");
+  const auto disk = harmonic_disk_map(points, triangles, loops[0]);
+  // The ring's angles on the disk; its order must run counter-clockwise, like the loop.
+  std::vector<double> angle(V);
+  for (int k = 0; k < V; ++k)
+    angle[k] = 2.0 * std::numbers::pi * arc_fraction(points, loops[0], result.mesh.points[ring[k]]);
+  auto turning = [&](int k) { return std::remainder(angle[(k + 1) % V] - angle[k], 2.0 * std::numbers::pi); };
+  double total_turn = 0.0;
+  for (int k = 0; k < V; ++k) total_turn += turning(k);
+  if (total_turn < 0.0) {
+    std::reverse(ring.begin(), ring.end());
+    std::reverse(angle.begin(), angle.end());
+  }
+  // Central rectangle of n x m square cells with its corners at 0.55 of the radius.
+  const int n = std::max(1, V / 4), m = V / 2 - n;
+  const double cell = 1.1 / std::hypot(n, m);
+  std::vector<std::array<double, 2>> centre_grid;  // (n + 1) x (m + 1), index a + (n + 1) b
+  for (int b = 0; b <= m; ++b)
+    for (int a = 0; a <= n; ++a) centre_grid.push_back({(a - 0.5 * n) * cell, (b - 0.5 * m) * cell});
+  std::vector<int> perimeter;  // counter-clockwise from corner (0, 0)
+  for (int a = 0; a < n; ++a) perimeter.push_back(a);
+  for (int b = 0; b < m; ++b) perimeter.push_back(n + (n + 1) * b);
+  for (int a = n; a > 0; --a) perimeter.push_back(a + (n + 1) * m);
+  for (int b = m; b > 0; --b) perimeter.push_back((n + 1) * b);
+  // Turn the perimeter so that its points face the ring's.
+  int shift = 0;
+  double best = std::numeric_limits<double>::infinity();
+  for (int s = 0; s < V; ++s) {
+    double cost = 0.0;
+    for (int k = 0; k < V; ++k) {
+      const auto& q = centre_grid[perimeter[(k + s) % V]];
+      cost += std::abs(std::remainder(std::atan2(q[1], q[0]) - angle[k], 2.0 * std::numbers::pi));
+    }
+    if (cost < best) {
+      best = cost;
+      shift = s;
+    }
+  }
+  std::rotate(perimeter.begin(), perimeter.begin() + shift, perimeter.end());
+  // Lift the central grid onto the cap surface.
+  std::vector<Location> located(centre_grid.size());
+  for (const auto& t : triangles) {
+    const std::array<std::array<double, 2>, 3> corner{disk[t[0]], disk[t[1]], disk[t[2]]};
+    const std::array<Vec3, 3> position{points[t[0]], points[t[1]], points[t[2]]};
+    for (std::size_t g = 0; g < centre_grid.size(); ++g)
+      located[g].offer(barycentric(corner, centre_grid[g][0], centre_grid[g][1]), position);
+  }
+  std::vector<int> id(centre_grid.size());
+  for (std::size_t g = 0; g < centre_grid.size(); ++g) {
+    if (!located[g].found())
+      throw InternalError(kStage, "a point of the cap template of " +
+                                      describe_branch(decomposition.centerline, branch) + " falls outside its disk");
+    id[g] = static_cast<int>(result.mesh.points.size());
+    result.mesh.points.push_back(located[g].point);
+  }
+  auto add = [&](int a, int b, int c, int d) {
+    result.mesh.quads.push_back({a, b, c, d});
+    result.quad_branch.push_back(branch);
+    result.quad_on_cap.push_back(true);
+  };
+  for (int k = 0; k < V; ++k) add(ring[k], ring[(k + 1) % V], id[perimeter[(k + 1) % V]], id[perimeter[k]]);
+  for (int b = 0; b < m; ++b)
+    for (int a = 0; a < n; ++a)
+      add(id[a + (n + 1) * b], id[a + 1 + (n + 1) * b], id[a + 1 + (n + 1) * (b + 1)], id[a + (n + 1) * (b + 1)]);
+}
+
+}  // namespace
+
+QuadTopology quad_topology(const QuadMesh& mesh) {
+  std::map<std::pair<int, int>, std::pair<int, int>> uses;  // (low, high) -> (forward, backward)
+  std::vector<bool> used(mesh.points.size(), false);
+  for (const auto& q : mesh.quads)
+    for (int k = 0; k < 4; ++k) {
+      const int a = q[k], b = q[(k + 1) % 4];
+      used[a] = true;
+      auto& [forward, backward] = uses[{std::min(a, b), std::max(a, b)}];
+      ++(a < b ? forward : backward);
+    }
+  QuadTopology topology;
+  topology.edges = static_cast<int>(uses.size());
+  std::map<int, int> next_on_boundary;
+  for (const auto& [edge, count] : uses) {
+    const int total = count.first + count.second;
+    if (total == 1) {
+      ++topology.boundary_edges;
+      if (count.first == 1)
+        next_on_boundary[edge.first] = edge.second;
+      else
+        next_on_boundary[edge.second] = edge.first;
+    }
+    if (total > 2) ++topology.non_manifold_edges;
+    if (total == 2 && count.first != 1) ++topology.misoriented_edges;
+  }
+  topology.unused_points = static_cast<int>(std::count(used.begin(), used.end(), false));
+  std::set<int> seen;
+  for (const auto& [start, next] : next_on_boundary) {
+    if (seen.count(start)) continue;
+    ++topology.boundary_loops;
+    for (int v = start; seen.insert(v).second;) {
+      const auto found = next_on_boundary.find(v);
+      if (found == next_on_boundary.end()) break;
+      v = found->second;
+    }
+  }
+  return topology;
+}
+
+QuadResult build_quad_mesh(const DecompositionResult& decomposition, const ParameterizationResult& parameterization) {
+  const int branch_count = static_cast<int>(parameterization.branches.size());
+  ensure(branch_count == static_cast<int>(decomposition.branches.size()), kStage,
+         std::to_string(branch_count) + " parameterized branches for " + std::to_string(decomposition.branches.size()) +
+             " patches");
+  QuadResult result;
+  result.mesh.points = parameterization.contour_points;
+  result.grid.resize(branch_count);
+  for (int b = 0; b < branch_count; ++b) {
+    const BranchParameterization& branch = parameterization.branches[b];
+    const int U = branch.u_intervals, V = branch.v_intervals;
+    ensure(U >= 1 && V >= 3 && static_cast<int>(branch.contour_grid[0].size()) == V &&
+               static_cast<int>(branch.contour_grid[1].size()) == V,
+           kStage,
+           describe_branch(decomposition.centerline, b) + ": grid " + std::to_string(U) + " x " + std::to_string(V) +
+               " with " + std::to_string(branch.contour_grid[0].size()) + " and " +
+               std::to_string(branch.contour_grid[1].size()) + " contour points");
+    std::vector<int>& grid = result.grid[b];
+    grid.resize(static_cast<std::size_t>(U + 1) * V);
+    std::copy(branch.contour_grid[0].begin(), branch.contour_grid[0].end(), grid.begin());
+    std::copy(branch.contour_grid[1].begin(), branch.contour_grid[1].end(),
+              grid.begin() + static_cast<std::ptrdiff_t>(U) * V);
+    const std::vector<Location> inner = locate_inner_rows(decomposition, branch);
+    for (std::size_t k = 0; k < inner.size(); ++k) {
+      if (!inner[k].found())
+        throw InternalError(kStage, "grid point (" + std::to_string(k / V + 1) + ", " + std::to_string(k % V) +
+                                        ") of " + describe_branch(decomposition.centerline, b) +
+                                        " falls in no parameter triangle");
+      grid[V + k] = static_cast<int>(result.mesh.points.size());
+      result.mesh.points.push_back(inner[k].point);
+    }
+    for (int i = 0; i < U; ++i)
+      for (int j = 0; j < V; ++j) {
+        const int jn = (j + 1) % V;
+        result.mesh.quads.push_back({grid[i * V + j], grid[i * V + jn], grid[(i + 1) * V + jn], grid[(i + 1) * V + j]});
+        result.quad_branch.push_back(b);
+        result.quad_on_cap.push_back(false);
+      }
+    for (int e = 0; e < 2; ++e)
+      if (decomposition.branches[b].contours[e].kind == ContourKind::blind_cap)
+        mesh_cap(decomposition, decomposition.branches[b], branch.contour_grid[e], b, result);
+  }
+  std::vector<std::int32_t> ids(result.quad_branch.begin(), result.quad_branch.end());
+  result.mesh.attributes.cell_data.push_back({"BranchId", std::move(ids)});
+  return result;
+}
+
+}  // namespace tubemesh

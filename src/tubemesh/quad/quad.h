@@ -1,0 +1,42 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <vector>
+
+#include "tubemesh/core/quad_mesh.h"
+#include "tubemesh/parameterization/parameterization.h"
+
+namespace tubemesh {
+
+/// \brief The structured quad surface of the whole tree.
+struct QuadResult {
+  QuadMesh mesh;                  ///< cell data `BranchId`; outward, conforming across junctions
+  std::vector<int> quad_branch;   ///< BranchId per quad
+  std::vector<bool> quad_on_cap;  ///< on a blind end's disk template
+  /// Per branch its (U + 1) x V grid of mesh points, row i (0 on the first contour) at i * V.
+  std::vector<std::vector<int>> grid;
+};
+
+/// \brief How a quad mesh is stitched: edges in one quad (boundary), in more than two
+/// (non-manifold), or in two that run it the same way (orientation flipped); open loops.
+struct QuadTopology {
+  int edges = 0;
+  int boundary_edges = 0;
+  int non_manifold_edges = 0;
+  int misoriented_edges = 0;
+  int boundary_loops = 0;
+  int unused_points = 0;
+};
+
+[[nodiscard]] QuadTopology quad_topology(const QuadMesh& mesh);
+
+/// \brief Paper section 4.4: per branch the grid points (i / U, j / V) located in the
+/// parameter triangles and lifted to the surface by their barycentric coordinates (so every
+/// point lies on the input surface); the contours' grid points shared across junctions, so the
+/// branches' grids join into one conforming mesh.  A blind end's disk cap gets a pole-free
+/// template: a central grid of n x m quads (2 (n + m) = V) and a ring of V quads.
+/// \throw InternalError when a grid point falls in no parameter triangle
+[[nodiscard]] QuadResult build_quad_mesh(const DecompositionResult& decomposition,
+                                         const ParameterizationResult& parameterization);
+
+}  // namespace tubemesh
