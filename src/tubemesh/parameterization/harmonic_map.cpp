@@ -129,6 +129,42 @@ std::vector<std::array<double, 3>> seam_offsets(const CylinderProblem& problem, 
   return offset;
 }
 
+/// Solves sum_j w_ij (x_i - x_j - jump_ij) = 0 at every vertex not `fixed` (whose values `x`
+/// holds), jump_ij the jump of v along the edge from i to j when `with_jumps`.
+void solve_laplace(const std::map<Edge, std::pair<double, double>>& edges, const std::vector<bool>& fixed,
+                   std::vector<double>& x, bool with_jumps) {
+  const int n = static_cast<int>(x.size());
+  std::vector<int> unknown(n, -1);
+  int unknowns = 0;
+  for (int v = 0; v < n; ++v)
+    if (!fixed[v]) unknown[v] = unknowns++;
+  if (unknowns == 0) return;
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(unknowns);
+  std::vector<Eigen::Triplet<double>> entries;
+  auto add = [&](int i, int j, double w, double jump) {
+    if (unknown[i] < 0) return;
+    entries.emplace_back(unknown[i], unknown[i], w);
+    if (with_jumps) rhs[unknown[i]] += w * jump;
+    if (unknown[j] >= 0)
+      entries.emplace_back(unknown[i], unknown[j], -w);
+    else
+      rhs[unknown[i]] += w * x[j];
+  };
+  for (const auto& [edge, value] : edges) {
+    add(edge.first, edge.second, value.first, value.second);
+    add(edge.second, edge.first, value.first, -value.second);
+  }
+  Eigen::SparseMatrix<double> matrix(unknowns, unknowns);
+  matrix.setFromTriplets(entries.begin(), entries.end());
+  const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(matrix);
+  if (solver.info() != Eigen::Success)
+    throw SolverError(kStage,
+                      "the Laplacian of a branch (" + std::to_string(unknowns) + " unknowns) could not be factored");
+  const Eigen::VectorXd solution = solver.solve(rhs);
+  for (int v = 0; v < n; ++v)
+    if (unknown[v] >= 0) x[v] = solution[unknown[v]];
+}
+
 }  // namespace
 
 std::map<std::pair<int, int>, double> positive_cotangent_weights(const std::vector<Vec3>& points,
@@ -204,8 +240,9 @@ std::vector<std::array<double, 2>> harmonic_disk_map(const std::vector<Vec3>& po
 
 CylinderMap harmonic_cylinder_map(const CylinderProblem& problem, const SeamCost& cost) {
   const int n = static_cast<int>(problem.points.size());
-  ensure(n > 0 && !problem.triangles.empty() && problem.boundary_v.size() == problem.points.size() &&
-             problem.seam_start >= 0 && problem.seam_start < n && problem.seam_end >= 0 && problem.seam_end < n,
+  ensure(n > 0 && !problem.triangles.empty() &&
+             (problem.natural_v || problem.boundary_v.size() == problem.points.size()) && problem.seam_start >= 0 &&
+             problem.seam_start < n && problem.seam_end >= 0 && problem.seam_end < n,
          kStage,
          "cylinder map: " + std::to_string(n) + " points, " + std::to_string(problem.triangles.size()) +
              " triangles, " + std::to_string(problem.boundary_v.size()) + " boundary values, seam " +
@@ -239,53 +276,26 @@ CylinderMap harmonic_cylinder_map(const CylinderProblem& problem, const SeamCost
     }
   }
 
-  std::vector<int> unknown(n, -1);
-  int unknowns = 0;
-  for (int v = 0; v < n; ++v)
-    if (!on_boundary[v]) unknown[v] = unknowns++;
-  Eigen::VectorXd rhs_u = Eigen::VectorXd::Zero(unknowns), rhs_v = Eigen::VectorXd::Zero(unknowns);
-  std::vector<Eigen::Triplet<double>> entries;
-  // Row i of  sum_j w_ij (x_i - x_j - jump_ij) = 0, jump_ij the jump of v from i to j.
-  auto add = [&](int i, int j, double w, double jump) {
-    if (unknown[i] < 0) return;
-    entries.emplace_back(unknown[i], unknown[i], w);
-    rhs_v[unknown[i]] += w * jump;
-    if (unknown[j] >= 0) {
-      entries.emplace_back(unknown[i], unknown[j], -w);
-    } else {
-      rhs_u[unknown[i]] += w * fixed_u[j];
-      rhs_v[unknown[i]] += w * problem.boundary_v[j];
-    }
-  };
-  for (const auto& [edge, value] : edges) {
-    add(edge.first, edge.second, value.first, value.second);
-    add(edge.second, edge.first, value.first, -value.second);
+  // v: Dirichlet on both contours, or natural there with only the seam's start pinned.
+  std::vector<bool> fixed_v = on_boundary;
+  if (problem.natural_v) {
+    fixed_v.assign(n, false);
+    fixed_v[problem.seam_start] = true;
   }
   std::vector<double> v(n, 0.0);
-  map.u = fixed_u;
   for (int i = 0; i < n; ++i)
-    if (on_boundary[i]) v[i] = problem.boundary_v[i];
-  if (unknowns > 0) {
-    Eigen::SparseMatrix<double> matrix(unknowns, unknowns);
-    matrix.setFromTriplets(entries.begin(), entries.end());
-    const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(matrix);
-    if (solver.info() != Eigen::Success)
-      throw SolverError(
-          kStage, "the Laplacian of a branch (" + std::to_string(unknowns) + " inner vertices) could not be factored");
-    const Eigen::VectorXd u_inner = solver.solve(rhs_u), v_inner = solver.solve(rhs_v);
-    for (int i = 0; i < n; ++i)
-      if (unknown[i] >= 0) {
-        map.u[i] = u_inner[unknown[i]];
-        v[i] = v_inner[unknown[i]];
-      }
-  }
+    if (on_boundary[i] && !problem.natural_v) v[i] = problem.boundary_v[i];
+  solve_laplace(edges, fixed_v, v, true);
+  map.u = fixed_u;
+  if (!problem.natural_v) solve_laplace(edges, on_boundary, map.u, false);
+  map.v = v;
   map.corner_v.resize(problem.triangles.size());
   for (std::size_t f = 0; f < problem.triangles.size(); ++f) {
     const auto& t = problem.triangles[f];
     for (int k = 0; k < 3; ++k) map.corner_v[f][k] = v[t[k]] + offset[f][k];
     const double x1 = map.corner_v[f][1] - map.corner_v[f][0], y1 = map.u[t[1]] - map.u[t[0]];
     const double x2 = map.corner_v[f][2] - map.corner_v[f][0], y2 = map.u[t[2]] - map.u[t[0]];
-    if (x1 * y2 - x2 * y1 < 0.0) ++map.flipped_triangles;
+    if (!problem.natural_v && x1 * y2 - x2 * y1 < 0.0) ++map.flipped_triangles;
   }
   return map;
 }

@@ -21,12 +21,17 @@ struct CylinderProblem {
   std::vector<double> boundary_v;             ///< per vertex; read at boundary vertices only
   int seam_start = -1;                        ///< on the first loop, where v = 0
   int seam_end = -1;                          ///< on the second loop, where v = 0
+  /// Natural boundary conditions for v instead (boundary_v unused, v = 0 at the seam's start, u
+  /// not solved): then v is the harmonic conjugate of u up to scale, its iso-lines cross u's at
+  /// right angles, and its values along the contours say where grid points should go.
+  bool natural_v = false;
 };
 
 /// \brief Harmonic u and v on a cylinder: u increases from the first loop to the second, v
 /// around it, with a jump of exactly 1 across the seam.
 struct CylinderMap {
-  std::vector<double> u;                        ///< per vertex
+  std::vector<double> u;                        ///< per vertex (0 everywhere with natural_v)
+  std::vector<double> v;                        ///< per vertex, as seen from the seam's right side
   std::vector<std::array<double, 3>> corner_v;  ///< per triangle corner, continuous over the triangle
   std::vector<int> seam;                        ///< vertices from seam_start to seam_end
   int clamped_weights = 0;                      ///< negative cotangent weights raised to a small positive

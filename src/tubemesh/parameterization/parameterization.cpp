@@ -89,175 +89,274 @@ SegmentTable distinct_segments(const DecompositionResult& decomposition) {
 }
 
 /// Point at arc length `s` along `chain` (wrapping round when closed).
-Vec3 point_at(const TriangleMesh& mesh, const std::vector<int>& chain, bool closed, double s) {
+Vec3 point_at(const std::vector<Vec3>& points, const std::vector<int>& chain, bool closed, double s) {
   const std::size_t edges = closed ? chain.size() : chain.size() - 1;
   for (std::size_t i = 0; i < edges; ++i) {
-    const Vec3& a = mesh.points[chain[i]];
-    const Vec3& b = mesh.points[chain[(i + 1) % chain.size()]];
+    const Vec3& a = points[chain[i]];
+    const Vec3& b = points[chain[(i + 1) % chain.size()]];
     const double l = (b - a).norm();
     if (s <= l || i + 1 == edges) return l > 0.0 ? Vec3(a + std::clamp(s / l, 0.0, 1.0) * (b - a)) : a;
     s -= l;
   }
-  return mesh.points[chain.front()];
+  return points[chain.front()];
 }
 
-/// The grid points of every shared segment: ids into `points`; an end that is a mesh point (a
-/// point where three patches meet) gets one id however many segments end there.
-struct SegmentPoints {
-  std::vector<std::vector<int>> of_segment;  ///< open: count + 1 points; closed: count points
+/// One contour walked in the order of increasing v (loop order on a branch's first contour,
+/// reverse on its second), from the loop's first point, with the conjugate v along it.
+struct ContourWalk {
+  std::vector<int> points;  ///< mesh points
+  std::vector<double> arc;  ///< arc length from points[0]
+  double length = 0.0;
+  std::map<int, int> index;     ///< mesh point -> position in the walk
+  std::vector<double> natural;  ///< conjugate v, unwrapped and non-decreasing along the walk
+
+  /// Conjugate v at arc length `a` (any real: one more turn adds 1).
+  [[nodiscard]] double natural_at(double a) const {
+    const double turns = std::floor(a / length);
+    a -= turns * length;
+    const auto k = static_cast<std::size_t>(std::upper_bound(arc.begin(), arc.end(), a) - arc.begin()) - 1;
+    const double a1 = k + 1 < arc.size() ? arc[k + 1] : length;
+    const double n1 = k + 1 < arc.size() ? natural[k + 1] : natural[0] + 1.0;
+    const double t = a1 > arc[k] ? (a - arc[k]) / (a1 - arc[k]) : 0.0;
+    return turns + natural[k] + t * (n1 - natural[k]);
+  }
+  /// The arc length in [from, from + length) where the conjugate v reaches `value` (mod 1).
+  [[nodiscard]] double arc_of_natural(double value, double from) const {
+    double low = from, high = from + length;
+    const double base = natural_at(from);
+    value = base + (value - base - std::floor(value - base));
+    for (int i = 0; i < 60; ++i) {  // bisection: natural_at is continuous and non-decreasing
+      const double middle = 0.5 * (low + high);
+      (natural_at(middle) < value ? low : high) = middle;
+    }
+    return 0.5 * (low + high);
+  }
 };
 
-SegmentPoints place_segment_points(const TriangleMesh& mesh, const SegmentTable& table, const std::vector<int>& count,
-                                   std::vector<Vec3>& points) {
-  SegmentPoints placed;
-  placed.of_segment.resize(table.chain.size());
-  std::map<int, int> id_of_mesh_point;
-  auto mesh_point = [&](int p) {
-    const auto [found, inserted] = id_of_mesh_point.emplace(p, static_cast<int>(points.size()));
-    if (inserted) points.push_back(mesh.points[p]);
+ContourWalk walk_of(const TriangleMesh& mesh, const std::vector<int>& loop, bool along_loop) {
+  ContourWalk walk;
+  walk.points = loop;
+  if (!along_loop) std::reverse(walk.points.begin() + 1, walk.points.end());
+  for (std::size_t i = 0; i < walk.points.size(); ++i) {
+    if (i > 0) walk.length += (mesh.points[walk.points[i]] - mesh.points[walk.points[i - 1]]).norm();
+    walk.arc.push_back(walk.length);
+    walk.index[walk.points[i]] = static_cast<int>(i);
+  }
+  walk.length += (mesh.points[walk.points.front()] - mesh.points[walk.points.back()]).norm();
+  return walk;
+}
+
+/// A branch cylinder in its own numbering, with what its seam cost and seams need.
+struct BranchWork {
+  CylinderProblem problem;
+  std::vector<int> points;  ///< local -> mesh point
+  std::map<int, int> local;
+  std::array<ContourWalk, 2> walk;
+  std::vector<bool> inner_neighbour;  ///< a local vertex with a neighbour off the contours
+  bool no_inner_vertex = false;
+  std::vector<Vec3> normal;
+  std::vector<int> nearest_node;  ///< index into the branch's centerline nodes
+};
+
+BranchWork branch_work(const DecompositionResult& decomposition, int b) {
+  const BranchPatch& patch = decomposition.branches[b];
+  const CenterlineBranch& line = decomposition.centerline.branches[b];
+  const auto& nodes = decomposition.centerline.graph.nodes;
+  BranchWork work;
+  auto local_of = [&](int p) {
+    const auto [found, inserted] = work.local.emplace(p, static_cast<int>(work.points.size()));
+    if (inserted) {
+      work.points.push_back(p);
+      work.problem.points.push_back(decomposition.mesh.points[p]);
+    }
     return found->second;
   };
-  for (std::size_t s = 0; s < table.chain.size(); ++s) {
-    if (table.open_end[s]) continue;  // placed with its branch, where its start is chosen
-    const auto& chain = table.chain[s];
-    const int x = count[s];
-    auto& ids = placed.of_segment[s];
-    ids.push_back(mesh_point(chain.front()));
-    for (int k = 1; k < x; ++k) {
-      ids.push_back(static_cast<int>(points.size()));
-      points.push_back(point_at(mesh, chain, table.closed[s], table.length[s] * k / x));
-    }
-    if (!table.closed[s]) ids.push_back(mesh_point(chain.back()));
+  for (int f : patch.triangles) {
+    const auto& t = decomposition.mesh.triangles[f];
+    work.problem.triangles.push_back({local_of(t[0]), local_of(t[1]), local_of(t[2])});
   }
-  return placed;
-}
-
-/// One contour in the order of increasing v: its mesh points with their v in [0, 1), and its
-/// grid points (v = j / V).
-struct ContourInV {
-  std::vector<int> vertices;
-  std::vector<double> v;
-  std::vector<int> grid;
-};
-
-/// A shared contour: the segments in the order of increasing v (loop order on the first contour,
-/// reverse on the second), each contributing its mesh points and grid points.
-ContourInV fixed_contour(const TriangleMesh& mesh, const SegmentTable& table, const SegmentPoints& placed,
-                         const std::vector<int>& count, const std::vector<SegmentUse>& uses, bool along_loop,
-                         int total) {
-  ContourInV contour;
-  std::vector<SegmentUse> order = uses;
-  if (!along_loop) std::reverse(order.begin(), order.end());
-  int before = 0;
-  for (const SegmentUse& use : order) {
-    const int s = use.id;
-    const bool as_stored = use.forward == along_loop;
-    std::vector<int> chain = table.chain[s];
-    std::vector<int> grid = placed.of_segment[s];
-    if (!as_stored) {
-      if (table.closed[s]) {  // the same start point, the other way round
-        std::reverse(chain.begin() + 1, chain.end());
-        std::reverse(grid.begin() + 1, grid.end());
-      } else {
-        std::reverse(chain.begin(), chain.end());
-        std::reverse(grid.begin(), grid.end());
+  const std::size_t n = work.points.size();
+  std::vector<bool> on_contour(n, false);
+  for (int e = 0; e < 2; ++e) {
+    work.walk[e] = walk_of(decomposition.mesh, patch.contours[e].loop, e == 0);
+    for (int p : work.walk[e].points) {
+      work.problem.boundary[e].push_back(work.local.at(p));
+      on_contour[work.local.at(p)] = true;
+    }
+  }
+  work.inner_neighbour.assign(n, false);
+  work.normal.assign(n, Vec3::Zero());
+  for (const auto& t : work.problem.triangles) {
+    const auto& x = work.problem.points;
+    const Vec3 normal = (x[t[1]] - x[t[0]]).cross(x[t[2]] - x[t[0]]);
+    for (int k = 0; k < 3; ++k) {
+      work.normal[t[k]] += normal;
+      for (int l = 1; l < 3; ++l)
+        if (!on_contour[t[(k + l) % 3]]) work.inner_neighbour[t[k]] = true;
+    }
+  }
+  work.no_inner_vertex = std::find(on_contour.begin(), on_contour.end(), false) == on_contour.end();
+  work.nearest_node.assign(n, 0);
+  for (std::size_t v = 0; v < n; ++v) {
+    work.normal[v].normalize();
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < line.nodes.size(); ++i) {
+      const double d = (nodes[line.nodes[i]].position - work.problem.points[v]).squaredNorm();
+      if (d < best) {
+        best = d;
+        work.nearest_node[v] = static_cast<int>(i);
       }
     }
-    if (!table.closed[s]) {
-      chain.pop_back();  // the next segment's first point
-      grid.pop_back();
+  }
+  return work;
+}
+
+/// Seam cost (paper eq. 3) per unit length: along the centerline's tangent, and where the surface
+/// faces away from the centerline (not across a junction's saddle).
+SeamCost seam_cost(const BranchWork& work, const CenterlineResult& centerline, int b) {
+  return [&work, &centerline, b](int a, int c) {
+    const CenterlineBranch& line = centerline.branches[b];
+    const Vec3 edge = work.problem.points[c] - work.problem.points[a];
+    const double length = edge.norm();
+    if (length == 0.0) return 0.0;
+    const Vec3& tangent = line.tangents[work.nearest_node[c]];
+    const Vec3 inward =
+        (centerline.graph.nodes[line.nodes[work.nearest_node[c]]].position - work.problem.points[c]).normalized();
+    return length * (std::abs(1.0 - tangent.dot(edge / length)) + std::abs(1.0 + inward.dot(work.normal[c])) + 0.05);
+  };
+}
+
+bool can_start_seam(const BranchWork& work, int p) {
+  return work.no_inner_vertex || work.inner_neighbour[work.local.at(p)];
+}
+
+std::string describe_branch(const CenterlineResult& centerline, int b) {
+  const auto& nodes = centerline.branches[b].nodes;
+  return "branch " + std::to_string(b) + " (from " + format_position(centerline.graph.nodes[nodes.front()].position) +
+         " to " + format_position(centerline.graph.nodes[nodes.back()].position) + ")";
+}
+
+/// Pass 1: the conjugate v of the branch (natural boundary conditions), read along its contours.
+void conjugate_along_contours(BranchWork& work, const DecompositionResult& decomposition, int b) {
+  CylinderProblem& problem = work.problem;
+  problem.natural_v = true;
+  const auto& first = work.walk[0].points;
+  const auto start = std::find_if(first.begin(), first.end(), [&](int p) { return can_start_seam(work, p); });
+  if (start == first.end())
+    throw NotMeshableError(kStage, describe_branch(decomposition.centerline, b) +
+                                       ": no contour point has a neighbour inside the patch to start a seam");
+  problem.seam_start = work.local.at(*start);
+  double best = std::numeric_limits<double>::infinity();
+  for (int p : work.walk[1].points) {
+    const double d = (decomposition.mesh.points[p] - decomposition.mesh.points[*start]).squaredNorm();
+    if (can_start_seam(work, p) && d < best) {
+      best = d;
+      problem.seam_end = work.local.at(p);
     }
-    double arc = 0.0;
-    for (std::size_t i = 0; i < chain.size(); ++i) {
-      if (i > 0) arc += (mesh.points[chain[i]] - mesh.points[chain[i - 1]]).norm();
-      contour.vertices.push_back(chain[i]);
-      contour.v.push_back((before + count[s] * arc / table.length[s]) / total);
+  }
+  const CylinderMap map = harmonic_cylinder_map(problem, seam_cost(work, decomposition.centerline, b));
+  for (int e = 0; e < 2; ++e) {
+    ContourWalk& walk = work.walk[e];
+    walk.natural.clear();
+    for (int p : walk.points) {
+      const double value = map.v[work.local.at(p)];
+      if (walk.natural.empty()) {
+        walk.natural.push_back(value);
+      } else {  // unwrapped, and never decreasing (it rises by 1 round the contour)
+        const double step = std::remainder(value - walk.natural.back(), 1.0);
+        walk.natural.push_back(walk.natural.back() + std::max(step, 0.0));
+      }
     }
-    contour.grid.insert(contour.grid.end(), grid.begin(), grid.end());
-    before += count[s];
+    if (walk.natural.back() - walk.natural.front() > 1.0)  // rounding at the last step
+      for (double& x : walk.natural) x = std::min(x, walk.natural.front() + 1.0);
   }
-  return contour;
+  problem.natural_v = false;
 }
 
-/// A vessel end's contour: `total` grid points by arc length from `start` (a loop index).
-ContourInV free_contour(const TriangleMesh& mesh, const std::vector<int>& loop, bool along_loop, int total,
-                        std::size_t start, std::vector<Vec3>& points) {
-  std::vector<int> chain = loop;
-  if (!along_loop) std::reverse(chain.begin(), chain.end());
-  const auto first = std::find(chain.begin(), chain.end(), loop[start]);
-  std::rotate(chain.begin(), first, chain.end());
-  const double length = polyline_length(mesh, chain, true);
-  ContourInV contour;
-  double arc = 0.0;
-  for (std::size_t i = 0; i < chain.size(); ++i) {
-    if (i > 0) arc += (mesh.points[chain[i]] - mesh.points[chain[i - 1]]).norm();
-    contour.vertices.push_back(chain[i]);
-    contour.v.push_back(arc / length);
-  }
-  for (int k = 0; k < total; ++k) {
-    contour.grid.push_back(static_cast<int>(points.size()));
-    points.push_back(point_at(mesh, chain, true, length * k / total));
-  }
-  return contour;
+/// Where the grid points of every shared segment go: per segment the arc lengths (along its
+/// stored chain) at which the conjugate v of each patch beside it reaches k / count of the
+/// segment's span, averaged over the patches.
+std::vector<std::vector<double>> shared_point_arcs(const SegmentTable& table, const std::vector<int>& count,
+                                                   const std::vector<BranchWork>& work) {
+  std::vector<std::vector<double>> arcs(table.chain.size());
+  std::vector<int> uses(table.chain.size(), 0);
+  for (std::size_t b = 0; b < work.size(); ++b)
+    for (int e = 0; e < 2; ++e)
+      for (const SegmentUse& use : table.of_branch[b][e]) {
+        const int s = use.id, x = count[s];
+        if (table.open_end[s]) continue;
+        const ContourWalk& walk = work[b].walk[e];
+        const bool as_stored = use.forward == (e == 0);
+        const auto& chain = table.chain[s];
+        const int first = as_stored || table.closed[s] ? chain.front() : chain.back();
+        const double a0 = walk.arc[walk.index.at(first)], span = table.length[s];
+        const double n0 = walk.natural_at(a0), n1 = walk.natural_at(a0 + span);
+        auto& own = arcs[s];
+        own.resize(x + 1, 0.0);
+        for (int k = 0; k <= x; ++k) {
+          // Traversal point k is stored point k, or x - k when the walk runs the other way.
+          const double along = std::clamp(walk.arc_of_natural(n0 + (n1 - n0) * k / x, a0) - a0, 0.0, span);
+          const double t = k == 0 ? 0.0 : k == x ? span : along;
+          own[as_stored ? k : x - k] += as_stored ? t : span - t;
+        }
+        ++uses[s];
+      }
+  for (std::size_t s = 0; s < arcs.size(); ++s)
+    for (double& a : arcs[s]) a /= std::max(uses[s], 1);
+  return arcs;
 }
 
-/// Turns a contour so that grid point `shift` becomes v = 0.
-void rotate_grid(ContourInV& contour, int shift) {
-  const int total = static_cast<int>(contour.grid.size());
-  std::rotate(contour.grid.begin(), contour.grid.begin() + shift, contour.grid.end());
-  for (double& v : contour.v) v = std::fmod(v - static_cast<double>(shift) / total + 1.0, 1.0);
-  // The points again in the order of increasing v, from the new v = 0.
-  const auto first = std::min_element(contour.v.begin(), contour.v.end()) - contour.v.begin();
-  std::rotate(contour.v.begin(), contour.v.begin() + first, contour.v.end());
-  std::rotate(contour.vertices.begin(), contour.vertices.begin() + first, contour.vertices.end());
-}
-
-/// Angle about the centerline at one end of a branch, in a frame carried along the branch
-/// (projected from node to node), so angles at its two ends are comparable.
-struct EndFrames {
-  std::array<Vec3, 2> centre, axis, reference;
-  [[nodiscard]] double angle(int end, const Vec3& p) const {
-    const Vec3 d = p - centre[end];
-    return std::atan2(d.dot(axis[end].cross(reference[end])), d.dot(reference[end]));
-  }
+/// A contour's grid: the arc lengths along its walk and the point ids, in the order of v.
+struct ContourGrid {
+  std::vector<double> arc;
+  std::vector<int> id;
 };
 
-EndFrames end_frames(const CenterlineBranch& branch, const std::array<Vec3, 2>& centres) {
-  EndFrames frames;
-  frames.centre = centres;
-  const Vec3& t0 = branch.tangents.front();
-  Vec3 reference = std::abs(t0.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
-  reference = (reference - reference.dot(t0) * t0).normalized();
-  frames.axis[0] = t0;
-  frames.reference[0] = reference;
-  for (const Vec3& t : branch.tangents) {
-    const Vec3 projected = reference - reference.dot(t) * t;
-    if (projected.norm() > 1e-9) reference = projected.normalized();
-  }
-  frames.axis[1] = branch.tangents.back();
-  frames.reference[1] = reference;
-  return frames;
-}
-
-double angular_distance(double a, double b) {
-  const double d = std::fmod(std::abs(a - b), 2.0 * std::numbers::pi);
-  return std::min(d, 2.0 * std::numbers::pi - d);
-}
-
-/// The grid point (fixed contour) or loop vertex (free contour) whose angle is nearest `target`.
-template <typename Position>
-std::size_t nearest_angle(std::size_t count, const Position& position, const EndFrames& frames, int end,
-                          double target) {
-  std::size_t best = 0;
-  double best_distance = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < count; ++i) {
-    const double d = angular_distance(frames.angle(end, position(i)), target);
-    if (d < best_distance) {
-      best_distance = d;
-      best = i;
+/// The grid of a shared contour from its segments' points.
+ContourGrid fixed_grid(const SegmentTable& table, const std::vector<std::vector<int>>& ids,
+                       const std::vector<std::vector<double>>& arcs, const std::vector<int>& count,
+                       const std::vector<SegmentUse>& uses, const ContourWalk& walk, bool first_contour) {
+  ContourGrid grid;
+  std::vector<SegmentUse> order = uses;
+  if (!first_contour) std::reverse(order.begin(), order.end());
+  for (const SegmentUse& use : order) {
+    const int s = use.id, x = count[s];
+    const bool as_stored = use.forward == first_contour;
+    const auto& chain = table.chain[s];
+    const int first = as_stored || table.closed[s] ? chain.front() : chain.back();
+    const double a0 = walk.arc[walk.index.at(first)];
+    for (int k = 0; k < x; ++k) {  // the last point is the next segment's first
+      const int stored = as_stored ? k : (x - k) % (x + (table.closed[s] ? 0 : 1));
+      const double t = as_stored ? arcs[s][stored] : table.length[s] - arcs[s][stored];
+      grid.arc.push_back(std::fmod(a0 + t, walk.length));
+      grid.id.push_back(ids[s][stored]);
     }
   }
-  return best;
+  return grid;
+}
+
+/// A vessel end's grid: `total` points where the conjugate v runs from `start` in equal steps.
+ContourGrid free_grid(const ContourWalk& walk, const std::vector<Vec3>& mesh_points, double start, int total,
+                      std::vector<Vec3>& points) {
+  ContourGrid grid;
+  for (int k = 0; k < total; ++k) {
+    const double a = std::fmod(walk.arc_of_natural(start + static_cast<double>(k) / total, 0.0), walk.length);
+    grid.arc.push_back(a);
+    grid.id.push_back(static_cast<int>(points.size()));
+    points.push_back(point_at(mesh_points, walk.points, true, a));
+  }
+  return grid;
+}
+
+/// Turns the grid so that point `shift` comes first (v = 0).
+void rotate_grid(ContourGrid& grid, std::size_t shift) {
+  std::rotate(grid.arc.begin(), grid.arc.begin() + static_cast<std::ptrdiff_t>(shift), grid.arc.end());
+  std::rotate(grid.id.begin(), grid.id.begin() + static_cast<std::ptrdiff_t>(shift), grid.id.end());
+}
+
+double circular_distance(double a, double b) {
+  const double d = std::abs(std::remainder(a - b, 1.0));
+  return d;
 }
 
 double mean_contour_length(const BranchPatch& patch) {
@@ -270,109 +369,66 @@ double cylinder_area(const DecompositionResult& decomposition, const BranchPatch
   return area;
 }
 
-std::string describe_branch(const CenterlineResult& centerline, int b) {
-  const auto& nodes = centerline.branches[b].nodes;
-  return "branch " + std::to_string(b) + " (from " + format_position(centerline.graph.nodes[nodes.front()].position) +
-         " to " + format_position(centerline.graph.nodes[nodes.back()].position) + ")";
-}
-
-/// The harmonic map of one branch, with its contours' grids already chosen.
-BranchParameterization map_branch(const DecompositionResult& decomposition, int b,
-                                  const std::array<ContourInV, 2>& contours, int v_intervals) {
-  const BranchPatch& patch = decomposition.branches[b];
-  const CenterlineBranch& line = decomposition.centerline.branches[b];
-  const auto& nodes = decomposition.centerline.graph.nodes;
-  BranchParameterization result;
-  result.v_intervals = v_intervals;
-  std::map<int, int> local;
-  CylinderProblem problem;
-  auto local_of = [&](int p) {
-    const auto [found, inserted] = local.emplace(p, static_cast<int>(result.points.size()));
-    if (inserted) {
-      result.points.push_back(p);
-      problem.points.push_back(decomposition.mesh.points[p]);
-    }
-    return found->second;
-  };
-  for (int f : patch.triangles) {
-    const auto& t = decomposition.mesh.triangles[f];
-    problem.triangles.push_back({local_of(t[0]), local_of(t[1]), local_of(t[2])});
-  }
-  // The seam leaves each contour at the point nearest v = 0 that has an inner neighbour (a
-  // corner of the patch may have none).  Contour points between v = 0 and the seam lie on the
-  // seam's other side: their v moves by 1, so v jumps exactly where the seam meets the contour.
-  std::vector<bool> on_contour(problem.points.size(), false);
-  for (const ContourInV& contour : contours)
-    for (int p : contour.vertices) on_contour[local.at(p)] = true;
-  std::vector<bool> inner_neighbour(problem.points.size(), false);
-  for (const auto& t : problem.triangles)
-    for (int k = 0; k < 3; ++k)
-      for (int l = 1; l < 3; ++l)
-        if (!on_contour[t[(k + l) % 3]]) inner_neighbour[t[k]] = true;
-  const bool no_inner_vertex = std::find(on_contour.begin(), on_contour.end(), false) == on_contour.end();
+/// Pass 2: the harmonic map with the grid's v on both contours (piecewise linear in arc length
+/// between grid points), the seam leaving each contour at the point nearest v = 0.
+BranchParameterization map_branch(BranchWork& work, const DecompositionResult& decomposition, int b,
+                                  const std::array<ContourGrid, 2>& grids) {
+  const int V = static_cast<int>(grids[0].id.size());
+  CylinderProblem& problem = work.problem;
   problem.boundary_v.assign(problem.points.size(), 0.0);
   for (int e = 0; e < 2; ++e) {
-    const ContourInV& contour = contours[e];
-    const auto circular = [](double x) { return std::min(x, 1.0 - x); };
-    std::size_t seam = contour.vertices.size();
-    for (std::size_t i = 0; i < contour.vertices.size(); ++i)
-      if ((no_inner_vertex || inner_neighbour[local.at(contour.vertices[i])]) &&
-          (seam == contour.vertices.size() || circular(contour.v[i]) < circular(contour.v[seam])))
+    const ContourWalk& walk = work.walk[e];
+    const ContourGrid& grid = grids[e];
+    std::vector<double> unwrapped(grid.arc);  // increasing from grid.arc[0]
+    for (int k = 1; k < V; ++k)
+      while (unwrapped[k] < unwrapped[k - 1]) unwrapped[k] += walk.length;
+    unwrapped.push_back(unwrapped[0] + walk.length);
+    // v of every contour point as seen from the seam's right side, and the seam's start there.
+    std::vector<double> v(walk.points.size()), past_zero(walk.points.size());
+    for (std::size_t i = 0; i < walk.points.size(); ++i) {
+      double a = walk.arc[i];
+      while (a < unwrapped[0]) a += walk.length;
+      past_zero[i] = a - unwrapped[0];
+      const auto k =
+          static_cast<std::size_t>(std::upper_bound(unwrapped.begin(), unwrapped.end(), a) - unwrapped.begin()) - 1;
+      const double width = std::max(unwrapped[k + 1] - unwrapped[k], 1e-300);
+      v[i] = (static_cast<double>(k) + std::min((a - unwrapped[k]) / width, 1.0)) / V;
+    }
+    std::size_t seam = walk.points.size();
+    const auto from_zero = [](double x) { return std::min(x, 1.0 - x); };
+    for (std::size_t i = 0; i < walk.points.size(); ++i)
+      if (can_start_seam(work, walk.points[i]) && (seam == walk.points.size() || from_zero(v[i]) < from_zero(v[seam])))
         seam = i;
-    if (seam == contour.vertices.size())
+    if (seam == walk.points.size())
       throw NotMeshableError(kStage, describe_branch(decomposition.centerline, b) +
                                          ": no contour point has a neighbour inside the patch to start a seam");
-    for (std::size_t i = 0; i < contour.vertices.size(); ++i) {
-      const int v = local.at(contour.vertices[i]);
-      problem.boundary[e].push_back(v);
-      double value = contour.v[i];
-      if (contour.v[seam] < 0.5 && i < seam) value += 1.0;    // before the seam: its left side
-      if (contour.v[seam] >= 0.5 && i >= seam) value -= 1.0;  // from the seam on: its right side
-      problem.boundary_v[v] = value;
+    // Points between v = 0 and the seam lie on the seam's other side: they move by 1.
+    for (std::size_t i = 0; i < walk.points.size(); ++i) {
+      double value = v[i];
+      const bool before_seam = past_zero[i] < past_zero[seam];
+      if (v[seam] < 0.5 && before_seam) value += 1.0;
+      if (v[seam] >= 0.5 && !before_seam) value -= 1.0;
+      problem.boundary_v[work.local.at(walk.points[i])] = value;
     }
-    (e == 0 ? problem.seam_start : problem.seam_end) = local.at(contour.vertices[seam]);
+    (e == 0 ? problem.seam_start : problem.seam_end) = work.local.at(walk.points[seam]);
   }
-
-  // Seam cost (paper eq. 3) per unit length: along the centerline's tangent, and where the
-  // surface faces away from the centerline (not across a junction's saddle).
-  std::vector<Vec3> normal(problem.points.size(), Vec3::Zero());
-  for (const auto& t : problem.triangles) {
-    const Vec3 n = (problem.points[t[1]] - problem.points[t[0]]).cross(problem.points[t[2]] - problem.points[t[0]]);
-    for (int k : t) normal[k] += n;
-  }
-  std::vector<int> nearest_node(problem.points.size(), 0);
-  for (std::size_t v = 0; v < problem.points.size(); ++v) {
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < line.nodes.size(); ++i) {
-      const double d = (nodes[line.nodes[i]].position - problem.points[v]).squaredNorm();
-      if (d < best) {
-        best = d;
-        nearest_node[v] = static_cast<int>(i);
-      }
-    }
-    normal[v].normalize();
-  }
-  const SeamCost cost = [&](int a, int c) {
-    const Vec3 edge = problem.points[c] - problem.points[a];
-    const double length = edge.norm();
-    if (length == 0.0) return 0.0;
-    const Vec3& tangent = line.tangents[nearest_node[c]];
-    const Vec3 inward = (nodes[line.nodes[nearest_node[c]]].position - problem.points[c]).normalized();
-    return length * (std::abs(1.0 - tangent.dot(edge / length)) + std::abs(1.0 + inward.dot(normal[c])) + 0.05);
-  };
-  CylinderMap map = harmonic_cylinder_map(problem, cost);
+  CylinderMap map = harmonic_cylinder_map(problem, seam_cost(work, decomposition.centerline, b));
   if (map.flipped_triangles > 0)
     throw InternalError(kStage, describe_branch(decomposition.centerline, b) + ": " +
                                     std::to_string(map.flipped_triangles) +
                                     " triangle(s) fold over in the parameter domain");
-  result.triangles = std::move(problem.triangles);
+  BranchParameterization result;
+  result.v_intervals = V;
+  result.points = work.points;
+  result.triangles = problem.triangles;
   result.u = std::move(map.u);
   result.corner_v = std::move(map.corner_v);
   result.seam = std::move(map.seam);
   result.clamped_weights = map.clamped_weights;
-  for (int e = 0; e < 2; ++e) result.contour_grid[e] = contours[e].grid;
+  for (int e = 0; e < 2; ++e) result.contour_grid[e] = grids[e].id;
+  const BranchPatch& patch = decomposition.branches[b];
   const double length = cylinder_area(decomposition, patch) / mean_contour_length(patch);
-  result.u_intervals = std::max(1, static_cast<int>(std::lround(length * v_intervals / mean_contour_length(patch))));
+  result.u_intervals = std::max(1, static_cast<int>(std::lround(length * V / mean_contour_length(patch))));
   return result;
 }
 
@@ -414,53 +470,72 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
     problem.where.push_back(describe_branch(decomposition.centerline, b));
   }
   result.segment_intervals = solve_interval_counts(problem);
+  const std::vector<int>& count = result.segment_intervals;
 
-  // 2. Grid points on the contours; 3. the harmonic map of every branch.
-  const SegmentPoints placed =
-      place_segment_points(decomposition.mesh, table, result.segment_intervals, result.contour_points);
+  // 2. The conjugate v of every branch says where the contours' grid points go.
+  std::vector<BranchWork> work;
+  work.reserve(branch_count);
+  for (int b = 0; b < branch_count; ++b) {
+    work.push_back(branch_work(decomposition, b));
+    conjugate_along_contours(work.back(), decomposition, b);
+  }
+  const auto arcs = shared_point_arcs(table, count, work);
+  std::vector<std::vector<int>> ids(table.chain.size());
+  std::map<int, int> id_of_mesh_point;  // a segment's ends: the points where patches meet
+  for (std::size_t s = 0; s < table.chain.size(); ++s) {
+    if (table.open_end[s]) continue;
+    const int x = count[s];
+    for (int k = 0; k < (table.closed[s] ? x : x + 1); ++k) {
+      const bool end = k == 0 || k == x;
+      const int mesh_point = k == 0 ? table.chain[s].front() : table.chain[s].back();
+      if (end) {
+        const auto [found, inserted] =
+            id_of_mesh_point.emplace(mesh_point, static_cast<int>(result.contour_points.size()));
+        if (inserted) result.contour_points.push_back(decomposition.mesh.points[mesh_point]);
+        ids[s].push_back(found->second);
+      } else {
+        ids[s].push_back(static_cast<int>(result.contour_points.size()));
+        result.contour_points.push_back(
+            point_at(decomposition.mesh.points, table.chain[s], table.closed[s], arcs[s][k]));
+      }
+    }
+  }
+
+  // 3. Per branch: the grids of both contours, v = 0 where the conjugate v of the other
+  // contour's v = 0 is (so the grid does not twist), then the harmonic map.
   for (int b = 0; b < branch_count; ++b) {
     const BranchPatch& patch = decomposition.branches[b];
     int total = 0;
-    for (const SegmentUse& use : table.of_branch[b][0]) total += result.segment_intervals[use.id];
-    std::array<Vec3, 2> centres;
-    for (int e = 0; e < 2; ++e) {
-      centres[e] = Vec3::Zero();
-      for (int p : patch.contours[e].loop) centres[e] += decomposition.mesh.points[p];
-      centres[e] /= static_cast<double>(patch.contours[e].loop.size());
-    }
-    const EndFrames frames = end_frames(decomposition.centerline.branches[b], centres);
+    for (const SegmentUse& use : table.of_branch[b][0]) total += count[use.id];
     std::array<bool, 2> free;
     for (int e = 0; e < 2; ++e) free[e] = patch.contours[e].kind == ContourKind::vessel_end;
-    // v = 0 on a shared contour is one of its grid points; on a vessel end any loop point.  The
-    // second contour's v = 0 is put where the first's lies, seen along the centerline.
-    std::array<ContourInV, 2> contours;
     const int reference = free[0] && !free[1] ? 1 : 0;
     const int other = 1 - reference;
-    auto build = [&](int e, std::size_t start) {
-      return free[e]
-                 ? free_contour(decomposition.mesh, patch.contours[e].loop, e == 0, total, start, result.contour_points)
-                 : fixed_contour(decomposition.mesh, table, placed, result.segment_intervals, table.of_branch[b][e],
-                                 e == 0, total);
-    };
-    contours[reference] = build(reference, 0);
-    const double target = frames.angle(reference, result.contour_points[contours[reference].grid[0]]);
+    std::array<ContourGrid, 2> grids;
+    const auto& walk = work[b].walk;
+    if (free[reference])
+      grids[reference] = free_grid(walk[reference], decomposition.mesh.points, walk[reference].natural[0], total,
+                                   result.contour_points);
+    else
+      grids[reference] =
+          fixed_grid(table, ids, arcs, count, table.of_branch[b][reference], walk[reference], reference == 0);
+    const double zero = walk[reference].natural_at(grids[reference].arc[0]);
     if (free[other]) {
-      const auto& loop = patch.contours[other].loop;
-      const std::size_t start = nearest_angle(
-          loop.size(), [&](std::size_t i) { return decomposition.mesh.points[loop[i]]; }, frames, other, target);
-      contours[other] = build(other, start);
+      grids[other] = free_grid(walk[other], decomposition.mesh.points, zero, total, result.contour_points);
     } else {
-      contours[other] = build(other, 0);
-      const auto& grid = contours[other].grid;
-      if (static_cast<int>(grid.size()) != total)
+      grids[other] = fixed_grid(table, ids, arcs, count, table.of_branch[b][other], walk[other], other == 0);
+      if (static_cast<int>(grids[other].id.size()) != total)
         throw InternalError(kStage, describe_branch(decomposition.centerline, b) + " has " + std::to_string(total) +
-                                        " intervals on one contour and " + std::to_string(grid.size()) +
+                                        " intervals on one contour and " + std::to_string(grids[other].id.size()) +
                                         " on the other");
-      const std::size_t shift = nearest_angle(
-          grid.size(), [&](std::size_t i) { return result.contour_points[grid[i]]; }, frames, other, target);
-      rotate_grid(contours[other], static_cast<int>(shift));
+      std::size_t shift = 0;
+      for (std::size_t k = 1; k < grids[other].arc.size(); ++k)
+        if (circular_distance(walk[other].natural_at(grids[other].arc[k]), zero) <
+            circular_distance(walk[other].natural_at(grids[other].arc[shift]), zero))
+          shift = k;
+      rotate_grid(grids[other], shift);
     }
-    result.branches.push_back(map_branch(decomposition, b, contours, total));
+    result.branches.push_back(map_branch(work[b], decomposition, b, grids));
   }
   return result;
 }
