@@ -335,12 +335,14 @@ ContourGrid fixed_grid(const SegmentTable& table, const std::vector<std::vector<
   return grid;
 }
 
-/// A vessel end's grid: `total` points where the conjugate v runs from `start` in equal steps.
+/// A vessel end's grid: `total` points in equal steps of arc length, the first where the
+/// conjugate v is `start` (a flat cut end is a near circle; equal spacing suits the solid there).
 ContourGrid free_grid(const ContourWalk& walk, const std::vector<Vec3>& mesh_points, double start, int total,
                       std::vector<Vec3>& points) {
   ContourGrid grid;
+  const double first = walk.arc_of_natural(start, 0.0);
   for (int k = 0; k < total; ++k) {
-    const double a = std::fmod(walk.arc_of_natural(start + static_cast<double>(k) / total, 0.0), walk.length);
+    const double a = std::fmod(first + walk.length * k / total, walk.length);
     grid.arc.push_back(a);
     grid.id.push_back(static_cast<int>(points.size()));
     points.push_back(point_at(mesh_points, walk.points, true, a));
@@ -428,7 +430,8 @@ BranchParameterization map_branch(BranchWork& work, const DecompositionResult& d
   for (int e = 0; e < 2; ++e) result.contour_grid[e] = grids[e].id;
   const BranchPatch& patch = decomposition.branches[b];
   const double length = cylinder_area(decomposition, patch) / mean_contour_length(patch);
-  result.u_intervals = std::max(1, static_cast<int>(std::lround(length * V / mean_contour_length(patch))));
+  // At least two rows, so that no quad joins one contour straight to the other.
+  result.u_intervals = std::max(2, static_cast<int>(std::lround(length * V / mean_contour_length(patch))));
   return result;
 }
 
