@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The command line as a user meets it: exit codes, one error line, nothing half-written.
 #include <gtest/gtest.h>
+#include <vtkCell.h>
 #include <vtkCellData.h>
 #include <vtkDataArray.h>
 #include <vtkNew.h>
@@ -227,6 +228,48 @@ TEST(Cli, DecompositionWritesBranchPatchesContoursAndItsReport) {
     branch->GetRange(range);
     EXPECT_EQ(range[0], 0.0);
     EXPECT_EQ(range[1], 2.0);
+  }
+}
+
+TEST(Cli, QuadWritesTheInitialQuadMeshAndItsReport) {
+  const auto dir = fresh_temp_dir("cli_quad");
+  ASSERT_EQ(run_cli("example y -o " + quoted(dir / "y.stl") + " -q").exit_code, 0);
+  const auto r = run_cli("mesh " + quoted(dir / "y.stl") + " -o " + quoted(dir / "out") +
+                         " --stop-after quad --circumferential 16 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  std::ifstream in(dir / "out" / "report.json");
+  const auto report = nlohmann::json::parse(in);
+  const auto& quad = report["quad"];
+  EXPECT_GT(quad["count"].get<int>(), 0);
+  EXPECT_EQ(quad["inverted"], 0);
+  EXPECT_EQ(quad["non_manifold_edges"], 0);
+  EXPECT_EQ(quad["boundary_loops"], 3);
+  EXPECT_GT(quad["scaled_jacobian"]["min"].get<double>(), 0.0);
+  EXPECT_LT(quad["max_point_distance_relative"].get<double>(), 1e-9);
+  for (const auto& branch : report["parameterization"]["branches"]) EXPECT_GE(branch["v_intervals"].get<int>(), 16);
+  EXPECT_GE(report["timings_s"]["parameterization"].get<double>(), 0.0);
+  EXPECT_GE(report["timings_s"]["quad"].get<double>(), 0.0);
+  vtkNew<vtkXMLPolyDataReader> reader;
+  reader->SetFileName((dir / "out" / "quad_initial.vtp").c_str());
+  reader->Update();
+  vtkPolyData* data = reader->GetOutput();
+  ASSERT_EQ(data->GetNumberOfCells(), quad["count"].get<int>());
+  for (vtkIdType c = 0; c < data->GetNumberOfCells(); ++c) ASSERT_EQ(data->GetCell(c)->GetNumberOfPoints(), 4);
+  vtkDataArray* branch = data->GetCellData()->GetArray("BranchId");
+  ASSERT_NE(branch, nullptr);
+  double range[2];
+  branch->GetRange(range);
+  EXPECT_EQ(range[1], 2.0);
+}
+
+TEST(Cli, QuadCountsOutOfRangeAreBadUsage) {
+  const auto dir = fresh_temp_dir("cli_quad_usage");
+  ASSERT_EQ(run_cli("example y -o " + quoted(dir / "y.stl") + " -q").exit_code, 0);
+  for (const char* option : {"--circumferential 2", "--circumferential x", "--density 0", "--density -1"}) {
+    SCOPED_TRACE(option);
+    const auto r = run_cli("mesh " + quoted(dir / "y.stl") + " -o " + quoted(dir / "out") + " " + option + " -q");
+    EXPECT_EQ(r.exit_code, 2) << r.stderr_text;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out" / "report.json"));
   }
 }
 

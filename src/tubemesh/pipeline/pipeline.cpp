@@ -9,6 +9,7 @@
 #include "tubemesh/io/write_mesh.h"
 #include "tubemesh/pipeline/output_staging.h"
 #include "tubemesh/pipeline/report.h"
+#include "tubemesh/quality/distance.h"
 
 namespace tubemesh {
 namespace {
@@ -185,6 +186,10 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
                         [&] { return build_quad_mesh(*result.decomposition, *result.parameterization); });
     write_vtp(staging.file("quad_initial.vtp"), result.quad->mesh);
     result.report["quad"] = quad_report(*result.quad);
+    // Every quad point is meant to lie on the (trimmed) input: say how far the farthest is.
+    result.report["quad"]["max_point_distance_relative"] =
+        max_point_distance(result.quad->mesh.points, result.decomposition->mesh) /
+        bounding_box(result.repaired.mesh.points).diagonal();
     progress.note("quad: " + result.report["quad"].dump());
   }
 

@@ -109,6 +109,7 @@ nlohmann::json quad_report(const QuadResult& quad) {
   return {{"count", quad.mesh.quads.size()},
           {"points", quad.mesh.points.size()},
           {"cap_quads", cap_quads},
+          {"relaxed_points", quad.relaxed_points},
           {"scaled_jacobian", {{"min", quality.min}, {"median", quality.median}, {"max", quality.max}}},
           {"inverted", quality.inverted},
           {"boundary_loops", topology.boundary_loops},

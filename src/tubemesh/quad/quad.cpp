@@ -10,12 +10,15 @@
 
 #include "tubemesh/core/error.h"
 #include "tubemesh/parameterization/harmonic_map.h"
+#include "tubemesh/quad/relax_grid.h"
 
 namespace tubemesh {
 namespace {
 
 constexpr const char* kStage = "quad";
-constexpr double kInside = -1e-9;  // barycentric tolerance: a point on an edge is in both triangles
+constexpr double kInside = -1e-9;
+constexpr double kRelaxBelow = 0.5;  // quads under this scaled Jacobian get their inner points moved  // barycentric
+                                     // tolerance: a point on an edge is in both triangles
 
 /// Barycentric coordinates of (x, y) in the triangle with 2-D corners `c`; all -inf if degenerate.
 std::array<double, 3> barycentric(const std::array<std::array<double, 2>, 3>& c, double x, double y) {
@@ -251,6 +254,7 @@ QuadResult build_quad_mesh(const DecompositionResult& decomposition, const Param
       grid[V + k] = static_cast<int>(result.mesh.points.size());
       result.mesh.points.push_back(inner[k].point);
     }
+    result.relaxed_points += relax_branch_grid(decomposition, branch, grid, result.mesh.points, kRelaxBelow);
     for (int i = 0; i < U; ++i)
       for (int j = 0; j < V; ++j) {
         const int jn = (j + 1) % V;

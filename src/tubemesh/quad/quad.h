@@ -15,6 +15,7 @@ struct QuadResult {
   std::vector<bool> quad_on_cap;  ///< on a blind end's disk template
   /// Per branch its (U + 1) x V grid of mesh points, row i (0 on the first contour) at i * V.
   std::vector<std::vector<int>> grid;
+  int relaxed_points = 0;  ///< inner grid points moved to unfold or improve poor quads
 };
 
 /// \brief How a quad mesh is stitched: edges in one quad (boundary), in more than two
@@ -34,7 +35,8 @@ struct QuadTopology {
 /// parameter triangles and lifted to the surface by their barycentric coordinates (so every
 /// point lies on the input surface); the contours' grid points shared across junctions, so the
 /// branches' grids join into one conforming mesh.  A blind end's disk cap gets a pole-free
-/// template: a central grid of n x m quads (2 (n + m) = V) and a ring of V quads.
+/// template: a central grid of n x m quads (2 (n + m) = V) and a ring of V quads.  Inner grid
+/// points next to a quad under 0.5 are then moved within the parameter domain (relax_branch_grid).
 /// \throw InternalError when a grid point falls in no parameter triangle
 [[nodiscard]] QuadResult build_quad_mesh(const DecompositionResult& decomposition,
                                          const ParameterizationResult& parameterization);

@@ -183,6 +183,14 @@ DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh&
   return result;
 }
 
+double max_point_distance(const std::vector<Vec3>& points, const TriangleMesh& reference) {
+  check_surface(reference, "reference");
+  const SurfaceIndex index(reference);
+  double worst = 0.0;
+  for (const Vec3& p : points) worst = std::max(worst, std::sqrt(index.tree().squared_distance(to_point(p))));
+  return worst;
+}
+
 TriangleMesh triangulated(const QuadMesh& mesh) {
   TriangleMesh out;
   out.points = mesh.points;

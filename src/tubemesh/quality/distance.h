@@ -37,6 +37,11 @@ struct DistanceResult {
 [[nodiscard]] DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh& reference,
                                                  const DistanceOptions& options = {});
 
+/// \brief The largest distance from any of `points` to the surface `reference` (exact, by an
+/// AABB tree): 0 up to rounding when every point lies on it.
+/// \throw InvalidInputError("quality", ...) when the reference is empty or invalid
+[[nodiscard]] double max_point_distance(const std::vector<Vec3>& points, const TriangleMesh& reference);
+
 /// \brief Each quad split into two triangles along its shorter diagonal (0-2 on a tie).
 ///
 /// Quad q gives triangles 2q and 2q + 1; the points and point data are copied unchanged.

@@ -1,0 +1,136 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tubemesh/quad/relax_grid.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <optional>
+#include <set>
+
+#include "tubemesh/quality/scaled_jacobian.h"
+
+namespace tubemesh {
+namespace {
+
+/// Finds the surface point at given (u, v) of a branch: its parameter triangles in buckets.
+class ParameterLocator {
+ public:
+  ParameterLocator(const DecompositionResult& decomposition, const BranchParameterization& branch)
+      : decomposition_(decomposition), branch_(branch) {
+    for (const auto& corner : branch.corner_v)
+      for (double v : corner) {
+        v_low_ = std::min(v_low_, v);
+        v_high_ = std::max(v_high_, v);
+      }
+    cells_ = std::max(1, static_cast<int>(std::sqrt(static_cast<double>(branch.triangles.size()) / 2.0)));
+    buckets_.resize(static_cast<std::size_t>(cells_) * cells_);
+    for (int f = 0; f < static_cast<int>(branch.triangles.size()); ++f) {
+      const auto& t = branch.triangles[f];
+      const auto [v0, v1] = std::minmax({branch.corner_v[f][0], branch.corner_v[f][1], branch.corner_v[f][2]});
+      const auto [u0, u1] = std::minmax({branch.u[t[0]], branch.u[t[1]], branch.u[t[2]]});
+      for (int a = cell_u(u0); a <= cell_u(u1); ++a)
+        for (int b = cell_v(v0); b <= cell_v(v1); ++b) buckets_[a * cells_ + b].push_back(f);
+    }
+  }
+
+  /// The point at (u, v), v taken modulo 1; nothing when (u, v) is in no triangle.
+  [[nodiscard]] std::optional<Vec3> lift(double u, double v) const {
+    v -= std::floor(v);
+    for (const double shifted : {v, v + 1.0, v - 1.0}) {
+      if (shifted < v_low_ || shifted > v_high_) continue;
+      for (int f : buckets_[cell_u(u) * cells_ + cell_v(shifted)]) {
+        const auto& t = branch_.triangles[f];
+        const auto& cv = branch_.corner_v[f];
+        const double x0 = cv[0], y0 = branch_.u[t[0]];
+        const double x1 = cv[1] - x0, y1 = branch_.u[t[1]] - y0, x2 = cv[2] - x0, y2 = branch_.u[t[2]] - y0;
+        const double det = x1 * y2 - x2 * y1;
+        if (std::abs(det) < 1e-300) continue;
+        const double l1 = ((shifted - x0) * y2 - x2 * (u - y0)) / det;
+        const double l2 = (x1 * (u - y0) - (shifted - x0) * y1) / det;
+        if (l1 < -1e-12 || l2 < -1e-12 || l1 + l2 > 1.0 + 1e-12) continue;
+        const auto& p = decomposition_.mesh.points;
+        return (1.0 - l1 - l2) * p[branch_.points[t[0]]] + l1 * p[branch_.points[t[1]]] + l2 * p[branch_.points[t[2]]];
+      }
+    }
+    return std::nullopt;
+  }
+
+ private:
+  [[nodiscard]] int cell_u(double u) const { return std::clamp(static_cast<int>(u * cells_), 0, cells_ - 1); }
+  [[nodiscard]] int cell_v(double v) const {
+    return std::clamp(static_cast<int>((v - v_low_) / (v_high_ - v_low_) * cells_), 0, cells_ - 1);
+  }
+
+  const DecompositionResult& decomposition_;
+  const BranchParameterization& branch_;
+  double v_low_ = std::numeric_limits<double>::infinity();
+  double v_high_ = -std::numeric_limits<double>::infinity();
+  int cells_ = 1;
+  std::vector<std::vector<int>> buckets_;
+};
+
+}  // namespace
+
+int relax_branch_grid(const DecompositionResult& decomposition, const BranchParameterization& branch,
+                      const std::vector<int>& grid, std::vector<Vec3>& points, double threshold) {
+  const int U = branch.u_intervals, V = branch.v_intervals;
+  if (U < 2) return 0;  // no inner row
+  auto id = [&](int i, int j) { return grid[static_cast<std::size_t>(i) * V + ((j % V) + V) % V]; };
+  auto quality = [&](int i, int j) {  // quad (i, j): rows i..i+1, columns j..j+1
+    return quad_scaled_jacobian(
+        {points[id(i, j)], points[id(i, j + 1)], points[id(i + 1, j + 1)], points[id(i + 1, j)]});
+  };
+  auto worst_around = [&](int i, int j) {
+    return std::min({quality(i - 1, j - 1), quality(i - 1, j), quality(i, j - 1), quality(i, j)});
+  };
+  const ParameterLocator locator(decomposition, branch);
+  std::vector<std::array<double, 2>> parameter(grid.size());  // (u, v) of inner points
+  for (int i = 1; i < U; ++i)
+    for (int j = 0; j < V; ++j)
+      parameter[static_cast<std::size_t>(i) * V + j] = {static_cast<double>(i) / U, static_cast<double>(j) / V};
+  std::set<int> moved;
+  for (int pass = 0; pass < 8; ++pass) {
+    std::set<std::pair<int, int>> candidates;  // inner points next to a poor quad
+    for (int i = 0; i < U; ++i)
+      for (int j = 0; j < V; ++j)
+        if (quality(i, j) < threshold)
+          for (const auto& [a, b] : {std::pair{i, j}, {i, j + 1}, {i + 1, j}, {i + 1, j + 1}})
+            if (a > 0 && a < U) candidates.emplace(a, (b + V) % V);
+    bool improved = false;
+    for (const auto& [i, j] : candidates) {
+      const std::size_t k = static_cast<std::size_t>(i) * V + j;
+      Vec3& point = points[grid[k]];
+      double best = worst_around(i, j);
+      for (const double step : {0.4, 0.2, 0.1, 0.05}) {
+        for (bool again = true; again;) {
+          again = false;
+          const std::array<double, 2> from = parameter[k];
+          for (int d = 0; d < 8; ++d) {
+            const double angle = d * std::numbers::pi / 4.0;
+            const double u = from[0] + step * std::cos(angle) / U, v = from[1] + step * std::sin(angle) / V;
+            if (u <= 0.0 || u >= 1.0) continue;
+            const auto lifted = locator.lift(u, v);
+            if (!lifted) continue;
+            const Vec3 kept = point;
+            point = *lifted;
+            const double worst = worst_around(i, j);
+            if (worst > best + 1e-9) {
+              best = worst;
+              parameter[k] = {u, v};
+              again = improved = true;
+              moved.insert(grid[k]);
+            } else {
+              point = kept;
+            }
+          }
+        }
+      }
+    }
+    if (!improved) break;
+  }
+  return static_cast<int>(moved.size());
+}
+
+}  // namespace tubemesh

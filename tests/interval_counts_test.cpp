@@ -1,0 +1,88 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// The integer program of paper eq. 2: equal counts across junctions, equal sums on both contours
+// of a branch, close to the targets, parity where asked, and a clear refusal when infeasible.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "tubemesh/core/error.h"
+#include "tubemesh/parameterization/interval_counts.h"
+
+namespace tubemesh {
+namespace {
+
+/// A Y: parent 0 (end segment 0; junction segments 1 with child 1, 2 with child 2), children with
+/// end segments 3 and 4 and the third junction segment 5 between them.
+IntervalProblem y_junction(double end0, double end1, double end2) {
+  IntervalProblem p;
+  p.target = {end0, 5.0, 5.0, end1, end2, 3.0};
+  p.even.assign(p.target.size(), false);
+  p.contours = {{{{0}, {1, 2}}}, {{{1, 5}, {3}}}, {{{2, 5}, {4}}}};
+  p.where = {"parent", "child 1", "child 2"};
+  p.minimum = 4;
+  return p;
+}
+
+TEST(IntervalCounts, SumsMatchOnBothContoursOfEveryBranch) {
+  const IntervalProblem p = y_junction(10.4, 7.6, 8.2);
+  const std::vector<int> x = solve_interval_counts(p);
+  ASSERT_EQ(x.size(), 6u);
+  EXPECT_EQ(x[0], x[1] + x[2]);
+  EXPECT_EQ(x[1] + x[5], x[3]);
+  EXPECT_EQ(x[2] + x[5], x[4]);
+  for (int count : x) EXPECT_GE(count, 1);
+  // The junction segments keep their targets; the free vessel ends take the sums.
+  EXPECT_EQ(x[1], 5);
+  EXPECT_EQ(x[2], 5);
+  EXPECT_EQ(x[5], 3);
+}
+
+TEST(IntervalCounts, EveryContourGetsTheMinimum) {
+  IntervalProblem p = y_junction(2.0, 1.0, 1.0);
+  p.target = {2.0, 0.4, 0.4, 1.0, 1.0, 0.3};
+  p.minimum = 8;
+  const std::vector<int> x = solve_interval_counts(p);
+  EXPECT_GE(x[0], 8);
+  EXPECT_GE(x[1] + x[5], 8);
+  EXPECT_GE(x[2] + x[5], 8);
+  EXPECT_GE(x[1] + x[2], 8);
+}
+
+TEST(IntervalCounts, EvenWhereAsked) {
+  IntervalProblem p;
+  p.target = {7.2, 7.2};  // a stub: junction contour, then its blind end's cap
+  p.even = {false, true};
+  p.contours = {{{{0}, {1}}}};
+  p.where = {"stub"};
+  const std::vector<int> x = solve_interval_counts(p);
+  EXPECT_EQ(x[0], x[1]);
+  EXPECT_EQ(x[1] % 2, 0);
+  EXPECT_EQ(x[1], 8) << "7.2 rounds to the nearest even count";
+}
+
+TEST(IntervalCounts, AnInfeasibleBranchIsNamed) {
+  // One contour holds segment 0, the other segments 0 and 1: equal sums would need segment 1 at 0.
+  IntervalProblem p;
+  p.target = {6.0, 2.0};
+  p.even = {false, false};
+  p.contours = {{{{0}, {0, 1}}}};
+  p.where = {"branch 0 (from (1, 2, 3) to (4, 5, 6))"};
+  try {
+    (void)solve_interval_counts(p);
+    FAIL() << "an infeasible program was solved";
+  } catch (const NotMeshableError& error) {
+    EXPECT_NE(std::string(error.what()).find("branch 0 (from (1, 2, 3)"), std::string::npos) << error.what();
+  }
+}
+
+TEST(IntervalCounts, MalformedProblemsAreRefused) {
+  IntervalProblem p = y_junction(10, 8, 8);
+  p.contours[0][0].push_back(17);
+  EXPECT_THROW((void)solve_interval_counts(p), InternalError);
+  IntervalProblem q = y_junction(10, 8, 8);
+  q.even.pop_back();
+  EXPECT_THROW((void)solve_interval_counts(q), InternalError);
+}
+
+}  // namespace
+}  // namespace tubemesh

@@ -1,0 +1,210 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Parameterization and quad mesh: one U x V grid per branch, conforming across junctions,
+// outward, closed except at the vessel ends, every point on the input surface, no bad quad; on
+// the synthetic examples, random trees and every real model.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <set>
+
+#include "test_support.h"
+#include "tubemesh/centerline/centerline.h"
+#include "tubemesh/core/error.h"
+#include "tubemesh/io/read_surface.h"
+#include "tubemesh/quad/quad.h"
+#include "tubemesh/quality/distance.h"
+#include "tubemesh/quality/scaled_jacobian.h"
+#include "tubemesh/repair/repair.h"
+#include "tubemesh/synth/examples.h"
+
+namespace tubemesh {
+namespace {
+
+struct QuadRun {
+  RepairResult surface;
+  DecompositionResult decomposition;
+  ParameterizationResult parameterization;
+  QuadResult quad;
+};
+
+QuadRun quads_of(const PolygonSoup& soup, const ParameterizationOptions& options = {}) {
+  QuadRun run;
+  run.surface = repair_surface(soup);
+  run.decomposition = decompose(run.surface, extract_centerline(run.surface));
+  run.parameterization = parameterize(run.decomposition, options);
+  run.quad = build_quad_mesh(run.decomposition, run.parameterization);
+  return run;
+}
+
+/// The checks every quad mesh must pass; returns its scaled Jacobian summary.
+QualitySummary expect_valid(const QuadRun& run) {
+  const QuadMesh& mesh = run.quad.mesh;
+  EXPECT_FALSE(mesh.quads.empty());
+  // Structured: branch b's own quads are exactly its U x V grid, on its grid points.
+  for (std::size_t b = 0; b < run.parameterization.branches.size(); ++b) {
+    const BranchParameterization& branch = run.parameterization.branches[b];
+    int grid_quads = 0;
+    for (std::size_t q = 0; q < mesh.quads.size(); ++q)
+      grid_quads += run.quad.quad_branch[q] == static_cast<int>(b) && !run.quad.quad_on_cap[q];
+    EXPECT_EQ(grid_quads, branch.u_intervals * branch.v_intervals) << "branch " << b;
+    EXPECT_EQ(run.quad.grid[b].size(), static_cast<std::size_t>((branch.u_intervals + 1) * branch.v_intervals));
+    EXPECT_EQ(std::set<int>(run.quad.grid[b].begin(), run.quad.grid[b].end()).size(), run.quad.grid[b].size())
+        << "branch " << b << ": a grid point used twice";
+    EXPECT_GE(branch.u_intervals, 2);
+  }
+  // Conforming and manifold, consistently oriented, closed except at the vessel ends.
+  const QuadTopology topology = quad_topology(mesh);
+  EXPECT_EQ(topology.non_manifold_edges, 0);
+  EXPECT_EQ(topology.misoriented_edges, 0);
+  EXPECT_EQ(topology.unused_points, 0);
+  EXPECT_EQ(topology.boundary_loops, static_cast<int>(run.surface.ends.size()));
+  // Outward like the input: the enclosed volume is positive and close to the input's.
+  const double volume = enclosed_volume(triangulated(mesh));
+  const double input_volume = enclosed_volume(run.decomposition.mesh);
+  EXPECT_GT(volume, 0.0);
+  EXPECT_NEAR(volume, input_volume, 0.1 * input_volume);
+  // On the input surface.
+  const double diagonal = bounding_box(run.surface.mesh.points).diagonal();
+  EXPECT_LT(max_point_distance(mesh.points, run.decomposition.mesh), 1e-9 * diagonal);
+  // Labelled.
+  EXPECT_EQ(mesh.attributes.cell_data.at(0).name, "BranchId");
+  EXPECT_EQ(mesh.attributes.cell_data.at(0).size(), mesh.quads.size());
+  const QualitySummary quality = summarize(scaled_jacobians(mesh));
+  EXPECT_EQ(quality.inverted, 0u);
+  EXPECT_GT(quality.min, 0.0);
+  return quality;
+}
+
+TEST(Quad, EverySyntheticExampleGivesGoodStructuredQuads) {
+  for (const char* name :
+       {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop", "aneurysm", "stub", "capped"}) {
+    SCOPED_TRACE(name);
+    const QuadRun run = quads_of(testing::soup_of(synth::make_example(name).surface));
+    const QualitySummary quality = expect_valid(run);
+    EXPECT_GE(quality.median, 0.95);
+    EXPECT_GE(quality.min, 0.3);
+    std::printf("quad %-14s %6zu quads, scaled Jacobian min %.3f median %.3f\n", name, quality.count, quality.min,
+                quality.median);
+  }
+}
+
+TEST(Quad, BlindEndsGetAPoleFreeDiskTemplate) {
+  for (const char* name : {"aneurysm", "stub"}) {
+    SCOPED_TRACE(name);
+    const QuadRun run = quads_of(testing::soup_of(synth::make_example(name).surface));
+    int cap_quads = 0;
+    std::map<int, int> valence;  // point -> quads around it, on the caps
+    for (std::size_t q = 0; q < run.quad.mesh.quads.size(); ++q)
+      if (run.quad.quad_on_cap[q]) {
+        ++cap_quads;
+        for (int p : run.quad.mesh.quads[q]) ++valence[p];
+      }
+    // V ring quads and an n x m centre with 2 (n + m) = V.
+    int V = 0;
+    for (std::size_t b = 0; b < run.decomposition.branches.size(); ++b)
+      if (!run.decomposition.branches[b].cap_triangles.empty()) V = run.parameterization.branches[b].v_intervals;
+    ASSERT_GT(V, 0);
+    EXPECT_EQ(V % 2, 0);
+    const int n = V / 4, m = V / 2 - n;
+    EXPECT_EQ(cap_quads, V + n * m);
+    for (const auto& [point, quads] : valence) EXPECT_LE(quads, 4) << "a pole at point " << point;
+  }
+}
+
+TEST(Quad, RandomTreesGiveGoodStructuredQuads) {
+  for (unsigned seed = 1; seed <= 6; ++seed) {
+    synth::ExampleOptions options;
+    options.seed = seed;
+    options.branches = 10 + static_cast<int>(6 * seed);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const QualitySummary quality =
+        expect_valid(quads_of(testing::soup_of(synth::make_example("random", options).surface)));
+    EXPECT_GE(quality.median, 0.95);
+    EXPECT_GE(quality.min, 0.3);
+  }
+}
+
+TEST(Quad, DensityAndCircumferentialCountScaleTheGrid) {
+  const QuadRun coarse = quads_of(testing::soup_of(synth::make_example("y").surface));
+  const DecompositionResult& d = coarse.decomposition;
+  ParameterizationOptions finer;
+  finer.density = 2.0;
+  const ParameterizationResult fine = parameterize(d, finer);
+  ParameterizationOptions around;
+  around.circumferential = 24;
+  const ParameterizationResult many = parameterize(d, around);
+  int coarse_quads = 0, fine_quads = 0;
+  for (std::size_t b = 0; b < d.branches.size(); ++b) {
+    SCOPED_TRACE("branch " + std::to_string(b));
+    const auto& c = coarse.parameterization.branches[b];
+    const auto& f = fine.branches[b];
+    EXPECT_GE(f.v_intervals, c.v_intervals);
+    coarse_quads += c.u_intervals * c.v_intervals;
+    fine_quads += f.u_intervals * f.v_intervals;
+    // About square quads at any density: U / V is the branch's length over its circumference.
+    EXPECT_NEAR(static_cast<double>(f.u_intervals) / f.v_intervals, static_cast<double>(c.u_intervals) / c.v_intervals,
+                0.25 * static_cast<double>(c.u_intervals) / c.v_intervals);
+    EXPECT_GE(many.branches[b].v_intervals, 24);
+  }
+  // Twice the density: four times the quads where the minimum count does not hold them up.
+  EXPECT_GE(fine_quads, 2.5 * coarse_quads);
+  EXPECT_LE(fine_quads, 4.5 * coarse_quads);
+  EXPECT_NEAR(fine.element_size, 0.5 * coarse.parameterization.element_size, 1e-12);
+  (void)expect_valid({coarse.surface, d, fine, build_quad_mesh(d, fine)});
+  ParameterizationOptions bad;
+  bad.circumferential = 2;
+  EXPECT_THROW((void)parameterize(d, bad), InvalidInputError);
+  bad = {};
+  bad.density = 0.0;
+  EXPECT_THROW((void)parameterize(d, bad), InvalidInputError);
+}
+
+/// The decomposition with every length multiplied by `k`.
+DecompositionResult scaled(DecompositionResult d, double k) {
+  for (Vec3& p : d.mesh.points) p *= k;
+  for (CenterlineNode& node : d.centerline.graph.nodes) {
+    node.position *= k;
+    node.radius *= k;
+  }
+  for (CenterlineBranch& branch : d.centerline.branches) branch.length *= k;
+  for (BranchPatch& patch : d.branches) {
+    patch.area *= k * k;
+    for (Contour& contour : patch.contours) {
+      contour.length *= k;
+      for (ContourSegment& segment : contour.segments) segment.length *= k;
+    }
+  }
+  return d;
+}
+
+TEST(Quad, TheUnitsOfTheInputDoNotMatter) {
+  const QuadRun unit = quads_of(testing::soup_of(synth::make_example("trifurcation").surface));
+  const double k = 1000.0;  // millimetres to micrometres
+  const ParameterizationResult micro = parameterize(scaled(unit.decomposition, k));
+  ASSERT_EQ(unit.parameterization.branches.size(), micro.branches.size());
+  EXPECT_NEAR(micro.element_size, k * unit.parameterization.element_size, 1e-9 * micro.element_size);
+  EXPECT_EQ(micro.segment_intervals, unit.parameterization.segment_intervals);
+  for (std::size_t b = 0; b < micro.branches.size(); ++b) {
+    EXPECT_EQ(unit.parameterization.branches[b].u_intervals, micro.branches[b].u_intervals);
+    EXPECT_EQ(unit.parameterization.branches[b].v_intervals, micro.branches[b].v_intervals);
+  }
+}
+
+TEST(Quad, RealModelsGiveStructuredQuadsWithoutInversion) {
+  TUBEMESH_REQUIRE_REAL_DATA();
+  for (const char* file :
+       {"vmtk_aorta-surface.stl", "vmtk_aorta-surface-open-ends.stl", "v4a_aneurysm_vascular_model.stl",
+        "sv_demo_aorta_iliac.vtp", "sv_mel_bifurcation_aneurysm.vtp", "gmsh_carotid.stl", "gmsh_aorta2.stl",
+        "gmsh_cerebral.stl", "gmsh_bypass.stl", "gmsh_bypass_v2012a.stl", "vampy_aneurisk_C0015_artery.vtp",
+        "vampy_artery_tiny.stl", "xray_phantom_coronary_TRI3_coarse.stl", "openfoam_torus.obj",
+        "openfoam_pipeWall.obj"}) {
+    SCOPED_TRACE(file);
+    const QuadRun run = quads_of(read_polygon_soup(testing::real_data_dir() / file));
+    const QualitySummary quality = expect_valid(run);
+    std::printf("quad %-38s %6zu quads, scaled Jacobian min %.3f median %.3f\n", file, quality.count, quality.min,
+                quality.median);
+  }
+}
+
+}  // namespace
+}  // namespace tubemesh
