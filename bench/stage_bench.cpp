@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Time per stage on real models (skipped when ../shared/data/real is absent) and on synthetic
-// trees.  Run: build/bench/tubemesh_bench [--benchmark_filter=centerline|decomposition]
+// trees.  Run: build/bench/tubemesh_bench [--benchmark_filter=centerline|decomposition|quad]
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -8,6 +8,7 @@
 #include "tubemesh/centerline/centerline.h"
 #include "tubemesh/decomposition/decomposition.h"
 #include "tubemesh/io/read_surface.h"
+#include "tubemesh/quad/quad.h"
 #include "tubemesh/synth/examples.h"
 
 namespace {
@@ -40,6 +41,20 @@ void decomposition_real(benchmark::State& state, const char* file) {
   state.counters["triangles"] = static_cast<double>(surface.mesh.triangles.size());
 }
 
+/// Parameterization and quad mesh together (issue aim: under 1 s on the cerebral tree).
+void parameterization_and_quad_real(benchmark::State& state, const char* file) {
+  if (!std::filesystem::exists(real(file))) return state.SkipWithError("real data absent");
+  const RepairResult surface = repair_surface(read_polygon_soup(real(file)));
+  const DecompositionResult decomposition = decompose(surface, extract_centerline(surface));
+  std::size_t quads = 0;
+  for (auto _ : state) {
+    const QuadResult quad = build_quad_mesh(decomposition, parameterize(decomposition));
+    quads = quad.mesh.quads.size();
+  }
+  state.counters["triangles"] = static_cast<double>(decomposition.mesh.triangles.size());
+  state.counters["quads"] = static_cast<double>(quads);
+}
+
 void centerline_random_tree(benchmark::State& state) {
   synth::ExampleOptions options;
   options.branches = static_cast<int>(state.range(0));
@@ -58,6 +73,7 @@ BENCHMARK_CAPTURE(repair_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::k
 BENCHMARK_CAPTURE(centerline_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(centerline_real, Aorta2, "gmsh_aorta2.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(decomposition_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(parameterization_and_quad_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK(centerline_random_tree)->Arg(10)->Arg(40)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -96,11 +96,14 @@ std::optional<std::vector<int>> solve(const IntervalProblem& problem, int skip) 
   glp_init_iocp(&parameters);
   parameters.presolve = GLP_ON;
   parameters.msg_lev = GLP_MSG_OFF;
-  parameters.tm_lim = 20000;  // ms; tens of variables solve in milliseconds
-  parameters.mip_gap = 1e-6;
+  parameters.tm_lim = 10000;  // ms; tens of variables solve in milliseconds
+  parameters.mip_gap = 1e-3;  // a count off by one in a thousand deviations is as good
   const int code = glp_intopt(lp.get(), &parameters);
-  const int status = code == 0 ? glp_mip_status(lp.get()) : GLP_UNDEF;
-  if (code == GLP_ENOPFS || code == GLP_ENODFS || status == GLP_NOFEAS) return std::nullopt;
+  if (code == GLP_ENOPFS || code == GLP_ENODFS) return std::nullopt;
+  // Stopped at the gap or the time limit, the best integer solution found is kept.
+  const bool stopped_early = code == GLP_EMIPGAP || code == GLP_ETMLIM;
+  const int status = code == 0 || stopped_early ? glp_mip_status(lp.get()) : GLP_UNDEF;
+  if (status == GLP_NOFEAS) return std::nullopt;
   if (status != GLP_OPT && status != GLP_FEAS)
     throw SolverError(kStage, "GLPK did not solve the interval program of " + std::to_string(n) +
                                   " segments (glp_intopt code " + std::to_string(code) + ")");

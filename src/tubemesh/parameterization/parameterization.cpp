@@ -11,6 +11,8 @@
 #include <numbers>
 #include <tuple>
 
+#include <tbb/parallel_for.h>
+
 #include "tubemesh/core/error.h"
 #include "tubemesh/parameterization/harmonic_map.h"
 #include "tubemesh/parameterization/interval_counts.h"
@@ -476,12 +478,12 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
   const std::vector<int>& count = result.segment_intervals;
 
   // 2. The conjugate v of every branch says where the contours' grid points go.
-  std::vector<BranchWork> work;
-  work.reserve(branch_count);
-  for (int b = 0; b < branch_count; ++b) {
-    work.push_back(branch_work(decomposition, b));
-    conjugate_along_contours(work.back(), decomposition, b);
-  }
+  // Branches are independent here and in step 3: one per core.
+  std::vector<BranchWork> work(branch_count);
+  tbb::parallel_for(0, branch_count, [&](int b) {
+    work[b] = branch_work(decomposition, b);
+    conjugate_along_contours(work[b], decomposition, b);
+  });
   const auto arcs = shared_point_arcs(table, count, work);
   std::vector<std::vector<int>> ids(table.chain.size());
   std::map<int, int> id_of_mesh_point;  // a segment's ends: the points where patches meet
@@ -506,6 +508,7 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
 
   // 3. Per branch: the grids of both contours, v = 0 where the conjugate v of the other
   // contour's v = 0 is (so the grid does not twist), then the harmonic map.
+  std::vector<std::array<ContourGrid, 2>> branch_grids(branch_count);
   for (int b = 0; b < branch_count; ++b) {
     const BranchPatch& patch = decomposition.branches[b];
     int total = 0;
@@ -538,8 +541,11 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
           shift = k;
       rotate_grid(grids[other], shift);
     }
-    result.branches.push_back(map_branch(work[b], decomposition, b, grids));
+    branch_grids[b] = std::move(grids);
   }
+  result.branches.resize(branch_count);
+  tbb::parallel_for(0, branch_count,
+                    [&](int b) { result.branches[b] = map_branch(work[b], decomposition, b, branch_grids[b]); });
   return result;
 }
 
