@@ -19,6 +19,13 @@ find_package(CGAL 5.5 REQUIRED)
 # GLPK has no CMake package of its own; CGAL ships the find module.
 list(APPEND CMAKE_MODULE_PATH ${CGAL_MODULES_DIR})
 find_package(GLPK REQUIRED)
+# Debian 12's OpenSubdiv package config names static libraries the package does not ship, so
+# find_package(OpenSubdiv) fails; find the shared library and headers directly.
+find_library(OSD_CPU_LIBRARY NAMES osdCPU REQUIRED)
+find_path(OSD_INCLUDE_DIR opensubdiv/far/topologyRefiner.h REQUIRED)
+add_library(OpenSubdiv::osdCPU SHARED IMPORTED)
+set_target_properties(OpenSubdiv::osdCPU PROPERTIES IMPORTED_LOCATION ${OSD_CPU_LIBRARY}
+  INTERFACE_INCLUDE_DIRECTORIES ${OSD_INCLUDE_DIR})
 find_package(TBB REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Time per stage on real models (skipped when ../shared/data/real is absent) and on synthetic
-// trees.  Run: build/bench/tubemesh_bench [--benchmark_filter=centerline|decomposition|quad]
+// trees.  Run: build/bench/tubemesh_bench [--benchmark_filter=centerline|decomposition|quad|surface]
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -9,6 +9,7 @@
 #include "tubemesh/decomposition/decomposition.h"
 #include "tubemesh/io/read_surface.h"
 #include "tubemesh/quad/quad.h"
+#include "tubemesh/surface/surface.h"
 #include "tubemesh/synth/examples.h"
 
 namespace {
@@ -55,6 +56,19 @@ void parameterization_and_quad_real(benchmark::State& state, const char* file) {
   state.counters["quads"] = static_cast<double>(quads);
 }
 
+/// The Catmull-Clark fit; the counter `fit_s` leaves out the Hausdorff measurement (issue aim
+/// for the fit: under 0.5 s on the cerebral tree).
+void surface_real(benchmark::State& state, const char* file) {
+  if (!std::filesystem::exists(real(file))) return state.SkipWithError("real data absent");
+  const RepairResult surface = repair_surface(read_polygon_soup(real(file)));
+  const DecompositionResult decomposition = decompose(surface, extract_centerline(surface));
+  const QuadResult quad = build_quad_mesh(decomposition, parameterize(decomposition));
+  double fit = 0.0;
+  for (auto _ : state) fit = fit_surface(quad, decomposition.mesh).fit_seconds;
+  state.counters["fit_s"] = fit;
+  state.counters["control_points"] = static_cast<double>(quad.mesh.points.size());
+}
+
 void centerline_random_tree(benchmark::State& state) {
   synth::ExampleOptions options;
   options.branches = static_cast<int>(state.range(0));
@@ -74,6 +88,7 @@ BENCHMARK_CAPTURE(centerline_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmar
 BENCHMARK_CAPTURE(centerline_real, Aorta2, "gmsh_aorta2.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(decomposition_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(parameterization_and_quad_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(surface_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK(centerline_random_tree)->Arg(10)->Arg(40)->Unit(benchmark::kMillisecond);
 
 }  // namespace

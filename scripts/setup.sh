@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev
-  libtbb-dev libcli11-dev nlohmann-json3-dev zlib1g-dev libvtk9-dev libsuitesparse-dev libglpk-dev
+  libtbb-dev libcli11-dev nlohmann-json3-dev zlib1g-dev libvtk9-dev libsuitesparse-dev libglpk-dev libosd-dev
   libgtest-dev libbenchmark-dev
   gmsh clang-format
 )

@@ -273,6 +273,34 @@ TEST(Cli, QuadCountsOutOfRangeAreBadUsage) {
   }
 }
 
+TEST(Cli, SurfaceWritesTheFittedSurfaceAndItsReport) {
+  const auto dir = fresh_temp_dir("cli_surface");
+  ASSERT_EQ(run_cli("example y -o " + quoted(dir / "y.stl") + " -q").exit_code, 0);
+  const auto r = run_cli("mesh " + quoted(dir / "y.stl") + " -o " + quoted(dir / "out") +
+                         " --stop-after surface --tolerance 0.002 --surface-levels 1 -q");
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  std::ifstream in(dir / "out" / "report.json");
+  const auto report = nlohmann::json::parse(in);
+  const auto& surface = report["surface"];
+  EXPECT_EQ(surface["count"].get<int>(), 4 * report["quad"]["count"].get<int>());
+  EXPECT_LE(surface["max_fit_error_relative"].get<double>(), 0.002);
+  EXPECT_EQ(surface["tolerance_relative"].get<double>(), 0.002);
+  EXPECT_GT(surface["hausdorff_relative"].get<double>(), 0.0);
+  EXPECT_GE(surface["iterations"].get<int>(), 0);
+  EXPECT_GE(report["timings_s"]["surface"].get<double>(), 0.0);
+  vtkNew<vtkXMLPolyDataReader> reader;
+  reader->SetFileName((dir / "out" / "surface.vtp").c_str());
+  reader->Update();
+  vtkPolyData* data = reader->GetOutput();
+  ASSERT_EQ(data->GetNumberOfCells(), surface["count"].get<int>());
+  ASSERT_NE(data->GetCellData()->GetArray("BranchId"), nullptr);
+  for (const char* option : {"--tolerance 0", "--tolerance 1", "--surface-levels 9", "--surface-levels -1"}) {
+    SCOPED_TRACE(option);
+    const auto bad = run_cli("mesh " + quoted(dir / "y.stl") + " -o " + quoted(dir / "bad") + " " + option + " -q");
+    EXPECT_EQ(bad.exit_code, 2) << bad.stderr_text;
+  }
+}
+
 TEST(Cli, QualityOfAHexAndQuadFile) {
   const auto dir = fresh_temp_dir("cli_quality");
   HexMesh cube;

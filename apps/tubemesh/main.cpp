@@ -137,6 +137,16 @@ int main(int argc, char** argv) {
                    "scales the number of quads along and around every branch")
       ->capture_default_str()
       ->check(CLI::Range(0.01, 1000.0));
+  mesh_cmd
+      ->add_option("--tolerance", mesh.options.surface.tolerance,
+                   "largest Catmull-Clark fit error, relative to the bounding-box diagonal")
+      ->capture_default_str()
+      ->check(CLI::Range(1e-6, 0.05));
+  mesh_cmd
+      ->add_option("--surface-levels", mesh.options.surface.levels,
+                   "Catmull-Clark refinements of the fitted surface written to surface.vtp")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 5));
   mesh_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");
 
   ExampleArgs example;

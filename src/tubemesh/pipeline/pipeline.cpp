@@ -109,7 +109,7 @@ void check_tubular(const RepairResult& repaired) {
 }  // namespace
 
 std::vector<Stage> available_stages() {
-  return {Stage::repair, Stage::centerline, Stage::decomposition, Stage::parameterization, Stage::quad};
+  return {Stage::repair, Stage::centerline, Stage::decomposition, Stage::parameterization, Stage::quad, Stage::surface};
 }
 
 std::string stage_name(Stage stage) {
@@ -191,6 +191,14 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
         max_point_distance(result.quad->mesh.points, result.decomposition->mesh) /
         bounding_box(result.repaired.mesh.points).diagonal();
     progress.note("quad: " + result.report["quad"].dump());
+  }
+
+  if (last >= Stage::surface) {
+    result.surface = timed("surface", progress, timings,
+                           [&] { return fit_surface(*result.quad, result.decomposition->mesh, options.surface); });
+    write_vtp(staging.file("surface.vtp"), result.surface->sampled);
+    result.report["surface"] = surface_report(*result.surface, options.surface);
+    progress.note("surface: " + result.report["surface"].dump());
   }
 
   timings.emplace_back("total", total.seconds());

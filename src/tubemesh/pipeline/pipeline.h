@@ -13,6 +13,7 @@
 #include "tubemesh/parameterization/parameterization.h"
 #include "tubemesh/quad/quad.h"
 #include "tubemesh/repair/repair.h"
+#include "tubemesh/surface/surface.h"
 
 namespace tubemesh {
 
@@ -31,6 +32,7 @@ struct PipelineOptions {
   CenterlineOptions centerline;
   DecompositionOptions decomposition;
   ParameterizationOptions parameterization;
+  SurfaceOptions surface;
   std::optional<Stage> stop_after;  ///< default: the last available stage
 };
 
@@ -40,6 +42,7 @@ struct PipelineResult {
   std::optional<DecompositionResult> decomposition;
   std::optional<ParameterizationResult> parameterization;
   std::optional<QuadResult> quad;
+  std::optional<SurfaceResult> surface;
   nlohmann::json report;  ///< also written to OUTDIR/report.json
 };
 

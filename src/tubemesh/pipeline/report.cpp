@@ -117,6 +117,26 @@ nlohmann::json quad_report(const QuadResult& quad) {
           {"misoriented_edges", topology.misoriented_edges}};
 }
 
+nlohmann::json surface_report(const SurfaceResult& surface, const SurfaceOptions& options) {
+  const QualitySummary quality = summarize(scaled_jacobians(surface.sampled));
+  const QuadTopology topology = quad_topology(surface.sampled);
+  const double diagonal = surface.diagonal;
+  return {{"count", surface.sampled.quads.size()},
+          {"control_points", surface.control.points.size()},
+          {"levels", options.levels},
+          {"iterations", surface.iterations},
+          {"fit_s", surface.fit_seconds},
+          {"tolerance_relative", options.tolerance},
+          {"max_fit_error_relative", surface.max_fit_error / diagonal},
+          {"scaled_jacobian", {{"min", quality.min}, {"median", quality.median}, {"max", quality.max}}},
+          {"inverted", quality.inverted},
+          {"boundary_loops", topology.boundary_loops},
+          {"non_manifold_edges", topology.non_manifold_edges},
+          {"hausdorff_relative", surface.distance.relative},
+          {"hausdorff_forward_relative", surface.distance.forward / diagonal},
+          {"hausdorff_backward_relative", surface.distance.backward / diagonal}};
+}
+
 nlohmann::json timings_report(const Timings& timings) {
   nlohmann::json timing = nlohmann::json::object();
   for (const auto& [stage, seconds] : timings) timing[stage] = seconds;

@@ -1,0 +1,43 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <vector>
+
+#include "tubemesh/core/quad_mesh.h"
+#include "tubemesh/core/triangle_mesh.h"
+#include "tubemesh/quad/quad.h"
+#include "tubemesh/quality/distance.h"
+
+namespace tubemesh {
+
+/// \brief User intent for the Catmull-Clark fit; the tolerance is relative, never in the input's units.
+struct SurfaceOptions {
+  double tolerance = 0.001;  ///< largest limit-point error, x the input's bounding-box diagonal
+  int levels = 2;            ///< Catmull-Clark refinements (0 to 5) of the fitted control mesh in surface.vtp
+  int max_iterations = 500;  ///< progressive-iterative approximation steps before giving up
+  double weight = 1.0;       ///< PIA step: P += weight (Q - limit(P)); the paper's is 1
+};
+
+struct SurfaceResult {
+  QuadMesh control;                 ///< the fitted control mesh: the quad mesh's topology, moved points
+  QuadMesh sampled;                 ///< limit surface at `levels`: every point on it; cell data BranchId
+  std::vector<int> sampled_branch;  ///< BranchId per sampled quad
+  int iterations = 0;               ///< PIA steps taken
+  double diagonal = 0.0;            ///< of the trimmed input's bounding box: the unit of the relative figures
+  double tolerance = 0.0;           ///< absolute
+  double max_fit_error = 0.0;       ///< largest |limit point - quad point| at the end, absolute
+  DistanceResult distance;          ///< symmetric Hausdorff, sampled surface to the trimmed input
+  double fit_seconds = 0.0;         ///< the fit and the sampling, without the distance measurement
+};
+
+/// \brief Paper section 4.5: progressive-iterative approximation (Cheng et al. 2009) of a
+/// Catmull-Clark surface whose limit points are the quad mesh's points (which lie on the input),
+/// limit masks and refinement by OpenSubdiv 3.5 (vessel-end rims as boundary curves, the
+/// extraordinary vertices at junctions by their exact masks); then the fitted control mesh refined
+/// `levels` times with its points pushed to the limit surface.
+/// \throw InvalidInputError for options out of range; SolverError when the fit does not reach
+/// the tolerance within max_iterations
+[[nodiscard]] SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_input,
+                                        const SurfaceOptions& options = {});
+
+}  // namespace tubemesh
