@@ -82,6 +82,10 @@ TEST(IntervalCounts, MalformedProblemsAreRefused) {
   IntervalProblem q = y_junction(10, 8, 8);
   q.even.pop_back();
   EXPECT_THROW((void)solve_interval_counts(q), InternalError);
+  IntervalProblem twice = y_junction(10, 8, 8);
+  twice.contours[1][0].push_back(twice.contours[1][0].front());  // GLPK itself would abort
+  EXPECT_THROW((void)solve_interval_counts(twice), InternalError);
+  EXPECT_THROW((void)solve_interval_counts(IntervalProblem{}), InternalError);
 }
 
 }  // namespace

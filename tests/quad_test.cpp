@@ -157,6 +157,8 @@ TEST(Quad, DensityAndCircumferentialCountScaleTheGrid) {
   bad = {};
   bad.density = 0.0;
   EXPECT_THROW((void)parameterize(d, bad), InvalidInputError);
+  bad.density = 1000.0;  // some hundred million quads: refused before any memory is spent
+  EXPECT_THROW((void)parameterize(d, bad), InvalidInputError);
 }
 
 /// The decomposition with every length multiplied by `k`.

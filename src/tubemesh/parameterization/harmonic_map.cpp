@@ -129,26 +129,33 @@ std::vector<std::array<double, 3>> seam_offsets(const CylinderProblem& problem, 
   return offset;
 }
 
-/// Solves sum_j w_ij (x_i - x_j - jump_ij) = 0 at every vertex not `fixed` (whose values `x`
-/// holds), jump_ij the jump of v along the edge from i to j when `with_jumps`.
+/// One unknown field of a Laplace problem: its values (read at the fixed vertices, written at the
+/// others) and whether v's jump along the edges applies to it.
+struct Field {
+  std::vector<double>* x;
+  bool with_jumps;
+};
+
+/// Solves sum_j w_ij (x_i - x_j - jump_ij) = 0 at every vertex not `fixed`, for every field, with
+/// one factorization of the matrix they share.
 void solve_laplace(const std::map<Edge, std::pair<double, double>>& edges, const std::vector<bool>& fixed,
-                   std::vector<double>& x, bool with_jumps) {
-  const int n = static_cast<int>(x.size());
+                   const std::vector<Field>& fields) {
+  const int n = static_cast<int>(fixed.size());
   std::vector<int> unknown(n, -1);
   int unknowns = 0;
   for (int v = 0; v < n; ++v)
     if (!fixed[v]) unknown[v] = unknowns++;
   if (unknowns == 0) return;
-  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(unknowns);
+  Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(unknowns, static_cast<Eigen::Index>(fields.size()));
   std::vector<Eigen::Triplet<double>> entries;
   auto add = [&](int i, int j, double w, double jump) {
     if (unknown[i] < 0) return;
     entries.emplace_back(unknown[i], unknown[i], w);
-    if (with_jumps) rhs[unknown[i]] += w * jump;
-    if (unknown[j] >= 0)
-      entries.emplace_back(unknown[i], unknown[j], -w);
-    else
-      rhs[unknown[i]] += w * x[j];
+    if (unknown[j] >= 0) entries.emplace_back(unknown[i], unknown[j], -w);
+    for (std::size_t f = 0; f < fields.size(); ++f) {
+      if (fields[f].with_jumps) rhs(unknown[i], static_cast<Eigen::Index>(f)) += w * jump;
+      if (unknown[j] < 0) rhs(unknown[i], static_cast<Eigen::Index>(f)) += w * (*fields[f].x)[j];
+    }
   };
   for (const auto& [edge, value] : edges) {
     add(edge.first, edge.second, value.first, value.second);
@@ -160,9 +167,10 @@ void solve_laplace(const std::map<Edge, std::pair<double, double>>& edges, const
   if (solver.info() != Eigen::Success)
     throw SolverError(kStage,
                       "the Laplacian of a branch (" + std::to_string(unknowns) + " unknowns) could not be factored");
-  const Eigen::VectorXd solution = solver.solve(rhs);
-  for (int v = 0; v < n; ++v)
-    if (unknown[v] >= 0) x[v] = solution[unknown[v]];
+  const Eigen::MatrixXd solution = solver.solve(rhs);
+  for (std::size_t f = 0; f < fields.size(); ++f)
+    for (int v = 0; v < n; ++v)
+      if (unknown[v] >= 0) (*fields[f].x)[v] = solution(unknown[v], static_cast<Eigen::Index>(f));
 }
 
 }  // namespace
@@ -285,9 +293,11 @@ CylinderMap harmonic_cylinder_map(const CylinderProblem& problem, const SeamCost
   std::vector<double> v(n, 0.0);
   for (int i = 0; i < n; ++i)
     if (on_boundary[i] && !problem.natural_v) v[i] = problem.boundary_v[i];
-  solve_laplace(edges, fixed_v, v, true);
   map.u = fixed_u;
-  if (!problem.natural_v) solve_laplace(edges, on_boundary, map.u, false);
+  if (problem.natural_v)
+    solve_laplace(edges, fixed_v, {{&v, true}});
+  else
+    solve_laplace(edges, on_boundary, {{&v, true}, {&map.u, false}});
   map.v = v;
   map.corner_v.resize(problem.triangles.size());
   for (std::size_t f = 0; f < problem.triangles.size(); ++f) {

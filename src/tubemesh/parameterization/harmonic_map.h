@@ -30,7 +30,7 @@ struct CylinderProblem {
 /// \brief Harmonic u and v on a cylinder: u increases from the first loop to the second, v
 /// around it, with a jump of exactly 1 across the seam.
 struct CylinderMap {
-  std::vector<double> u;                        ///< per vertex (0 everywhere with natural_v)
+  std::vector<double> u;                        ///< per vertex (with natural_v: only the contours' 0 and 1)
   std::vector<double> v;                        ///< per vertex, as seen from the seam's right side
   std::vector<std::array<double, 3>> corner_v;  ///< per triangle corner, continuous over the triangle
   std::vector<int> seam;                        ///< vertices from seam_start to seam_end

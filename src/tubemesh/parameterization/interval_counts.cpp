@@ -120,10 +120,17 @@ std::vector<int> solve_interval_counts(const IntervalProblem& problem) {
          "interval program: " + std::to_string(n) + " targets, " + std::to_string(problem.even.size()) +
              " parity flags, " + std::to_string(problem.contours.size()) + " branches, " +
              std::to_string(problem.where.size()) + " places");
+  ensure(n > 0 && !problem.contours.empty(), kStage, "interval program without segments or branches");
   for (const auto& contours : problem.contours)
-    for (const auto& contour : contours)
+    for (const auto& contour : contours) {
+      ensure(!contour.empty(), kStage, "interval program: a contour without segments");
+      std::vector<int> sorted = contour;
+      std::sort(sorted.begin(), sorted.end());
+      ensure(std::adjacent_find(sorted.begin(), sorted.end()) == sorted.end(), kStage,
+             "interval program: a segment twice on one contour");  // GLPK would abort on it
       for (int s : contour)
         ensure(s >= 0 && s < n, kStage, "interval program: segment " + std::to_string(s) + " of " + std::to_string(n));
+    }
   glp_term_out(GLP_OFF);
   if (auto count = solve(problem, -1)) return *count;
   for (int b = 0; b < static_cast<int>(problem.contours.size()); ++b)

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <map>
 #include <numbers>
@@ -21,6 +22,7 @@ namespace tubemesh {
 namespace {
 
 constexpr const char* kStage = "parameterization";
+constexpr double kMostQuads = 2e7;
 
 /// A contour segment as one branch sees it: which distinct segment, and whether the segment's
 /// stored chain runs in this contour's loop order.
@@ -256,6 +258,10 @@ void conjugate_along_contours(BranchWork& work, const DecompositionResult& decom
       problem.seam_end = work.local.at(p);
     }
   }
+  if (problem.seam_end < 0)
+    throw NotMeshableError(kStage,
+                           describe_branch(decomposition.centerline, b) +
+                               ": no point of its second contour has a neighbour inside the patch to end a seam");
   const CylinderMap map = harmonic_cylinder_map(problem, seam_cost(work, decomposition.centerline, b));
   for (int e = 0; e < 2; ++e) {
     ContourWalk& walk = work.walk[e];
@@ -328,7 +334,7 @@ ContourGrid fixed_grid(const SegmentTable& table, const std::vector<std::vector<
     const int first = as_stored || table.closed[s] ? chain.front() : chain.back();
     const double a0 = walk.arc[walk.index.at(first)];
     for (int k = 0; k < x; ++k) {  // the last point is the next segment's first
-      const int stored = as_stored ? k : (x - k) % (x + (table.closed[s] ? 0 : 1));
+      const int stored = as_stored ? k : table.closed[s] ? (x - k) % x : x - k;
       const double t = as_stored ? arcs[s][stored] : table.length[s] - arcs[s][stored];
       grid.arc.push_back(std::fmod(a0 + t, walk.length));
       grid.id.push_back(ids[s][stored]);
@@ -342,7 +348,8 @@ ContourGrid fixed_grid(const SegmentTable& table, const std::vector<std::vector<
 ContourGrid free_grid(const ContourWalk& walk, const std::vector<Vec3>& mesh_points, double start, int total,
                       std::vector<Vec3>& points) {
   ContourGrid grid;
-  const double first = walk.arc_of_natural(start, 0.0);
+  double first = walk.arc_of_natural(start, 0.0);
+  if (first < 1e-12 * walk.length || first > (1.0 - 1e-12) * walk.length) first = 0.0;  // bisection's rounding
   for (int k = 0; k < total; ++k) {
     const double a = std::fmod(first + walk.length * k / total, walk.length);
     grid.arc.push_back(a);
@@ -390,11 +397,14 @@ BranchParameterization map_branch(BranchWork& work, const DecompositionResult& d
     // v of every contour point as seen from the seam's right side, and the seam's start there.
     std::vector<double> v(walk.points.size()), past_zero(walk.points.size());
     for (std::size_t i = 0; i < walk.points.size(); ++i) {
-      double a = walk.arc[i];
-      while (a < unwrapped[0]) a += walk.length;
-      past_zero[i] = a - unwrapped[0];
-      const auto k =
-          static_cast<std::size_t>(std::upper_bound(unwrapped.begin(), unwrapped.end(), a) - unwrapped.begin()) - 1;
+      // Arc length past v = 0; a point a rounding error before it is on it, not a turn later.
+      double offset = walk.arc[i] - unwrapped[0];
+      if (offset < 0.0) offset = offset > -1e-9 * walk.length ? 0.0 : offset + walk.length;
+      past_zero[i] = offset;
+      const double a = unwrapped[0] + offset;
+      const auto k = std::min<std::size_t>(
+          static_cast<std::size_t>(std::upper_bound(unwrapped.begin(), unwrapped.end(), a) - unwrapped.begin()) - 1,
+          static_cast<std::size_t>(V - 1));
       const double width = std::max(unwrapped[k + 1] - unwrapped[k], 1e-300);
       v[i] = (static_cast<double>(k) + std::min((a - unwrapped[k]) / width, 1.0)) / V;
     }
@@ -437,6 +447,22 @@ BranchParameterization map_branch(BranchWork& work, const DecompositionResult& d
   return result;
 }
 
+/// Runs `job` for every branch, in parallel; when some fail, the error of the lowest branch is
+/// the one thrown, whatever the threads' timing.
+template <typename Job>
+void for_each_branch(int branch_count, const Job& job) {
+  std::vector<std::exception_ptr> failure(branch_count);
+  tbb::parallel_for(0, branch_count, [&](int b) {
+    try {
+      job(b);
+    } catch (...) {
+      failure[b] = std::current_exception();
+    }
+  });
+  for (const std::exception_ptr& error : failure)
+    if (error) std::rethrow_exception(error);
+}
+
 }  // namespace
 
 ParameterizationResult parameterize(const DecompositionResult& decomposition, const ParameterizationOptions& options) {
@@ -476,11 +502,23 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
   }
   result.segment_intervals = solve_interval_counts(problem);
   const std::vector<int>& count = result.segment_intervals;
+  double quads = 0.0;  // refuse a density no machine could mesh before trying
+  for (int b = 0; b < branch_count; ++b) {
+    double around = 0.0;
+    for (const SegmentUse& use : table.of_branch[b][0]) around += count[use.id];
+    const BranchPatch& patch = decomposition.branches[b];
+    quads +=
+        around * std::max(2.0, cylinder_area(decomposition, patch) / std::pow(mean_contour_length(patch), 2) * around);
+  }
+  if (quads > kMostQuads)
+    throw InvalidInputError(kStage, "the density asks for about " + std::to_string(static_cast<long long>(quads)) +
+                                        " quads, more than " + std::to_string(static_cast<long long>(kMostQuads)) +
+                                        "; lower --density or --circumferential");
 
   // 2. The conjugate v of every branch says where the contours' grid points go.
   // Branches are independent here and in step 3: one per core.
   std::vector<BranchWork> work(branch_count);
-  tbb::parallel_for(0, branch_count, [&](int b) {
+  for_each_branch(branch_count, [&](int b) {
     work[b] = branch_work(decomposition, b);
     conjugate_along_contours(work[b], decomposition, b);
   });
@@ -544,8 +582,8 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
     branch_grids[b] = std::move(grids);
   }
   result.branches.resize(branch_count);
-  tbb::parallel_for(0, branch_count,
-                    [&](int b) { result.branches[b] = map_branch(work[b], decomposition, b, branch_grids[b]); });
+  for_each_branch(branch_count,
+                  [&](int b) { result.branches[b] = map_branch(work[b], decomposition, b, branch_grids[b]); });
   return result;
 }
 

@@ -12,7 +12,7 @@ namespace tubemesh {
 /// input's units.
 struct ParameterizationOptions {
   int circumferential = 12;  ///< fewest intervals around any contour; the median branch gets this many
-  double density = 1.0;      ///< scales the number of intervals in both directions
+  double density = 1.0;      ///< scales the number of intervals in both directions (above the minimum)
 };
 
 /// \brief One branch cylinder mapped to the unit square, periodic in v.
@@ -42,8 +42,9 @@ struct ParameterizationResult {
 /// branch, close to the segment's length over the element size, even around a blind end's cap);
 /// the contours' grid points placed by arc length, shared across junctions; then per branch a
 /// harmonic u (0 and 1 on the contours) and v (the grid's values on the contours, a jump of 1
-/// across a seam found by Dijkstra with the cost of eq. 3).  The v = 0 points of the two
-/// contours face each other (a frame carried along the centerline), so the grid does not twist.
+/// across a seam found by Dijkstra with the cost of eq. 3).  Grid points sit where the conjugate
+/// v (natural boundary conditions) puts them, and the v = 0 points of the two contours lie on one
+/// iso-line of it, so the grid does not twist.
 /// U = the branch's length over its mean circumference x V, so quads are about square.
 /// \throw InvalidInputError for options out of range; NotMeshableError when the interval
 /// program is infeasible (naming the branch) or a branch has no room for a seam

@@ -16,9 +16,10 @@ namespace tubemesh {
 namespace {
 
 constexpr const char* kStage = "quad";
+// Barycentric tolerance: a point on an edge is in both triangles.
 constexpr double kInside = -1e-9;
-constexpr double kRelaxBelow = 0.5;  // quads under this scaled Jacobian get their inner points moved  // barycentric
-                                     // tolerance: a point on an edge is in both triangles
+// Quads under this scaled Jacobian get their inner points moved.
+constexpr double kRelaxBelow = 0.5;
 
 /// Barycentric coordinates of (x, y) in the triangle with 2-D corners `c`; all -inf if degenerate.
 std::array<double, 3> barycentric(const std::array<std::array<double, 2>, 3>& c, double x, double y) {
@@ -99,6 +100,9 @@ double arc_fraction(const std::vector<Vec3>& points, const std::vector<int>& loo
 void mesh_cap(const DecompositionResult& decomposition, const BranchPatch& patch, std::vector<int> ring, int branch,
               QuadResult& result) {
   const int V = static_cast<int>(ring.size());
+  ensure(V >= 4 && V % 2 == 0, kStage,
+         "the cap of " + describe_branch(decomposition.centerline, branch) + " has " + std::to_string(V) +
+             " intervals around; its template needs an even number, at least 4");
   // The cap in its own numbering, mapped onto the unit disk.
   std::map<int, int> local;
   std::vector<Vec3> points;
@@ -160,8 +164,13 @@ void mesh_cap(const DecompositionResult& decomposition, const BranchPatch& patch
   for (const auto& t : triangles) {
     const std::array<std::array<double, 2>, 3> corner{disk[t[0]], disk[t[1]], disk[t[2]]};
     const std::array<Vec3, 3> position{points[t[0]], points[t[1]], points[t[2]]};
-    for (std::size_t g = 0; g < centre_grid.size(); ++g)
-      located[g].offer(barycentric(corner, centre_grid[g][0], centre_grid[g][1]), position);
+    const auto [x_low, x_high] = std::minmax({corner[0][0], corner[1][0], corner[2][0]});
+    const auto [y_low, y_high] = std::minmax({corner[0][1], corner[1][1], corner[2][1]});
+    for (std::size_t g = 0; g < centre_grid.size(); ++g) {
+      const auto& [x, y] = centre_grid[g];
+      if (x < x_low - 1e-9 || x > x_high + 1e-9 || y < y_low - 1e-9 || y > y_high + 1e-9) continue;
+      located[g].offer(barycentric(corner, x, y), position);
+    }
   }
   std::vector<int> id(centre_grid.size());
   for (std::size_t g = 0; g < centre_grid.size(); ++g) {
