@@ -283,12 +283,14 @@ void conjugate_along_contours(BranchWork& work, const DecompositionResult& decom
 
 /// Where the grid points of every shared segment go: per segment the arc lengths (along its
 /// stored chain) at which the conjugate v of each patch beside it reaches k / count of the
-/// segment's span, averaged over the patches.
+/// segment's span, averaged over the patches with weights 1 / circumference: the thinner branch,
+/// whose quads are smaller, has the larger say.
 std::vector<std::vector<double>> shared_point_arcs(const SegmentTable& table, const std::vector<int>& count,
                                                    const std::vector<BranchWork>& work) {
   std::vector<std::vector<double>> arcs(table.chain.size());
-  std::vector<int> uses(table.chain.size(), 0);
-  for (std::size_t b = 0; b < work.size(); ++b)
+  std::vector<double> weights(table.chain.size(), 0.0);
+  for (std::size_t b = 0; b < work.size(); ++b) {
+    const double weight = 2.0 / (work[b].walk[0].length + work[b].walk[1].length);
     for (int e = 0; e < 2; ++e)
       for (const SegmentUse& use : table.of_branch[b][e]) {
         const int s = use.id, x = count[s];
@@ -305,12 +307,13 @@ std::vector<std::vector<double>> shared_point_arcs(const SegmentTable& table, co
           // Traversal point k is stored point k, or x - k when the walk runs the other way.
           const double along = std::clamp(walk.arc_of_natural(n0 + (n1 - n0) * k / x, a0) - a0, 0.0, span);
           const double t = k == 0 ? 0.0 : k == x ? span : along;
-          own[as_stored ? k : x - k] += as_stored ? t : span - t;
+          own[as_stored ? k : x - k] += weight * (as_stored ? t : span - t);
         }
-        ++uses[s];
+        weights[s] += weight;
       }
+  }
   for (std::size_t s = 0; s < arcs.size(); ++s)
-    for (double& a : arcs[s]) a /= std::max(uses[s], 1);
+    for (double& a : arcs[s]) a /= weights[s] > 0.0 ? weights[s] : 1.0;
   return arcs;
 }
 
