@@ -652,6 +652,13 @@ CenterlineResult rebuilt(const WorkGraph& work, const RepairResult& surface, con
 
 }  // namespace
 
+std::string describe_branch(const CenterlineResult& centerline, int branch) {
+  const auto& nodes = centerline.branches.at(static_cast<std::size_t>(branch)).nodes;
+  return "branch " + std::to_string(branch) + " (from " +
+         format_position(centerline.graph.nodes[nodes.front()].position) + " to " +
+         format_position(centerline.graph.nodes[nodes.back()].position) + ")";
+}
+
 CenterlineResult extract_centerline(const RepairResult& surface, const CenterlineOptions& options) {
   if (surface.ends.empty()) throw NotMeshableError(kStage, "no tubular structure: the surface has no vessel end");
   CenterlineResult result;

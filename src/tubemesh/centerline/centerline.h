@@ -2,6 +2,7 @@
 #pragma once
 
 #include <map>
+#include <string>
 #include <vector>
 
 #include "tubemesh/core/centerline_graph.h"
@@ -31,6 +32,9 @@ struct CenterlineResult {
   std::map<int, int> junction_valences;     ///< valence -> number of junctions
   int raw_skeleton_ends = 0;                ///< ends of the skeleton before the graph was made right
 };
+
+/// \brief "branch B (from (x, y, z) to (x, y, z))": how error messages name a branch.
+[[nodiscard]] std::string describe_branch(const CenterlineResult& centerline, int branch);
 
 /// \brief Centerline of a repaired tubular surface: CGAL's mean-curvature-flow skeleton of the
 /// surface with its open ends closed, then made right: one end node at the centre of every vessel

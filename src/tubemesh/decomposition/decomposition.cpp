@@ -435,13 +435,6 @@ std::vector<ContourSegment> segments_of(const TriangleMesh& mesh, const std::vec
   return segments;
 }
 
-std::string describe(const CenterlineResult& centerline, int branch) {
-  const auto& nodes = centerline.branches[branch].nodes;
-  return "branch " + std::to_string(branch) + " (from " +
-         format_position(centerline.graph.nodes[nodes.front()].position) + " to " +
-         format_position(centerline.graph.nodes[nodes.back()].position) + ")";
-}
-
 /// A patch with one loop too many whose extra loop borders a single leaf branch all round: that
 /// branch opens out of this one, not at the junction the centerline joined it to.
 void find_side_branch(const TriangleMesh& mesh, const CenterlineResult& centerline, const PatchShape& shape,
@@ -477,10 +470,10 @@ void build_patches(const Labelled& all, const CenterlineResult& centerline, Deco
     BranchPatch& patch = result.branches[b];
     const auto& nodes = centerline.branches[b].nodes;
     if (patch.triangles.empty())
-      throw PatchError{b, describe(centerline, b) + " got no surface: the random walk gave it away"};
+      throw PatchError{b, describe_branch(centerline, b) + " got no surface: the random walk gave it away"};
     const PatchShape shape = patch_shape(all, adjacency, patch.triangles, b, false);
     if (shape.components != 1 || shape.euler != 0 || shape.loops.size() != 2) {
-      PatchError error{b, describe(centerline, b) + " is not a cylinder: " + std::to_string(shape.components) +
+      PatchError error{b, describe_branch(centerline, b) + " is not a cylinder: " + std::to_string(shape.components) +
                               " component(s), Euler characteristic " + std::to_string(shape.euler) + ", " +
                               std::to_string(shape.loops.size()) + " boundary loop(s)"};
       if (shape.components == 1 && shape.loops.size() == 3) find_side_branch(all.mesh, centerline, shape, error);
@@ -489,7 +482,8 @@ void build_patches(const Labelled& all, const CenterlineResult& centerline, Deco
     if (!patch.cap_triangles.empty()) {
       const PatchShape cap = patch_shape(all, adjacency, patch.cap_triangles, b, true);
       if (cap.components != 1 || cap.euler != 1 || cap.loops.size() != 1)
-        throw PatchError{b, "cap of " + describe(centerline, b) + " is not a disk: " + std::to_string(cap.components) +
+        throw PatchError{b, "cap of " + describe_branch(centerline, b) +
+                                " is not a disk: " + std::to_string(cap.components) +
                                 " component(s), Euler characteristic " + std::to_string(cap.euler) + ", " +
                                 std::to_string(cap.loops.size()) + " boundary loop(s)"};
     }
@@ -506,8 +500,8 @@ void build_patches(const Labelled& all, const CenterlineResult& centerline, Deco
       const bool capped = std::all_of(across.begin(), across.end(), [](int x) { return x == -2; });
       c.kind = open ? ContourKind::vessel_end : capped ? ContourKind::blind_cap : ContourKind::junction;
       if (!open && !capped && std::any_of(across.begin(), across.end(), [](int x) { return x < 0; }))
-        throw NotMeshableError(kStage,
-                               describe(centerline, b) + ": a junction contour meets an end (the branch is too short)");
+        throw NotMeshableError(
+            kStage, describe_branch(centerline, b) + ": a junction contour meets an end (the branch is too short)");
       contours[i] = std::move(c);
     }
     Vec3 centroid0 = Vec3::Zero();

@@ -234,12 +234,6 @@ bool can_start_seam(const BranchWork& work, int p) {
   return work.no_inner_vertex || work.inner_neighbour[work.local.at(p)];
 }
 
-std::string describe_branch(const CenterlineResult& centerline, int b) {
-  const auto& nodes = centerline.branches[b].nodes;
-  return "branch " + std::to_string(b) + " (from " + format_position(centerline.graph.nodes[nodes.front()].position) +
-         " to " + format_position(centerline.graph.nodes[nodes.back()].position) + ")";
-}
-
 /// Pass 1: the conjugate v of the branch (natural boundary conditions), read along its contours.
 void conjugate_along_contours(BranchWork& work, const DecompositionResult& decomposition, int b) {
   CylinderProblem& problem = work.problem;

@@ -71,12 +71,6 @@ std::vector<Location> locate_inner_rows(const DecompositionResult& decomposition
   return located;
 }
 
-std::string describe_branch(const CenterlineResult& centerline, int b) {
-  const auto& nodes = centerline.branches[b].nodes;
-  return "branch " + std::to_string(b) + " (from " + format_position(centerline.graph.nodes[nodes.front()].position) +
-         " to " + format_position(centerline.graph.nodes[nodes.back()].position) + ")";
-}
-
 /// Arc position (fraction of the loop's length, from its first vertex) of the loop point nearest `p`.
 double arc_fraction(const std::vector<Vec3>& points, const std::vector<int>& loop, const Vec3& p) {
   double total = 0.0, best_arc = 0.0, best = std::numeric_limits<double>::infinity();
