@@ -18,8 +18,9 @@ namespace {
 constexpr const char* kStage = "quad";
 // Barycentric tolerance: a point on an edge is in both triangles.
 constexpr double kInside = -1e-9;
-// Quads under this scaled Jacobian get their inner points moved.
-constexpr double kRelaxBelow = 0.5;
+// Quads under this scaled Jacobian get their inner points moved (not more: a moved point bends
+// the grid lines, and the Catmull-Clark fit overshoots at such kinks).
+constexpr double kRelaxBelow = 0.3;
 
 /// Barycentric coordinates of (x, y) in the triangle with 2-D corners `c`; all -inf if degenerate.
 std::array<double, 3> barycentric(const std::array<std::array<double, 2>, 3>& c, double x, double y) {
