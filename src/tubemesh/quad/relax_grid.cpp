@@ -130,6 +130,43 @@ int relax_branch_grid(const DecompositionResult& decomposition, const BranchPara
     }
     if (!improved) break;
   }
+  if (moved.empty()) return 0;
+  // Spread the moves: every other inner point shifts (in u, v) by the average of its neighbours'
+  // shifts (none on the contours), so grid lines bend gently instead of kinking, which the
+  // Catmull-Clark fit would overshoot.  Kept only if the branch's worst quad is no worse.
+  auto k_of = [&](int i, int j) { return static_cast<std::size_t>(i) * V + ((j % V) + V) % V; };
+  std::vector<std::array<double, 2>> shift(grid.size(), {0.0, 0.0});
+  for (int i = 1; i < U; ++i)
+    for (int j = 0; j < V; ++j) {
+      const std::size_t k = k_of(i, j);
+      shift[k] = {parameter[k][0] - static_cast<double>(i) / U, parameter[k][1] - static_cast<double>(j) / V};
+    }
+  for (int sweep = 0; sweep < 30; ++sweep)
+    for (int i = 1; i < U; ++i)
+      for (int j = 0; j < V; ++j) {
+        const std::size_t k = k_of(i, j);
+        if (moved.count(grid[k])) continue;
+        for (int c = 0; c < 2; ++c)
+          shift[k][c] = 0.25 * (shift[k_of(i - 1, j)][c] + shift[k_of(i + 1, j)][c] + shift[k_of(i, j - 1)][c] +
+                                shift[k_of(i, j + 1)][c]);
+      }
+  auto worst_quad = [&] {
+    double worst = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < U; ++i)
+      for (int j = 0; j < V; ++j) worst = std::min(worst, quality(i, j));
+    return worst;
+  };
+  const double before = worst_quad();
+  const std::vector<Vec3> kept = points;
+  for (int i = 1; i < U; ++i)
+    for (int j = 0; j < V; ++j) {
+      const std::size_t k = k_of(i, j);
+      if (moved.count(grid[k]) || std::hypot(shift[k][0] * U, shift[k][1] * V) < 1e-3) continue;
+      const double u = static_cast<double>(i) / U + shift[k][0];
+      if (u <= 0.0 || u >= 1.0) continue;
+      if (const auto lifted = locator.lift(u, static_cast<double>(j) / V + shift[k][1])) points[grid[k]] = *lifted;
+    }
+  if (worst_quad() < before - 1e-9) points = kept;
   return static_cast<int>(moved.size());
 }
 
