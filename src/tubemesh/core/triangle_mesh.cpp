@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tubemesh/core/triangle_mesh.h"
 
+#include <algorithm>
 #include <cstdint>
 #include <unordered_map>
 
@@ -126,6 +127,21 @@ double enclosed_volume(const TriangleMesh& mesh) {
     }
   }
   return volume;
+}
+
+std::vector<std::vector<int>> vertex_neighbours(std::size_t point_count,
+                                                const std::vector<std::array<int, 3>>& triangles) {
+  std::vector<std::vector<int>> neighbours(point_count);
+  for (const auto& t : triangles)
+    for (int k = 0; k < 3; ++k) {
+      neighbours[t[k]].push_back(t[(k + 1) % 3]);
+      neighbours[t[(k + 1) % 3]].push_back(t[k]);
+    }
+  for (auto& list : neighbours) {
+    std::sort(list.begin(), list.end());
+    list.erase(std::unique(list.begin(), list.end()), list.end());
+  }
+  return neighbours;
 }
 
 }  // namespace tubemesh

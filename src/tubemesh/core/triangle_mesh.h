@@ -47,6 +47,10 @@ int triangle_components(const TriangleMesh& mesh, const TriangleAdjacency& adjac
 [[nodiscard]] std::vector<std::vector<int>> boundary_loops(const TriangleMesh& mesh,
                                                            const TriangleAdjacency& adjacency);
 
+/// \brief Per point, its neighbours over the triangles' edges, sorted, each once.
+[[nodiscard]] std::vector<std::vector<int>> vertex_neighbours(std::size_t point_count,
+                                                              const std::vector<std::array<int, 3>>& triangles);
+
 /// \brief Area-weighted unit normal of triangle `f` scaled by twice its area.
 [[nodiscard]] Vec3 triangle_area_normal(const TriangleMesh& mesh, int f);
 

@@ -71,21 +71,6 @@ std::vector<int> initial_labels(const CenterlineResult& centerline, double reach
   return label;
 }
 
-/// Vertex neighbours over the triangles' edges.
-std::vector<std::vector<int>> vertex_neighbours(const TriangleMesh& mesh) {
-  std::vector<std::vector<int>> neighbours(mesh.points.size());
-  for (const auto& t : mesh.triangles)
-    for (int k = 0; k < 3; ++k) {
-      neighbours[t[k]].push_back(t[(k + 1) % 3]);
-      neighbours[t[(k + 1) % 3]].push_back(t[k]);
-    }
-  for (auto& list : neighbours) {
-    std::sort(list.begin(), list.end());
-    list.erase(std::unique(list.begin(), list.end()), list.end());
-  }
-  return neighbours;
-}
-
 /// Frees (-1) every seed vertex outside the largest connected region of its label: a vertex the
 /// skeleton mapped to a far node would otherwise seed an island of that label.
 void keep_largest_seed_regions(const std::vector<std::vector<int>>& neighbours, std::vector<int>& label) {
@@ -230,7 +215,7 @@ Labelled cut_by_planes(const Labelled& in, const std::vector<PlaneCut>& cuts, bo
       if (branch_at[v] == -2) branch_at[v] = in.branch[f];
       if (branch_at[v] != in.branch[f]) in_branch_only[v] = false;
     }
-  const auto neighbours = vertex_neighbours(in.mesh);
+  const auto neighbours = vertex_neighbours(in.mesh.points.size(), in.mesh.triangles);
   for (int c = 0; c < static_cast<int>(cuts.size()); ++c) {
     const PlaneCut& cut = cuts[c];
     auto side = [&](int v) { return (in.mesh.points[v] - cut.point).dot(cut.normal) - cut.tolerance; };
@@ -525,7 +510,7 @@ static DecompositionResult decompose_once(const RepairResult& surface, const Cen
              " vertices, the surface has " + std::to_string(surface.mesh.points.size()));
   // 1. Branches: seeds from the vertex map, junction regions by the random walk.
   std::vector<int> seeds = initial_labels(centerline, options.junction_reach);
-  const auto neighbours = vertex_neighbours(surface.mesh);
+  const auto neighbours = vertex_neighbours(surface.mesh.points.size(), surface.mesh.triangles);
   keep_largest_seed_regions(neighbours, seeds);
   RandomWalkLabels walk = random_walk_labels(surface.mesh, seeds, options.crease_sigma);
   absorb_islands(neighbours, seeds, walk.label);

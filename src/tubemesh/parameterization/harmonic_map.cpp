@@ -11,6 +11,7 @@
 #include <set>
 
 #include "tubemesh/core/error.h"
+#include "tubemesh/core/triangle_mesh.h"
 
 namespace tubemesh {
 namespace {
@@ -32,19 +33,9 @@ double cotangent(const Vec3& a, const Vec3& b, const Vec3& c) {
   return std::clamp(cosine / sine, -1e4, 1e4);
 }
 
-std::vector<std::set<int>> vertex_neighbours(const CylinderProblem& problem) {
-  std::vector<std::set<int>> neighbours(problem.points.size());
-  for (const auto& t : problem.triangles)
-    for (int k = 0; k < 3; ++k) {
-      neighbours[t[k]].insert(t[(k + 1) % 3]);
-      neighbours[t[(k + 1) % 3]].insert(t[k]);
-    }
-  return neighbours;
-}
-
 /// Cheapest path from `start` to `end` whose inner vertices are not on the boundary; then every
 /// shortcut (two path vertices joined by an edge) taken, so the seam is a simple cut.
-std::vector<int> find_seam(const CylinderProblem& problem, const std::vector<std::set<int>>& neighbours,
+std::vector<int> find_seam(const CylinderProblem& problem, const std::vector<std::vector<int>>& neighbours,
                            const std::vector<bool>& on_boundary, const SeamCost& cost) {
   const int n = static_cast<int>(problem.points.size());
   std::vector<double> distance(n, std::numeric_limits<double>::infinity());
@@ -76,7 +67,7 @@ std::vector<int> find_seam(const CylinderProblem& problem, const std::vector<std
     shortened = false;
     for (std::size_t i = 0; i + 2 < path.size() && !shortened; ++i)
       for (std::size_t j = path.size() - 1; j > i + 1; --j)
-        if (neighbours[path[i]].count(path[j])) {
+        if (std::binary_search(neighbours[path[i]].begin(), neighbours[path[i]].end(), path[j])) {
           path.erase(path.begin() + static_cast<std::ptrdiff_t>(i) + 1, path.begin() + static_cast<std::ptrdiff_t>(j));
           shortened = true;
           break;
@@ -263,7 +254,7 @@ CylinderMap harmonic_cylinder_map(const CylinderProblem& problem, const SeamCost
       fixed_u[v] = e;
     }
   CylinderMap map;
-  const auto neighbours = vertex_neighbours(problem);
+  const auto neighbours = vertex_neighbours(problem.points.size(), problem.triangles);
   map.seam = find_seam(problem, neighbours, on_boundary, cost);
   if (map.seam.empty())
     throw NotMeshableError(kStage, "no seam joins the two contours of a branch through its inside (from " +
