@@ -10,6 +10,7 @@
 
 #include "tubemesh/core/error.h"
 #include "tubemesh/parameterization/harmonic_map.h"
+#include "tubemesh/quad/parameter_triangle.h"
 #include "tubemesh/quad/relax_grid.h"
 
 namespace tubemesh {
@@ -21,15 +22,6 @@ constexpr double kInside = -1e-9;
 // Quads under this scaled Jacobian get their inner points moved (not more: a moved point bends
 // the grid lines, and the Catmull-Clark fit overshoots at such kinks).
 constexpr double kRelaxBelow = 0.3;
-
-/// Barycentric coordinates of (x, y) in the triangle with 2-D corners `c`; all -inf if degenerate.
-std::array<double, 3> barycentric(const std::array<std::array<double, 2>, 3>& c, double x, double y) {
-  const double det = (c[1][0] - c[0][0]) * (c[2][1] - c[0][1]) - (c[2][0] - c[0][0]) * (c[1][1] - c[0][1]);
-  if (std::abs(det) < 1e-300) return {-std::numeric_limits<double>::infinity(), 0.0, 0.0};
-  const double l1 = ((x - c[0][0]) * (c[2][1] - c[0][1]) - (c[2][0] - c[0][0]) * (y - c[0][1])) / det;
-  const double l2 = ((c[1][0] - c[0][0]) * (y - c[0][1]) - (x - c[0][0]) * (c[1][1] - c[0][1])) / det;
-  return {1.0 - l1 - l2, l1, l2};
-}
 
 /// The best location found so far of one grid point: its triangle's weights, the worst of them.
 struct Location {
@@ -50,13 +42,8 @@ std::vector<Location> locate_inner_rows(const DecompositionResult& decomposition
   const int U = branch.u_intervals, V = branch.v_intervals;
   std::vector<Location> located(static_cast<std::size_t>(std::max(U - 1, 0)) * V);
   for (std::size_t f = 0; f < branch.triangles.size(); ++f) {
-    const auto& t = branch.triangles[f];
-    std::array<std::array<double, 2>, 3> corner;
-    std::array<Vec3, 3> position;
-    for (int k = 0; k < 3; ++k) {
-      corner[k] = {branch.corner_v[f][k], branch.u[t[k]]};
-      position[k] = decomposition.mesh.points[branch.points[t[k]]];
-    }
+    const auto corner = parameter_corners(branch, f);
+    const auto position = surface_corners(decomposition, branch, f);
     const auto [v_low, v_high] = std::minmax({corner[0][0], corner[1][0], corner[2][0]});
     const auto [u_low, u_high] = std::minmax({corner[0][1], corner[1][1], corner[2][1]});
     const int i_first = std::max(1, static_cast<int>(std::ceil(u_low * U - 1e-9)));

@@ -9,6 +9,7 @@
 #include <optional>
 #include <set>
 
+#include "tubemesh/quad/parameter_triangle.h"
 #include "tubemesh/quality/scaled_jacobian.h"
 
 namespace tubemesh {
@@ -41,17 +42,10 @@ class ParameterLocator {
     for (const double shifted : {v, v + 1.0, v - 1.0}) {
       if (shifted < v_low_ || shifted > v_high_) continue;
       for (int f : buckets_[cell_u(u) * cells_ + cell_v(shifted)]) {
-        const auto& t = branch_.triangles[f];
-        const auto& cv = branch_.corner_v[f];
-        const double x0 = cv[0], y0 = branch_.u[t[0]];
-        const double x1 = cv[1] - x0, y1 = branch_.u[t[1]] - y0, x2 = cv[2] - x0, y2 = branch_.u[t[2]] - y0;
-        const double det = x1 * y2 - x2 * y1;
-        if (std::abs(det) < 1e-300) continue;
-        const double l1 = ((shifted - x0) * y2 - x2 * (u - y0)) / det;
-        const double l2 = (x1 * (u - y0) - (shifted - x0) * y1) / det;
-        if (l1 < -1e-12 || l2 < -1e-12 || l1 + l2 > 1.0 + 1e-12) continue;
-        const auto& p = decomposition_.mesh.points;
-        return (1.0 - l1 - l2) * p[branch_.points[t[0]]] + l1 * p[branch_.points[t[1]]] + l2 * p[branch_.points[t[2]]];
+        const auto w = barycentric(parameter_corners(branch_, f), shifted, u);
+        if (std::min({w[0], w[1], w[2]}) < -1e-12) continue;
+        const auto p = surface_corners(decomposition_, branch_, f);
+        return w[0] * p[0] + w[1] * p[1] + w[2] * p[2];
       }
     }
     return std::nullopt;
