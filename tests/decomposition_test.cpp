@@ -212,12 +212,9 @@ TEST(Decomposition, JunctionContoursAreAsSmoothAsTheTrueJunctionCurve) {
 
 TEST(Decomposition, RealModelsGiveCylinders) {
   TUBEMESH_REQUIRE_REAL_DATA();
-  for (const char* file :
-       {"vmtk_aorta-surface.stl", "vmtk_aorta-surface-open-ends.stl", "v4a_aneurysm_vascular_model.stl",
-        "sv_demo_aorta_iliac.vtp", "sv_mel_bifurcation_aneurysm.vtp", "gmsh_carotid.stl", "gmsh_aorta2.stl",
-        "gmsh_cerebral.stl", "gmsh_bypass.stl", "gmsh_bypass_v2012a.stl", "vampy_aneurisk_C0015_artery.vtp",
-        "vampy_artery_tiny.stl", "xray_phantom_coronary_TRI3_coarse.stl", "openfoam_torus.obj",
-        "openfoam_pipeWall.obj"}) {
+  const std::vector<std::string> files = testing::real_mesh_files();
+  ASSERT_EQ(files.size(), 15u) << "the manifest's mesh files";
+  for (const std::string& file : files) {
     SCOPED_TRACE(file);
     const RepairResult surface = repair_surface(read_polygon_soup(testing::real_data_dir() / file));
     const CenterlineResult centerline = extract_centerline(surface);
@@ -225,7 +222,7 @@ TEST(Decomposition, RealModelsGiveCylinders) {
     const double turning = expect_valid(d, d.centerline);  // the centerline after any merge
     std::printf(
         "decomposition %-38s %2zu patches, worst junction contour turning %.2f x 2 pi, trimmed %.2g%% of the area\n",
-        file, d.branches.size(), turning, 100.0 * d.removed_area / (d.removed_area + d.trimmed_area));
+        file.c_str(), d.branches.size(), turning, 100.0 * d.removed_area / (d.removed_area + d.trimmed_area));
   }
 }
 

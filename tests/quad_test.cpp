@@ -194,17 +194,14 @@ TEST(Quad, TheUnitsOfTheInputDoNotMatter) {
 
 TEST(Quad, RealModelsGiveStructuredQuadsWithoutInversion) {
   TUBEMESH_REQUIRE_REAL_DATA();
-  for (const char* file :
-       {"vmtk_aorta-surface.stl", "vmtk_aorta-surface-open-ends.stl", "v4a_aneurysm_vascular_model.stl",
-        "sv_demo_aorta_iliac.vtp", "sv_mel_bifurcation_aneurysm.vtp", "gmsh_carotid.stl", "gmsh_aorta2.stl",
-        "gmsh_cerebral.stl", "gmsh_bypass.stl", "gmsh_bypass_v2012a.stl", "vampy_aneurisk_C0015_artery.vtp",
-        "vampy_artery_tiny.stl", "xray_phantom_coronary_TRI3_coarse.stl", "openfoam_torus.obj",
-        "openfoam_pipeWall.obj"}) {
+  const std::vector<std::string> files = testing::real_mesh_files();
+  ASSERT_EQ(files.size(), 15u) << "the manifest's mesh files";
+  for (const std::string& file : files) {
     SCOPED_TRACE(file);
     const QuadRun run = quads_of(read_polygon_soup(testing::real_data_dir() / file));
     const QualitySummary quality = expect_valid(run);
-    std::printf("quad %-38s %6zu quads, scaled Jacobian min %.3f median %.3f\n", file, quality.count, quality.min,
-                quality.median);
+    std::printf("quad %-38s %6zu quads, scaled Jacobian min %.3f median %.3f\n", file.c_str(), quality.count,
+                quality.min, quality.median);
   }
 }
 

@@ -5,7 +5,6 @@
 
 #include <fstream>
 #include <map>
-#include <sstream>
 
 #include "test_support.h"
 #include "tubemesh/io/read_surface.h"
@@ -14,35 +13,10 @@
 namespace tubemesh {
 namespace {
 
-struct ManifestRow {
-  std::map<std::string, std::string> field;
-  [[nodiscard]] const std::string& operator[](const std::string& key) const { return field.at(key); }
-};
-
-std::vector<ManifestRow> manifest() {
-  std::ifstream in(testing::real_data_dir() / "MANIFEST.tsv");
-  std::vector<std::string> header;
-  std::vector<ManifestRow> rows;
-  for (std::string line; std::getline(in, line);) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    std::vector<std::string> cells;
-    std::istringstream fields(line);
-    for (std::string cell; std::getline(fields, cell, '\t');) cells.push_back(cell);
-    if (header.empty()) {
-      header = cells;
-      continue;
-    }
-    ManifestRow row;
-    for (std::size_t i = 0; i < header.size(); ++i) row.field[header[i]] = i < cells.size() ? cells[i] : "";
-    rows.push_back(row);
-  }
-  return rows;
-}
-
 TEST(RealData, RepairFindsEveryVesselEndOfTheManifest) {
   TUBEMESH_REQUIRE_REAL_DATA();
   int checked = 0;
-  for (const ManifestRow& row : manifest()) {
+  for (const testing::ManifestRow& row : testing::manifest()) {
     if (row["expect"].rfind("mesh", 0) != 0) continue;
     SCOPED_TRACE(row["file"]);
     const RepairResult r = repair_surface(read_polygon_soup(testing::real_data_dir() / row["file"]));
@@ -80,7 +54,7 @@ TEST(RealData, RefusedFilesExitWithTheManifestsReason) {
       {"xray_XCAT_coronary_original.stl", {2, "10 connected components"}},
       {"vmtk_fixture.stl", {3, "not a tubular structure"}}};
   int refused = 0;
-  for (const ManifestRow& row : manifest()) {
+  for (const testing::ManifestRow& row : testing::manifest()) {
     if (row["expect"].rfind("refuse", 0) != 0) continue;
     SCOPED_TRACE(row["file"]);
     ASSERT_TRUE(expected.count(row["file"])) << "a new refuse file in the manifest: add its reason here";

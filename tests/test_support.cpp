@@ -16,6 +16,33 @@ std::filesystem::path real_data_dir() {
   return std::filesystem::exists(dir / "MANIFEST.tsv") ? dir : std::filesystem::path{};
 }
 
+std::vector<ManifestRow> manifest() {
+  std::ifstream in(real_data_dir() / "MANIFEST.tsv");
+  std::vector<std::string> header;
+  std::vector<ManifestRow> rows;
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::vector<std::string> cells;
+    std::istringstream fields(line);
+    for (std::string cell; std::getline(fields, cell, '\t');) cells.push_back(cell);
+    if (header.empty()) {
+      header = cells;
+      continue;
+    }
+    ManifestRow row;
+    for (std::size_t i = 0; i < header.size(); ++i) row.field[header[i]] = i < cells.size() ? cells[i] : "";
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+std::vector<std::string> real_mesh_files() {
+  std::vector<std::string> files;
+  for (const ManifestRow& row : manifest())
+    if (row["expect"].rfind("mesh", 0) == 0) files.push_back(row["file"]);
+  return files;
+}
+
 std::filesystem::path fresh_temp_dir(const std::string& name) {
   // The process id keeps tests that ctest runs in parallel out of each other's folders.
   const auto dir =

@@ -2,7 +2,9 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <string>
+#include <vector>
 
 #include "tubemesh/core/triangle_mesh.h"
 #include "tubemesh/io/polygon_soup.h"
@@ -11,6 +13,18 @@ namespace tubemesh::testing {
 
 /// \brief `../shared/data/real` beside the checkout, or empty when absent (a user's fresh clone).
 std::filesystem::path real_data_dir();
+
+/// \brief One row of ../shared/data/real/MANIFEST.tsv, by column name.
+struct ManifestRow {
+  std::map<std::string, std::string> field;
+  [[nodiscard]] const std::string& operator[](const std::string& key) const { return field.at(key); }
+};
+
+/// \brief Every row of the manifest (empty when the real data is absent).
+std::vector<ManifestRow> manifest();
+
+/// \brief The real files the manifest expects to mesh (its `expect` column starts with "mesh").
+std::vector<std::string> real_mesh_files();
 
 /// \brief A fresh empty temporary folder for one test.
 std::filesystem::path fresh_temp_dir(const std::string& name);
