@@ -46,11 +46,11 @@ QualitySummary expect_valid(const QuadRun& run) {
     int grid_quads = 0;
     for (std::size_t q = 0; q < mesh.quads.size(); ++q)
       grid_quads += run.quad.quad_branch[q] == static_cast<int>(b) && !run.quad.quad_on_cap[q];
-    EXPECT_EQ(grid_quads, branch.u_intervals * branch.v_intervals) << "branch " << b;
-    EXPECT_EQ(run.quad.grid[b].size(), static_cast<std::size_t>((branch.u_intervals + 1) * branch.v_intervals));
+    EXPECT_EQ(grid_quads, branch.u_intervals() * branch.v_intervals) << "branch " << b;
+    EXPECT_EQ(run.quad.grid[b].size(), static_cast<std::size_t>((branch.u_intervals() + 1) * branch.v_intervals));
     EXPECT_EQ(std::set<int>(run.quad.grid[b].begin(), run.quad.grid[b].end()).size(), run.quad.grid[b].size())
         << "branch " << b << ": a grid point used twice";
-    EXPECT_GE(branch.u_intervals, 2);
+    EXPECT_GE(branch.u_intervals(), 2);
   }
   // Conforming and manifold, consistently oriented, closed except at the vessel ends.
   const QuadTopology topology = quad_topology(mesh);
@@ -139,11 +139,12 @@ TEST(Quad, DensityAndCircumferentialCountScaleTheGrid) {
     const auto& c = coarse.parameterization.branches[b];
     const auto& f = fine.branches[b];
     EXPECT_GE(f.v_intervals, c.v_intervals);
-    coarse_quads += c.u_intervals * c.v_intervals;
-    fine_quads += f.u_intervals * f.v_intervals;
+    coarse_quads += c.u_intervals() * c.v_intervals;
+    fine_quads += f.u_intervals() * f.v_intervals;
     // About square quads at any density: U / V is the branch's length over its circumference.
-    EXPECT_NEAR(static_cast<double>(f.u_intervals) / f.v_intervals, static_cast<double>(c.u_intervals) / c.v_intervals,
-                0.25 * static_cast<double>(c.u_intervals) / c.v_intervals);
+    EXPECT_NEAR(static_cast<double>(f.u_intervals()) / f.v_intervals,
+                static_cast<double>(c.u_intervals()) / c.v_intervals,
+                0.25 * static_cast<double>(c.u_intervals()) / c.v_intervals);
     EXPECT_GE(many.branches[b].v_intervals, 24);
   }
   // Twice the density: four times the quads where the minimum count does not hold them up.
@@ -187,7 +188,7 @@ TEST(Quad, TheUnitsOfTheInputDoNotMatter) {
   EXPECT_NEAR(micro.element_size, k * unit.parameterization.element_size, 1e-9 * micro.element_size);
   EXPECT_EQ(micro.segment_intervals, unit.parameterization.segment_intervals);
   for (std::size_t b = 0; b < micro.branches.size(); ++b) {
-    EXPECT_EQ(unit.parameterization.branches[b].u_intervals, micro.branches[b].u_intervals);
+    EXPECT_EQ(unit.parameterization.branches[b].u_intervals(), micro.branches[b].u_intervals());
     EXPECT_EQ(unit.parameterization.branches[b].v_intervals, micro.branches[b].v_intervals);
   }
 }

@@ -11,7 +11,7 @@
 #include "tubemesh/io/read_surface.h"
 #include "tubemesh/quality/scaled_jacobian.h"
 #include "tubemesh/repair/repair.h"
-#include "tubemesh/surface/surface.h"
+#include "tubemesh/surface/refine_rows.h"
 #include "tubemesh/synth/examples.h"
 
 namespace tubemesh {
@@ -20,31 +20,44 @@ namespace {
 struct SurfaceRun {
   RepairResult input;
   DecompositionResult decomposition;
-  QuadResult quad;
-  SurfaceResult surface;
+  ParameterizationResult parameterization;
+  QuadResult quad;         ///< as first built
+  RefinedSurface surface;  ///< surface.quad: with the inserted rows
 };
 
 SurfaceRun fitted(const PolygonSoup& soup, const SurfaceOptions& options = {}) {
   SurfaceRun run;
   run.input = repair_surface(soup);
   run.decomposition = decompose(run.input, extract_centerline(run.input));
-  run.quad = build_quad_mesh(run.decomposition, parameterize(run.decomposition));
-  run.surface = fit_surface(run.quad, run.decomposition.mesh, options);
+  run.parameterization = parameterize(run.decomposition);
+  run.quad = build_quad_mesh(run.decomposition, run.parameterization);
+  run.surface = fit_refined_surface(run.decomposition, run.parameterization, run.quad, options);
   return run;
 }
 
 void expect_valid(const SurfaceRun& run, const SurfaceOptions& options = {}) {
-  const SurfaceResult& s = run.surface;
+  const SurfaceResult& s = run.surface.fit;
+  const QuadResult& quad = run.surface.quad;
   EXPECT_LE(s.max_fit_error, s.tolerance);
   EXPECT_NEAR(s.tolerance, options.tolerance * bounding_box(run.decomposition.mesh.points).diagonal(), 1e-12);
-  EXPECT_EQ(s.control.quads, run.quad.mesh.quads) << "the control mesh keeps the quad mesh's topology";
+  EXPECT_EQ(s.control.quads, quad.mesh.quads) << "the control mesh keeps the quad mesh's topology";
+  // Rows only ever add quads, and the refined quad mesh is as conforming as the first.
+  EXPECT_GE(quad.mesh.quads.size(), run.quad.mesh.quads.size());
+  EXPECT_EQ(run.surface.inserted_rows > 0, run.surface.rounds > 0);
+  const QuadTopology quad_mesh = quad_topology(quad.mesh);
+  EXPECT_EQ(quad_mesh.non_manifold_edges, 0);
+  EXPECT_EQ(quad_mesh.misoriented_edges, 0);
+  EXPECT_EQ(quad_mesh.boundary_loops, static_cast<int>(run.input.ends.size()));
+  // The refinement's error estimate is a subset of the Hausdorff distance's forward samples.
+  ASSERT_EQ(s.quad_error.size(), quad.mesh.quads.size());
+  EXPECT_LE(run.surface.max_quad_error_relative * s.diagonal, run.surface.distance.forward * (1 + 1e-9));
   std::size_t children = 1;
   for (int l = 0; l < options.levels; ++l) children *= 4;
-  ASSERT_EQ(s.sampled.quads.size(), children * run.quad.mesh.quads.size());
+  ASSERT_EQ(s.sampled.quads.size(), children * quad.mesh.quads.size());
   ASSERT_EQ(s.sampled_branch.size(), s.sampled.quads.size());
   // Every branch keeps its share of quads: each control quad has 4^levels children.
   std::vector<std::size_t> per_branch_control, per_branch_sampled;
-  for (int b : run.quad.quad_branch) {
+  for (int b : quad.quad_branch) {
     per_branch_control.resize(std::max<std::size_t>(per_branch_control.size(), b + 1));
     ++per_branch_control[b];
   }
@@ -60,7 +73,7 @@ void expect_valid(const SurfaceRun& run, const SurfaceOptions& options = {}) {
   EXPECT_EQ(topology.non_manifold_edges, 0);
   EXPECT_EQ(topology.misoriented_edges, 0);
   EXPECT_EQ(topology.boundary_loops, static_cast<int>(run.input.ends.size()));
-  EXPECT_EQ(s.distance.relative, s.distance.hausdorff / s.diagonal);
+  EXPECT_EQ(run.surface.distance.relative, run.surface.distance.hausdorff / s.diagonal);
 }
 
 TEST(Surface, EverySyntheticExampleFitsWithinTheTolerance) {
@@ -69,7 +82,7 @@ TEST(Surface, EverySyntheticExampleFitsWithinTheTolerance) {
     SCOPED_TRACE(name);
     const SurfaceRun run = fitted(testing::soup_of(synth::make_example(name).surface));
     expect_valid(run);
-    const QualitySummary quality = summarize(scaled_jacobians(run.surface.sampled));
+    const QualitySummary quality = summarize(scaled_jacobians(run.surface.fit.sampled));
     // The issue asks for no folded quad; the fit still folds a few on some skeleton variants of
     // the aneurysm (its dome), so this only bounds them (issue 6 is open).
     EXPECT_LE(quality.inverted, quality.count / 1000);
@@ -80,7 +93,8 @@ TEST(Surface, EverySyntheticExampleFitsWithinTheTolerance) {
     EXPECT_LT(run.surface.distance.relative, 0.02);
     std::printf(
         "surface %-14s %6zu quads, %2d iterations, Hausdorff %.3f %% of the diagonal, scaled Jacobian min %.3f\n", name,
-        run.surface.sampled.quads.size(), run.surface.iterations, 100.0 * run.surface.distance.relative, quality.min);
+        run.surface.fit.sampled.quads.size(), run.surface.fit.iterations, 100.0 * run.surface.distance.relative,
+        quality.min);
   }
 }
 
@@ -89,11 +103,12 @@ TEST(Surface, ATighterToleranceTakesMoreIterations) {
   SurfaceOptions loose, tight;
   loose.tolerance = 0.002;
   tight.tolerance = 0.0001;
+  loose.max_distance = tight.max_distance = 0.0;  // the same quad mesh for both
   tight.levels = 1;
   const SurfaceRun a = fitted(y, loose), b = fitted(y, tight);
   expect_valid(a, loose);
   expect_valid(b, tight);
-  EXPECT_GT(b.surface.iterations, a.surface.iterations);
+  EXPECT_GT(b.surface.fit.iterations, a.surface.fit.iterations);
   SurfaceOptions bad;
   bad.tolerance = 0.0;
   EXPECT_THROW((void)fit_surface(a.quad, a.decomposition.mesh, bad), InvalidInputError);
@@ -106,6 +121,33 @@ TEST(Surface, ATighterToleranceTakesMoreIterations) {
   EXPECT_THROW((void)fit_surface(a.quad, a.decomposition.mesh, bad), SolverError);
 }
 
+TEST(Surface, RowsAreAddedWhereTheFitStraysAndBringItCloser) {
+  const PolygonSoup y = testing::soup_of(synth::make_example("y").surface);
+  SurfaceOptions none, target;
+  none.max_distance = 0.0;
+  target.max_distance = 0.001;  // tighter than the y's first fit (about 0.4 %)
+  const SurfaceRun a = fitted(y, none), b = fitted(y, target);
+  expect_valid(a, none);
+  expect_valid(b, target);
+  EXPECT_EQ(a.surface.rounds, 0);
+  EXPECT_EQ(a.surface.quad.mesh.quads, a.quad.mesh.quads);
+  ASSERT_GT(b.surface.rounds, 0);
+  EXPECT_GT(b.surface.quad.mesh.quads.size(), b.quad.mesh.quads.size());
+  EXPECT_LT(b.surface.max_quad_error_relative, a.surface.max_quad_error_relative);
+  // Rows only: every branch keeps its V around, so the contours (and the junctions) stay as they were.
+  for (std::size_t branch = 0; branch < b.parameterization.branches.size(); ++branch) {
+    const auto V = static_cast<std::size_t>(b.parameterization.branches[branch].v_intervals);
+    EXPECT_EQ(b.surface.quad.grid[branch].size() % V, 0U) << "branch " << branch;
+    EXPECT_GE(b.surface.quad.grid[branch].size(), b.quad.grid[branch].size()) << "branch " << branch;
+  }
+  SurfaceOptions bad;
+  bad.max_distance = -0.01;
+  EXPECT_THROW((void)fit_refined_surface(a.decomposition, a.parameterization, a.quad, bad), InvalidInputError);
+  bad = {};
+  bad.max_refinements = 11;
+  EXPECT_THROW((void)fit_refined_surface(a.decomposition, a.parameterization, a.quad, bad), InvalidInputError);
+}
+
 TEST(Surface, RealModelsConverge) {
   TUBEMESH_REQUIRE_REAL_DATA();
   for (const char* file : {"vmtk_aorta-surface.stl", "v4a_aneurysm_vascular_model.stl", "sv_demo_aorta_iliac.vtp",
@@ -114,10 +156,10 @@ TEST(Surface, RealModelsConverge) {
     SCOPED_TRACE(file);
     const SurfaceRun run = fitted(read_polygon_soup(testing::real_data_dir() / file));
     expect_valid(run);
-    const QualitySummary quality = summarize(scaled_jacobians(run.surface.sampled));
+    const QualitySummary quality = summarize(scaled_jacobians(run.surface.fit.sampled));
     std::printf("surface %-38s %6zu quads, %2d iterations, Hausdorff %.3f %%, scaled Jacobian min %.3f median %.3f\n",
-                file, run.surface.sampled.quads.size(), run.surface.iterations, 100.0 * run.surface.distance.relative,
-                quality.min, quality.median);
+                file, run.surface.fit.sampled.quads.size(), run.surface.fit.iterations,
+                100.0 * run.surface.distance.relative, quality.min, quality.median);
   }
 }
 

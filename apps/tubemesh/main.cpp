@@ -147,6 +147,17 @@ int main(int argc, char** argv) {
                    "Catmull-Clark refinements of the fitted surface written to surface.vtp")
       ->capture_default_str()
       ->check(CLI::Range(0, 5));
+  mesh_cmd
+      ->add_option("--max-distance", mesh.options.surface.max_distance,
+                   "add rows along a branch where the fitted surface strays farther from the input "
+                   "than this, relative to the bounding-box diagonal (0: never)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.05));
+  mesh_cmd
+      ->add_option("--refinements", mesh.options.surface.max_refinements,
+                   "rounds of row insertion for --max-distance at most")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 10));
   mesh_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");
 
   ExampleArgs example;

@@ -17,7 +17,10 @@ struct ParameterizationOptions {
 
 /// \brief One branch cylinder mapped to the unit square, periodic in v.
 struct BranchParameterization {
-  int u_intervals = 0;                          ///< U: along the branch
+  /// u of the grid's rows along the branch, increasing from 0 (first contour) to 1 (second);
+  /// evenly spaced at first, split where the surface fit needs them (refine_rows).
+  std::vector<double> rows;
+  [[nodiscard]] int u_intervals() const { return static_cast<int>(rows.size()) - 1; }  ///< U
   int v_intervals = 0;                          ///< V: around it, on both contours
   std::vector<int> points;                      ///< local vertex -> DecompositionResult::mesh point
   std::vector<std::array<int, 3>> triangles;    ///< the cylinder in local vertices

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tubemesh/pipeline/pipeline.h"
 
+#include <cstdio>
 #include <fstream>
 #include <map>
 
@@ -194,9 +195,22 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
   }
 
   if (last >= Stage::surface) {
-    result.surface = timed("surface", progress, timings,
-                           [&] { return fit_surface(*result.quad, result.decomposition->mesh, options.surface); });
-    write_vtp(staging.file("surface.vtp"), result.surface->sampled);
+    result.surface = timed("surface", progress, timings, [&] {
+      return fit_refined_surface(*result.decomposition, *result.parameterization, *result.quad, options.surface);
+    });
+    write_vtp(staging.file("surface.vtp"), result.surface->fit.sampled);
+    const RefinedSurface& surface = *result.surface;
+    if (surface.inserted_rows > 0)
+      progress.note("surface: " + std::to_string(surface.inserted_rows) + " row(s) added in " +
+                    std::to_string(surface.rounds) + " round(s) where the fit strayed from the input");
+    if (options.surface.max_distance > 0.0 && surface.max_quad_error_relative > options.surface.max_distance) {
+      char message[200];
+      std::snprintf(message, sizeof message,
+                    "surface: the fit stays up to %.2f %% of the diagonal from the input, above the target "
+                    "%.2f %% (more rows did not bring it closer)",
+                    100.0 * surface.max_quad_error_relative, 100.0 * options.surface.max_distance);
+      progress.warning(message);
+    }
     result.report["surface"] = surface_report(*result.surface, options.surface);
     progress.note("surface: " + result.report["surface"].dump());
   }

@@ -13,7 +13,7 @@
 #include "tubemesh/parameterization/parameterization.h"
 #include "tubemesh/quad/quad.h"
 #include "tubemesh/repair/repair.h"
-#include "tubemesh/surface/surface.h"
+#include "tubemesh/surface/refine_rows.h"
 
 namespace tubemesh {
 
@@ -41,8 +41,8 @@ struct PipelineResult {
   std::optional<CenterlineResult> centerline;
   std::optional<DecompositionResult> decomposition;
   std::optional<ParameterizationResult> parameterization;
-  std::optional<QuadResult> quad;
-  std::optional<SurfaceResult> surface;
+  std::optional<QuadResult> quad;  ///< as first built; the surface stage may add rows
+  std::optional<RefinedSurface> surface;
   nlohmann::json report;  ///< also written to OUTDIR/report.json
 };
 

@@ -93,7 +93,7 @@ nlohmann::json parameterization_report(const ParameterizationResult& parameteriz
   nlohmann::json branches = nlohmann::json::array();
   int clamped = 0;
   for (const BranchParameterization& branch : parameterization.branches) {
-    branches.push_back({{"u_intervals", branch.u_intervals}, {"v_intervals", branch.v_intervals}});
+    branches.push_back({{"u_intervals", branch.u_intervals()}, {"v_intervals", branch.v_intervals}});
     clamped += branch.clamped_weights;
   }
   return {{"element_size", parameterization.element_size},
@@ -117,17 +117,24 @@ nlohmann::json quad_report(const QuadResult& quad) {
           {"misoriented_edges", topology.misoriented_edges}};
 }
 
-nlohmann::json surface_report(const SurfaceResult& surface, const SurfaceOptions& options) {
-  const QualitySummary quality = summarize(scaled_jacobians(surface.sampled));
-  const QuadTopology topology = quad_topology(surface.sampled);
-  const double diagonal = surface.diagonal;
-  return {{"count", surface.sampled.quads.size()},
-          {"control_points", surface.control.points.size()},
+nlohmann::json surface_report(const RefinedSurface& surface, const SurfaceOptions& options) {
+  const SurfaceResult& fit = surface.fit;
+  const QualitySummary quality = summarize(scaled_jacobians(fit.sampled));
+  const QuadTopology topology = quad_topology(fit.sampled);
+  const double diagonal = fit.diagonal;
+  return {{"count", fit.sampled.quads.size()},
+          {"control_quads", fit.control.quads.size()},
+          {"control_points", fit.control.points.size()},
+          {"refinement",
+           {{"max_distance_relative", options.max_distance},
+            {"rounds", surface.rounds},
+            {"inserted_rows", surface.inserted_rows},
+            {"max_quad_error_relative", surface.max_quad_error_relative}}},
           {"levels", options.levels},
-          {"iterations", surface.iterations},
-          {"fit_s", surface.fit_seconds},
+          {"iterations", fit.iterations},
+          {"fit_s", fit.fit_seconds},
           {"tolerance_relative", options.tolerance},
-          {"max_fit_error_relative", surface.max_fit_error / diagonal},
+          {"max_fit_error_relative", fit.max_fit_error / diagonal},
           {"scaled_jacobian", {{"min", quality.min}, {"median", quality.median}, {"max", quality.max}}},
           {"inverted", quality.inverted},
           {"boundary_loops", topology.boundary_loops},

@@ -12,7 +12,7 @@
 #include "tubemesh/parameterization/parameterization.h"
 #include "tubemesh/quad/quad.h"
 #include "tubemesh/repair/repair.h"
-#include "tubemesh/surface/surface.h"
+#include "tubemesh/surface/refine_rows.h"
 
 namespace tubemesh {
 
@@ -34,9 +34,10 @@ using Timings = std::vector<std::pair<std::string, double>>;
 /// \brief The `quad` block: count, scaled Jacobian, the mesh's edges and boundary loops.
 [[nodiscard]] nlohmann::json quad_report(const QuadResult& quad);
 
-/// \brief The `surface` block: the fit's iterations and error, the sampled quads' scaled
-/// Jacobian, the symmetric Hausdorff distance to the trimmed input (relative to its diagonal).
-[[nodiscard]] nlohmann::json surface_report(const SurfaceResult& surface, const SurfaceOptions& options);
+/// \brief The `surface` block: the rows the fit added, its iterations and error, the sampled
+/// quads' scaled Jacobian, the symmetric Hausdorff distance to the trimmed input (relative to
+/// its diagonal).
+[[nodiscard]] nlohmann::json surface_report(const RefinedSurface& surface, const SurfaceOptions& options);
 
 /// \brief The `timings_s` block of report.json.
 [[nodiscard]] nlohmann::json timings_report(const Timings& timings);

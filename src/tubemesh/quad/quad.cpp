@@ -39,20 +39,24 @@ struct Location {
 /// The inner rows (0 < i < U) of a branch's grid, located in its (v, u) parameter triangles.
 std::vector<Location> locate_inner_rows(const DecompositionResult& decomposition,
                                         const BranchParameterization& branch) {
-  const int U = branch.u_intervals, V = branch.v_intervals;
+  const int U = branch.u_intervals(), V = branch.v_intervals;
+  const std::vector<double>& rows = branch.rows;
   std::vector<Location> located(static_cast<std::size_t>(std::max(U - 1, 0)) * V);
   for (std::size_t f = 0; f < branch.triangles.size(); ++f) {
     const auto corner = parameter_corners(branch, f);
     const auto position = surface_corners(decomposition, branch, f);
     const auto [v_low, v_high] = std::minmax({corner[0][0], corner[1][0], corner[2][0]});
     const auto [u_low, u_high] = std::minmax({corner[0][1], corner[1][1], corner[2][1]});
-    const int i_first = std::max(1, static_cast<int>(std::ceil(u_low * U - 1e-9)));
-    const int i_last = std::min(U - 1, static_cast<int>(std::floor(u_high * U + 1e-9)));
+    // The rows whose u lies in [u_low, u_high] (up to rounding), inner rows only.
+    const int i_first =
+        std::max(1, static_cast<int>(std::lower_bound(rows.begin(), rows.end(), u_low - 1e-9) - rows.begin()));
+    const int i_last =
+        std::min(U - 1, static_cast<int>(std::upper_bound(rows.begin(), rows.end(), u_high + 1e-9) - rows.begin()) - 1);
     const int j_first = static_cast<int>(std::ceil(v_low * V - 1e-9));
     const int j_last = static_cast<int>(std::floor(v_high * V + 1e-9));
     for (int i = i_first; i <= i_last; ++i)
       for (int j = j_first; j <= j_last; ++j) {
-        const auto weights = barycentric(corner, static_cast<double>(j) / V, static_cast<double>(i) / U);
+        const auto weights = barycentric(corner, static_cast<double>(j) / V, rows[i]);
         located[static_cast<std::size_t>(i - 1) * V + ((j % V) + V) % V].offer(weights, position);
       }
   }
@@ -166,6 +170,7 @@ void mesh_cap(const DecompositionResult& decomposition, const BranchPatch& patch
     result.mesh.quads.push_back({a, b, c, d});
     result.quad_branch.push_back(branch);
     result.quad_on_cap.push_back(true);
+    result.quad_row.push_back(-1);
   };
   for (int k = 0; k < V; ++k) add(ring[k], ring[(k + 1) % V], id[perimeter[(k + 1) % V]], id[perimeter[k]]);
   for (int b = 0; b < m; ++b)
@@ -224,8 +229,11 @@ QuadResult build_quad_mesh(const DecompositionResult& decomposition, const Param
   result.grid.resize(branch_count);
   for (int b = 0; b < branch_count; ++b) {
     const BranchParameterization& branch = parameterization.branches[b];
-    const int U = branch.u_intervals, V = branch.v_intervals;
-    ensure(U >= 1 && V >= 3 && static_cast<int>(branch.contour_grid[0].size()) == V &&
+    const int U = branch.u_intervals(), V = branch.v_intervals;
+    ensure(U >= 1 && V >= 3 && branch.rows.front() == 0.0 && branch.rows.back() == 1.0 &&
+               std::is_sorted(branch.rows.begin(), branch.rows.end()) &&
+               std::adjacent_find(branch.rows.begin(), branch.rows.end()) == branch.rows.end() &&
+               static_cast<int>(branch.contour_grid[0].size()) == V &&
                static_cast<int>(branch.contour_grid[1].size()) == V,
            kStage,
            describe_branch(decomposition.centerline, b) + ": grid " + std::to_string(U) + " x " + std::to_string(V) +
@@ -252,6 +260,7 @@ QuadResult build_quad_mesh(const DecompositionResult& decomposition, const Param
         result.mesh.quads.push_back({grid[i * V + j], grid[i * V + jn], grid[(i + 1) * V + jn], grid[(i + 1) * V + j]});
         result.quad_branch.push_back(b);
         result.quad_on_cap.push_back(false);
+        result.quad_row.push_back(i);
       }
     for (int e = 0; e < 2; ++e)
       if (decomposition.branches[b].contours[e].kind == ContourKind::blind_cap)

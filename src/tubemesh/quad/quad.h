@@ -13,6 +13,7 @@ struct QuadResult {
   QuadMesh mesh;                  ///< cell data `BranchId`; outward, conforming across junctions
   std::vector<int> quad_branch;   ///< BranchId per quad
   std::vector<bool> quad_on_cap;  ///< on a blind end's disk template
+  std::vector<int> quad_row;      ///< per quad its row band i (rows i..i+1 of its branch); -1 on a cap
   /// Per branch its (U + 1) x V grid of mesh points, row i (0 on the first contour) at i * V.
   std::vector<std::vector<int>> grid;
   int relaxed_points = 0;  ///< inner grid points moved to unfold or improve poor quads

@@ -69,8 +69,10 @@ class ParameterLocator {
 
 int relax_branch_grid(const DecompositionResult& decomposition, const BranchParameterization& branch,
                       const std::vector<int>& grid, std::vector<Vec3>& points, double threshold) {
-  const int U = branch.u_intervals, V = branch.v_intervals;
+  const int U = branch.u_intervals(), V = branch.v_intervals;
   if (U < 2) return 0;  // no inner row
+  const std::vector<double>& rows = branch.rows;
+  auto row_spacing = [&](int i) { return 0.5 * (rows[i + 1] - rows[i - 1]); };  // around inner row i
   auto id = [&](int i, int j) { return grid[static_cast<std::size_t>(i) * V + ((j % V) + V) % V]; };
   auto quality = [&](int i, int j) {  // quad (i, j): rows i..i+1, columns j..j+1
     return quad_scaled_jacobian(
@@ -82,8 +84,7 @@ int relax_branch_grid(const DecompositionResult& decomposition, const BranchPara
   const ParameterLocator locator(decomposition, branch);
   std::vector<std::array<double, 2>> parameter(grid.size());  // (u, v) of inner points
   for (int i = 1; i < U; ++i)
-    for (int j = 0; j < V; ++j)
-      parameter[static_cast<std::size_t>(i) * V + j] = {static_cast<double>(i) / U, static_cast<double>(j) / V};
+    for (int j = 0; j < V; ++j) parameter[static_cast<std::size_t>(i) * V + j] = {rows[i], static_cast<double>(j) / V};
   std::set<int> moved;
   for (int pass = 0; pass < 8; ++pass) {
     std::set<std::pair<int, int>> candidates;  // inner points next to a poor quad
@@ -103,7 +104,8 @@ int relax_branch_grid(const DecompositionResult& decomposition, const BranchPara
           const std::array<double, 2> from = parameter[k];
           for (int d = 0; d < 8; ++d) {
             const double angle = d * std::numbers::pi / 4.0;
-            const double u = from[0] + step * std::cos(angle) / U, v = from[1] + step * std::sin(angle) / V;
+            const double u = from[0] + step * std::cos(angle) * row_spacing(i),
+                         v = from[1] + step * std::sin(angle) / V;
             if (u <= 0.0 || u >= 1.0) continue;
             const auto lifted = locator.lift(u, v);
             if (!lifted) continue;
@@ -133,7 +135,7 @@ int relax_branch_grid(const DecompositionResult& decomposition, const BranchPara
   for (int i = 1; i < U; ++i)
     for (int j = 0; j < V; ++j) {
       const std::size_t k = k_of(i, j);
-      shift[k] = {parameter[k][0] - static_cast<double>(i) / U, parameter[k][1] - static_cast<double>(j) / V};
+      shift[k] = {parameter[k][0] - rows[i], parameter[k][1] - static_cast<double>(j) / V};
     }
   for (int sweep = 0; sweep < 30; ++sweep)
     for (int i = 1; i < U; ++i)
@@ -155,8 +157,8 @@ int relax_branch_grid(const DecompositionResult& decomposition, const BranchPara
   for (int i = 1; i < U; ++i)
     for (int j = 0; j < V; ++j) {
       const std::size_t k = k_of(i, j);
-      if (moved.count(grid[k]) || std::hypot(shift[k][0] * U, shift[k][1] * V) < 1e-3) continue;
-      const double u = static_cast<double>(i) / U + shift[k][0];
+      if (moved.count(grid[k]) || std::hypot(shift[k][0] / row_spacing(i), shift[k][1] * V) < 1e-3) continue;
+      const double u = rows[i] + shift[k][0];
       if (u <= 0.0 || u >= 1.0) continue;
       if (const auto lifted = locator.lift(u, static_cast<double>(j) / V + shift[k][1])) points[grid[k]] = *lifted;
     }

@@ -6,6 +6,7 @@
 #include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Simple_cartesian.h>
 #include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
@@ -183,12 +184,21 @@ DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh&
   return result;
 }
 
-double max_point_distance(const std::vector<Vec3>& points, const TriangleMesh& reference) {
+std::vector<double> point_distances(const std::vector<Vec3>& points, const TriangleMesh& reference) {
   check_surface(reference, "reference");
   const SurfaceIndex index(reference);
-  double worst = 0.0;
-  for (const Vec3& p : points) worst = std::max(worst, std::sqrt(index.tree().squared_distance(to_point(p))));
-  return worst;
+  std::vector<double> distance(points.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 256),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t i = range.begin(); i != range.end(); ++i)
+                        distance[i] = std::sqrt(index.tree().squared_distance(to_point(points[i])));
+                    });
+  return distance;
+}
+
+double max_point_distance(const std::vector<Vec3>& points, const TriangleMesh& reference) {
+  const std::vector<double> distance = point_distances(points, reference);
+  return distance.empty() ? 0.0 : *std::max_element(distance.begin(), distance.end());
 }
 
 TriangleMesh triangulated(const QuadMesh& mesh) {

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <vector>
 
 #include "tubemesh/core/quad_mesh.h"
 #include "tubemesh/core/triangle_mesh.h"
@@ -36,6 +37,10 @@ struct DistanceResult {
 ///        reference's bounding box has a zero diagonal
 [[nodiscard]] DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh& reference,
                                                  const DistanceOptions& options = {});
+
+/// \brief Each of `points`' exact distance to the surface `reference` (AABB tree, in parallel).
+/// \throw InvalidInputError("quality", ...) when the reference is empty or invalid
+[[nodiscard]] std::vector<double> point_distances(const std::vector<Vec3>& points, const TriangleMesh& reference);
 
 /// \brief The largest distance from any of `points` to the surface `reference` (exact, by an
 /// AABB tree): 0 up to rounding when every point lies on it.

@@ -8,9 +8,11 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <numeric>
 
 #include "tubemesh/core/error.h"
 #include "tubemesh/core/progress.h"
+#include "tubemesh/quality/scaled_jacobian.h"
 
 namespace tubemesh {
 namespace {
@@ -103,6 +105,8 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
   }
   std::vector<Point> level_points = control;
   std::vector<int> branch = quad.quad_branch;
+  std::vector<int> parent(target.quads.size());  // sampled quad -> control quad
+  std::iota(parent.begin(), parent.end(), 0);
   for (int level = 1; level <= options.levels; ++level) {
     std::vector<Point> finer(refiner->GetLevel(level).GetNumVertices());
     primvar.Interpolate(level, level_points, finer);
@@ -111,6 +115,9 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
     std::vector<int> finer_branch(topology.GetNumFaces());
     for (int f = 0; f < topology.GetNumFaces(); ++f) finer_branch[f] = branch[topology.GetFaceParentFace(f)];
     branch = std::move(finer_branch);
+    std::vector<int> finer_parent(topology.GetNumFaces());
+    for (int f = 0; f < topology.GetNumFaces(); ++f) finer_parent[f] = parent[topology.GetFaceParentFace(f)];
+    parent = std::move(finer_parent);
   }
   std::vector<Point> on_limit(level_points.size());
   primvar.Limit(level_points, on_limit);
@@ -123,7 +130,15 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
   result.sampled_branch = branch;
   result.sampled.attributes.cell_data.push_back({"BranchId", std::vector<std::int32_t>(branch.begin(), branch.end())});
   result.fit_seconds = clock.seconds();
-  result.distance = symmetric_hausdorff(triangulated(result.sampled), trimmed_input);
+  const std::vector<double> distance = point_distances(result.sampled.points, trimmed_input);
+  const std::vector<double> jacobian = scaled_jacobians(result.sampled);
+  result.quad_error.assign(target.quads.size(), 0.0);
+  result.quad_min_jacobian.assign(target.quads.size(), 1.0);
+  for (std::size_t f = 0; f < result.sampled.quads.size(); ++f) {
+    const int q = parent[f];
+    for (int v : result.sampled.quads[f]) result.quad_error[q] = std::max(result.quad_error[q], distance[v]);
+    result.quad_min_jacobian[q] = std::min(result.quad_min_jacobian[q], jacobian[f]);
+  }
   return result;
 }
 

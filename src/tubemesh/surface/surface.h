@@ -16,6 +16,10 @@ struct SurfaceOptions {
   int levels = 2;            ///< Catmull-Clark refinements (0 to 5) of the fitted control mesh in surface.vtp
   int max_iterations = 500;  ///< progressive-iterative approximation steps before giving up
   double weight = 1.0;       ///< PIA step: P += weight (Q - limit(P)); the paper's is 1
+  /// Where a quad's limit surface lies farther than this x the diagonal from the input, its
+  /// branch gets more rows there (refine_rows.h); 0 turns the refinement off.
+  double max_distance = 0.004;
+  int max_refinements = 4;  ///< rounds of row insertion at most
 };
 
 struct SurfaceResult {
@@ -26,15 +30,19 @@ struct SurfaceResult {
   double diagonal = 0.0;            ///< of the trimmed input's bounding box: the unit of the relative figures
   double tolerance = 0.0;           ///< absolute
   double max_fit_error = 0.0;       ///< largest |limit point - quad point| at the end, absolute
-  DistanceResult distance;          ///< symmetric Hausdorff, sampled surface to the trimmed input
-  double fit_seconds = 0.0;         ///< the fit and the sampling, without the distance measurement
+  /// Per control quad, the largest distance of its sampled limit points to the input, absolute.
+  std::vector<double> quad_error;
+  /// Per control quad, the smallest scaled Jacobian of its sampled quads (at most 0: folded).
+  std::vector<double> quad_min_jacobian;
+  double fit_seconds = 0.0;  ///< the fit and the sampling, without the distance measurements
 };
 
 /// \brief Paper section 4.5: progressive-iterative approximation (Cheng et al. 2009) of a
 /// Catmull-Clark surface whose limit points are the quad mesh's points (which lie on the input),
 /// limit masks and refinement by OpenSubdiv 3.5 (vessel-end rims as boundary curves, the
 /// extraordinary vertices at junctions by their exact masks); then the fitted control mesh refined
-/// `levels` times with its points pushed to the limit surface.
+/// `levels` times with its points pushed to the limit surface, and each sampled point's distance
+/// to the trimmed input.
 /// \throw InvalidInputError for options out of range; SolverError when the fit does not reach
 /// the tolerance within max_iterations
 [[nodiscard]] SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_input,

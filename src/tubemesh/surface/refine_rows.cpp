@@ -1,0 +1,108 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tubemesh/surface/refine_rows.h"
+
+#include <algorithm>
+#include <string>
+#include <utility>
+
+#include "tubemesh/core/error.h"
+
+namespace tubemesh {
+namespace {
+
+constexpr const char* kStage = "surface";
+/// A far quad's band is split together with this many bands on each side, so that the row
+/// spacing changes gradually: the fit's uniform knots overshoot where it halves abruptly.
+constexpr int kNeighbours = 1;
+
+/// Splits every row band of `parameterization` (and its neighbours) that holds a grid quad
+/// farther than `limit` from the input or folded in the fit; returns the number of rows inserted.
+int split_far_bands(const QuadResult& quad, const SurfaceResult& fit, double limit,
+                    ParameterizationResult& parameterization) {
+  std::vector<std::vector<bool>> split(parameterization.branches.size());
+  for (std::size_t b = 0; b < split.size(); ++b)
+    split[b].assign(static_cast<std::size_t>(parameterization.branches[b].u_intervals()), false);
+  for (std::size_t q = 0; q < fit.quad_error.size(); ++q)
+    if ((fit.quad_error[q] > limit || fit.quad_min_jacobian[q] <= 0.0) && quad.quad_row[q] >= 0) {
+      std::vector<bool>& bands = split[quad.quad_branch[q]];
+      const int row = quad.quad_row[q], last = static_cast<int>(bands.size()) - 1;
+      for (int i = std::max(0, row - kNeighbours); i <= std::min(last, row + kNeighbours); ++i) bands[i] = true;
+    }
+  int inserted = 0;
+  for (std::size_t b = 0; b < split.size(); ++b) {
+    const std::vector<double>& rows = parameterization.branches[b].rows;
+    std::vector<double> finer{rows.front()};
+    for (std::size_t i = 0; i + 1 < rows.size(); ++i) {
+      if (split[b][i]) {
+        finer.push_back(0.5 * (rows[i] + rows[i + 1]));
+        ++inserted;
+      }
+      finer.push_back(rows[i + 1]);
+    }
+    parameterization.branches[b].rows = std::move(finer);
+  }
+  return inserted;
+}
+
+double max_of(const std::vector<double>& values) {
+  return values.empty() ? 0.0 : *std::max_element(values.begin(), values.end());
+}
+
+}  // namespace
+
+RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
+                                   const ParameterizationResult& parameterization, QuadResult quad,
+                                   const SurfaceOptions& options) {
+  if (!(options.max_distance >= 0.0) || !(options.max_distance < 0.1) || options.max_refinements < 0 ||
+      options.max_refinements > 10)
+    throw InvalidInputError(
+        kStage, "the distance target must be in [0, 0.1) of the diagonal (not " + std::to_string(options.max_distance) +
+                    ") and the refinement rounds in 0..10 (not " + std::to_string(options.max_refinements) + ")");
+  ensure(quad.quad_row.size() == quad.mesh.quads.size(), kStage,
+         std::to_string(quad.quad_row.size()) + " row bands for " + std::to_string(quad.mesh.quads.size()) + " quads");
+  const TriangleMesh& trimmed = decomposition.mesh;
+  RefinedSurface result;
+  result.fit = fit_surface(quad, trimmed, options);
+  const double limit = options.max_distance * result.fit.diagonal;
+  if (options.max_distance > 0.0) {
+    // The result is the round with the fewest folded sampled quads, then the smallest error:
+    // rows much closer than the contour's spacing can make the interpolating fit ripple where the
+    // input is coarsely faceted, and then a coarser fit is the better result.  A round that folds
+    // more than the one before ends the search.
+    auto score = [](const SurfaceResult& fit) {
+      const auto folded =
+          std::count_if(fit.quad_min_jacobian.begin(), fit.quad_min_jacobian.end(), [](double j) { return j <= 0.0; });
+      return std::pair{folded, max_of(fit.quad_error)};
+    };
+    auto best = score(result.fit), last = best;
+    ParameterizationResult refined = parameterization;  // only the rows change
+    const SurfaceResult* latest = &result.fit;
+    SurfaceResult candidate;
+    QuadResult candidate_quad = quad;
+    int inserted_rows = 0;
+    for (int round = 1; round <= options.max_refinements && (last.first > 0 || last.second > limit); ++round) {
+      const int inserted = split_far_bands(candidate_quad, *latest, limit, refined);
+      if (inserted == 0) break;  // what is left lies on caps
+      inserted_rows += inserted;
+      candidate_quad = build_quad_mesh(decomposition, refined);
+      candidate = fit_surface(candidate_quad, trimmed, options);
+      latest = &candidate;
+      const auto score_now = score(candidate);
+      if (score_now.first > last.first) break;
+      last = score_now;
+      if (score_now < best) {
+        best = score_now;
+        quad = candidate_quad;
+        result.fit = candidate;
+        result.rounds = round;
+        result.inserted_rows = inserted_rows;
+      }
+    }
+  }
+  result.max_quad_error_relative = max_of(result.fit.quad_error) / result.fit.diagonal;
+  result.distance = symmetric_hausdorff(triangulated(result.fit.sampled), trimmed);
+  result.quad = std::move(quad);
+  return result;
+}
+
+}  // namespace tubemesh

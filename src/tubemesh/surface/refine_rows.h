@@ -1,0 +1,39 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include "tubemesh/decomposition/decomposition.h"
+#include "tubemesh/parameterization/parameterization.h"
+#include "tubemesh/quad/quad.h"
+#include "tubemesh/quality/distance.h"
+#include "tubemesh/surface/surface.h"
+
+namespace tubemesh {
+
+/// \brief The surface stage's result: the fit of the (refined) quad mesh and how far it is from
+/// the input.
+struct RefinedSurface {
+  QuadResult quad;          ///< the quad mesh that was fitted, with the inserted rows
+  SurfaceResult fit;        ///< its Catmull-Clark fit
+  DistanceResult distance;  ///< symmetric Hausdorff, fit.sampled to the trimmed input
+  int rounds = 0;           ///< rounds that inserted rows
+  int inserted_rows = 0;    ///< over all branches
+  /// The largest quad_error left, relative to the diagonal: above max_distance when the rounds
+  /// ran out or the far quads lie on blind-end caps, which rows do not refine.
+  double max_quad_error_relative = 0.0;
+};
+
+/// \brief Fits the quad mesh (fit_surface); wherever a branch quad's limit surface lies farther
+/// than options.max_distance x the diagonal from the input, the row band holding it is split
+/// (a row inserted halfway in u), the quad mesh rebuilt and fitted again, up to
+/// options.max_refinements rounds; then the symmetric Hausdorff distance is measured once.
+///
+/// Why rows: the quads are about square at the branch's circumference / V, so an axial feature
+/// shorter than that (a stenosis, a cone's shoulder, an aneurysm's neck, the saddle next to a
+/// junction) falls between two rows, and the interpolating fit overshoots it.  The contours'
+/// interval counts stay as the integer program chose them, so the mesh stays conforming.
+/// \throw as fit_surface and build_quad_mesh
+[[nodiscard]] RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
+                                                 const ParameterizationResult& parameterization, QuadResult quad,
+                                                 const SurfaceOptions& options = {});
+
+}  // namespace tubemesh
