@@ -150,7 +150,7 @@ int main(int argc, char** argv) {
   mesh_cmd
       ->add_option("--max-distance", mesh.options.surface.max_distance,
                    "add rows along a branch where the fitted surface strays farther from the input "
-                   "than this, relative to the bounding-box diagonal (0: never)")
+                   "than this, relative to the bounding-box diagonal (0: never; at least twice --tolerance)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 0.05));
   mesh_cmd

@@ -439,7 +439,7 @@ BranchParameterization map_branch(BranchWork& work, const DecompositionResult& d
   for (int e = 0; e < 2; ++e) result.contour_grid[e] = grids[e].id;
   const BranchPatch& patch = decomposition.branches[b];
   const double length = cylinder_area(decomposition, patch) / mean_contour_length(patch);
-  // At least two rows, so that no quad joins one contour straight to the other.
+  // At least two bands (three rows), so that no quad joins one contour straight to the other.
   const int U = std::max(2, static_cast<int>(std::lround(length * V / mean_contour_length(patch))));
   for (int i = 0; i <= U; ++i) result.rows.push_back(static_cast<double>(i) / U);
   return result;

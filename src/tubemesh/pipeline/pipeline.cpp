@@ -207,8 +207,8 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
       char message[200];
       std::snprintf(message, sizeof message,
                     "surface: the fit stays up to %.2f %% of the diagonal from the input, above the target "
-                    "%.2f %% (more rows did not bring it closer)",
-                    100.0 * surface.max_quad_error_relative, 100.0 * options.surface.max_distance);
+                    "%.2f %%, after %d round(s) of added rows (rows do not refine caps or junction saddles)",
+                    100.0 * surface.max_quad_error_relative, 100.0 * options.surface.max_distance, surface.rounds);
       progress.warning(message);
     }
     result.report["surface"] = surface_report(*result.surface, options.surface);

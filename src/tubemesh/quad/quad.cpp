@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <numbers>
@@ -230,10 +231,12 @@ QuadResult build_quad_mesh(const DecompositionResult& decomposition, const Param
   for (int b = 0; b < branch_count; ++b) {
     const BranchParameterization& branch = parameterization.branches[b];
     const int U = branch.u_intervals(), V = branch.v_intervals;
-    ensure(U >= 1 && V >= 3 && branch.rows.front() == 0.0 && branch.rows.back() == 1.0 &&
-               std::is_sorted(branch.rows.begin(), branch.rows.end()) &&
-               std::adjacent_find(branch.rows.begin(), branch.rows.end()) == branch.rows.end() &&
-               static_cast<int>(branch.contour_grid[0].size()) == V &&
+    ensure(U >= 1 && branch.rows.front() == 0.0 && branch.rows.back() == 1.0 &&
+               std::adjacent_find(branch.rows.begin(), branch.rows.end(), std::greater_equal<>()) == branch.rows.end(),
+           kStage,
+           describe_branch(decomposition.centerline, b) + ": its " + std::to_string(branch.rows.size()) +
+               " grid rows do not rise strictly from u = 0 to u = 1");
+    ensure(V >= 3 && static_cast<int>(branch.contour_grid[0].size()) == V &&
                static_cast<int>(branch.contour_grid[1].size()) == V,
            kStage,
            describe_branch(decomposition.centerline, b) + ": grid " + std::to_string(U) + " x " + std::to_string(V) +

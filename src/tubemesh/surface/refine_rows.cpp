@@ -58,17 +58,33 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
     throw InvalidInputError(
         kStage, "the distance target must be in [0, 0.1) of the diagonal (not " + std::to_string(options.max_distance) +
                     ") and the refinement rounds in 0..10 (not " + std::to_string(options.max_refinements) + ")");
-  ensure(quad.quad_row.size() == quad.mesh.quads.size(), kStage,
-         std::to_string(quad.quad_row.size()) + " row bands for " + std::to_string(quad.mesh.quads.size()) + " quads");
+  ensure(quad.quad_row.size() == quad.mesh.quads.size() && quad.quad_branch.size() == quad.mesh.quads.size(), kStage,
+         std::to_string(quad.quad_row.size()) + " row bands and " + std::to_string(quad.quad_branch.size()) +
+             " branch ids for " + std::to_string(quad.mesh.quads.size()) + " quads");
+  for (std::size_t q = 0; q < quad.mesh.quads.size(); ++q) {
+    const int b = quad.quad_branch[q];
+    ensure(b >= 0 && b < static_cast<int>(parameterization.branches.size()) &&
+               quad.quad_row[q] < parameterization.branches[b].u_intervals(),
+           kStage,
+           "quad " + std::to_string(q) + " names branch " + std::to_string(b) + ", band " +
+               std::to_string(quad.quad_row[q]) + " outside the parameterization");
+  }
   const TriangleMesh& trimmed = decomposition.mesh;
+  // The error is estimated at the sampled points, so at least two levels of them (25 per quad)
+  // whatever the output's level; the kept quad mesh is refitted at the output's level at the end.
+  SurfaceOptions estimating = options;
+  estimating.levels = std::max(options.levels, 2);
   RefinedSurface result;
-  result.fit = fit_surface(quad, trimmed, options);
-  const double limit = options.max_distance * result.fit.diagonal;
+  result.fit = fit_surface(quad, trimmed, estimating);
+  // A limit point may lie the tolerance off the input already, so the target never goes below
+  // twice that (a looser --tolerance loosens it).
+  const double limit = std::max(options.max_distance, 2.0 * options.tolerance) * result.fit.diagonal;
   if (options.max_distance > 0.0) {
-    // The result is the round with the fewest folded sampled quads, then the smallest error:
+    // The result is the round with the fewest quads holding a fold, then the smallest error:
     // rows much closer than the contour's spacing can make the interpolating fit ripple where the
     // input is coarsely faceted, and then a coarser fit is the better result.  A round that folds
-    // more than the one before ends the search.
+    // more than the one before, or brings the error down by less than a tenth, ends the search
+    // (what rows cannot cure, more rows would only multiply).
     auto score = [](const SurfaceResult& fit) {
       const auto folded =
           std::count_if(fit.quad_min_jacobian.begin(), fit.quad_min_jacobian.end(), [](double j) { return j <= 0.0; });
@@ -85,10 +101,11 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
       if (inserted == 0) break;  // what is left lies on caps
       inserted_rows += inserted;
       candidate_quad = build_quad_mesh(decomposition, refined);
-      candidate = fit_surface(candidate_quad, trimmed, options);
+      candidate = fit_surface(candidate_quad, trimmed, estimating);
       latest = &candidate;
       const auto score_now = score(candidate);
       if (score_now.first > last.first) break;
+      const bool progressed = score_now.first < last.first || score_now.second < 0.9 * last.second;
       last = score_now;
       if (score_now < best) {
         best = score_now;
@@ -97,9 +114,11 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
         result.rounds = round;
         result.inserted_rows = inserted_rows;
       }
+      if (!progressed) break;
     }
   }
   result.max_quad_error_relative = max_of(result.fit.quad_error) / result.fit.diagonal;
+  if (estimating.levels != options.levels) result.fit = fit_surface(quad, trimmed, options);
   result.distance = symmetric_hausdorff(triangulated(result.fit.sampled), trimmed);
   result.quad = std::move(quad);
   return result;

@@ -17,21 +17,25 @@ struct RefinedSurface {
   DistanceResult distance;  ///< symmetric Hausdorff, fit.sampled to the trimmed input
   int rounds = 0;           ///< rounds that inserted rows
   int inserted_rows = 0;    ///< over all branches
-  /// The largest quad_error left, relative to the diagonal: above max_distance when the rounds
-  /// ran out or the far quads lie on blind-end caps, which rows do not refine.
+  /// The largest quad_error left (sampled at two levels at least), relative to the diagonal:
+  /// above max_distance when more rows did not help, the rounds ran out or the far quads lie on
+  /// blind-end caps, which rows do not refine.
   double max_quad_error_relative = 0.0;
 };
 
 /// \brief Fits the quad mesh (fit_surface); wherever a branch quad's limit surface lies farther
 /// than options.max_distance x the diagonal from the input, the row band holding it is split
 /// (a row inserted halfway in u), the quad mesh rebuilt and fitted again, up to
-/// options.max_refinements rounds; then the symmetric Hausdorff distance is measured once.
+/// options.max_refinements rounds, while each round folds no more and brings the error down by a
+/// tenth at least; the best round is kept and the symmetric Hausdorff distance measured once.
 ///
 /// Why rows: the quads are about square at the branch's circumference / V, so an axial feature
 /// shorter than that (a stenosis, a cone's shoulder, an aneurysm's neck, the saddle next to a
 /// junction) falls between two rows, and the interpolating fit overshoots it.  The contours'
 /// interval counts stay as the integer program chose them, so the mesh stays conforming.
-/// \throw as fit_surface and build_quad_mesh
+/// The target is never below twice options.tolerance, which a limit point may use up already.
+/// \throw InvalidInputError for a target outside [0, 0.1) or rounds outside 0..10; otherwise as
+/// fit_surface and build_quad_mesh
 [[nodiscard]] RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
                                                  const ParameterizationResult& parameterization, QuadResult quad,
                                                  const SurfaceOptions& options = {});
