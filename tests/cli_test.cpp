@@ -282,7 +282,11 @@ TEST(Cli, SurfaceWritesTheFittedSurfaceAndItsReport) {
   std::ifstream in(dir / "out" / "report.json");
   const auto report = nlohmann::json::parse(in);
   const auto& surface = report["surface"];
-  EXPECT_EQ(surface["count"].get<int>(), 4 * report["quad"]["count"].get<int>());
+  // The fitted control mesh is the quad mesh plus the rows the refinement added.
+  EXPECT_EQ(surface["count"].get<int>(), 4 * surface["control_quads"].get<int>());
+  EXPECT_GE(surface["control_quads"].get<int>(), report["quad"]["count"].get<int>());
+  EXPECT_EQ(surface["refinement"]["max_distance_relative"].get<double>(), 0.004);
+  EXPECT_GE(surface["refinement"]["rounds"].get<int>(), 0);
   EXPECT_LE(surface["max_fit_error_relative"].get<double>(), 0.002);
   EXPECT_EQ(surface["tolerance_relative"].get<double>(), 0.002);
   EXPECT_GT(surface["hausdorff_relative"].get<double>(), 0.0);
@@ -294,7 +298,8 @@ TEST(Cli, SurfaceWritesTheFittedSurfaceAndItsReport) {
   vtkPolyData* data = reader->GetOutput();
   ASSERT_EQ(data->GetNumberOfCells(), surface["count"].get<int>());
   ASSERT_NE(data->GetCellData()->GetArray("BranchId"), nullptr);
-  for (const char* option : {"--tolerance 0", "--tolerance 1", "--surface-levels 9", "--surface-levels -1"}) {
+  for (const char* option : {"--tolerance 0", "--tolerance 1", "--surface-levels 9", "--surface-levels -1",
+                             "--max-distance -0.1", "--max-distance 0.5", "--refinements 11"}) {
     SCOPED_TRACE(option);
     const auto bad = run_cli("mesh " + quoted(dir / "y.stl") + " -o " + quoted(dir / "bad") + " " + option + " -q");
     EXPECT_EQ(bad.exit_code, 2) << bad.stderr_text;

@@ -99,14 +99,18 @@ TEST(Quad, BlindEndsGetAPoleFreeDiskTemplate) {
         ++cap_quads;
         for (int p : run.quad.mesh.quads[q]) ++valence[p];
       }
-    // V ring quads and an n x m centre with 2 (n + m) = V.
+    // Rings of V quads and an n x m centre with 2 (n + m) = V.
     int V = 0;
     for (std::size_t b = 0; b < run.decomposition.branches.size(); ++b)
       if (!run.decomposition.branches[b].cap_triangles.empty()) V = run.parameterization.branches[b].v_intervals;
     ASSERT_GT(V, 0);
     EXPECT_EQ(V % 2, 0);
     const int n = V / 4, m = V / 2 - n;
-    EXPECT_EQ(cap_quads, V + n * m);
+    EXPECT_EQ((cap_quads - n * m) % V, 0);
+    // Both round ends are about hemispheres, whose single ring would be 1.4 x as long as wide.
+    const int rings = (cap_quads - n * m) / V;
+    EXPECT_GE(rings, 2);
+    EXPECT_LE(rings, 3);
     for (const auto& [point, quads] : valence) EXPECT_LE(quads, 4) << "a pole at point " << point;
   }
 }

@@ -23,6 +23,8 @@ constexpr double kInside = -1e-9;
 // Quads under this scaled Jacobian get their inner points moved (not more: a moved point bends
 // the grid lines, and the Catmull-Clark fit overshoots at such kinks).
 constexpr double kRelaxBelow = 0.3;
+/// Rings of the blind-end cap template at most (each V quads between the contour and the centre).
+constexpr int kMaxCapRings = 8;
 
 /// The best location found so far of one grid point: its triangle's weights, the worst of them.
 struct Location {
@@ -146,34 +148,64 @@ void mesh_cap(const DecompositionResult& decomposition, const BranchPatch& patch
     }
   }
   std::rotate(perimeter.begin(), perimeter.begin() + shift, perimeter.end());
-  // Lift the central grid onto the cap surface.
-  std::vector<Location> located(centre_grid.size());
-  for (const auto& t : triangles) {
-    const std::array<std::array<double, 2>, 3> corner{disk[t[0]], disk[t[1]], disk[t[2]]};
-    const std::array<Vec3, 3> position{points[t[0]], points[t[1]], points[t[2]]};
-    const auto [x_low, x_high] = std::minmax({corner[0][0], corner[1][0], corner[2][0]});
-    const auto [y_low, y_high] = std::minmax({corner[0][1], corner[1][1], corner[2][1]});
-    for (std::size_t g = 0; g < centre_grid.size(); ++g) {
-      const auto& [x, y] = centre_grid[g];
-      if (x < x_low - 1e-9 || x > x_high + 1e-9 || y < y_low - 1e-9 || y > y_high + 1e-9) continue;
-      located[g].offer(barycentric(corner, x, y), position);
+  // Lifts points of the unit disk onto the cap surface, appending them to the mesh.
+  auto lift = [&](const std::vector<std::array<double, 2>>& at) {
+    std::vector<Location> located(at.size());
+    for (const auto& t : triangles) {
+      const std::array<std::array<double, 2>, 3> corner{disk[t[0]], disk[t[1]], disk[t[2]]};
+      const std::array<Vec3, 3> position{points[t[0]], points[t[1]], points[t[2]]};
+      const auto [x_low, x_high] = std::minmax({corner[0][0], corner[1][0], corner[2][0]});
+      const auto [y_low, y_high] = std::minmax({corner[0][1], corner[1][1], corner[2][1]});
+      for (std::size_t g = 0; g < at.size(); ++g) {
+        const auto& [x, y] = at[g];
+        if (x < x_low - 1e-9 || x > x_high + 1e-9 || y < y_low - 1e-9 || y > y_high + 1e-9) continue;
+        located[g].offer(barycentric(corner, x, y), position);
+      }
+    }
+    std::vector<int> ids(at.size());
+    for (std::size_t g = 0; g < at.size(); ++g) {
+      if (!located[g].found())
+        throw InternalError(kStage, "a point of the cap template of " +
+                                        describe_branch(decomposition.centerline, branch) + " falls outside its disk");
+      ids[g] = static_cast<int>(result.mesh.points.size());
+      result.mesh.points.push_back(located[g].point);
+    }
+    return ids;
+  };
+  const std::vector<int> id = lift(centre_grid);
+  // Rings between the contour and the rectangle's perimeter, enough that their quads are no
+  // longer than wide (by the chords): one ring of long quads on a hemisphere (1.4 x as long as
+  // wide) or an aneurysm sac leaves the dome to the fit to overshoot (0.6 % of the diagonal on the
+  // synthetic aneurysm and v4a's sac with one ring, 0.4 % with two).
+  double radial = 0.0, around = 0.0;
+  for (int k = 0; k < V; ++k) {
+    radial += (result.mesh.points[id[perimeter[k]]] - result.mesh.points[ring[k]]).norm();
+    around += (result.mesh.points[ring[(k + 1) % V]] - result.mesh.points[ring[k]]).norm();
+  }
+  const int rings = std::clamp(static_cast<int>(std::ceil(radial / around - 1e-9)), 1, kMaxCapRings);
+  std::vector<std::array<double, 2>> between;  // ring r (1..rings-1) at (r - 1) V + k
+  for (int r = 1; r < rings; ++r) {
+    const double t = static_cast<double>(r) / rings;
+    for (int k = 0; k < V; ++k) {
+      const auto& inner = centre_grid[perimeter[k]];
+      between.push_back({(1 - t) * std::cos(angle[k]) + t * inner[0], (1 - t) * std::sin(angle[k]) + t * inner[1]});
     }
   }
-  std::vector<int> id(centre_grid.size());
-  for (std::size_t g = 0; g < centre_grid.size(); ++g) {
-    if (!located[g].found())
-      throw InternalError(kStage, "a point of the cap template of " +
-                                      describe_branch(decomposition.centerline, branch) + " falls outside its disk");
-    id[g] = static_cast<int>(result.mesh.points.size());
-    result.mesh.points.push_back(located[g].point);
-  }
+  const std::vector<int> between_id = lift(between);
   auto add = [&](int a, int b, int c, int d) {
     result.mesh.quads.push_back({a, b, c, d});
     result.quad_branch.push_back(branch);
     result.quad_on_cap.push_back(true);
     result.quad_row.push_back(-1);
   };
-  for (int k = 0; k < V; ++k) add(ring[k], ring[(k + 1) % V], id[perimeter[(k + 1) % V]], id[perimeter[k]]);
+  auto layer = [&](int r, int k) {  // r = 0: the contour, r = rings: the rectangle's perimeter
+    k %= V;
+    if (r == 0) return ring[k];
+    if (r == rings) return id[perimeter[k]];
+    return between_id[static_cast<std::size_t>(r - 1) * V + k];
+  };
+  for (int r = 0; r < rings; ++r)
+    for (int k = 0; k < V; ++k) add(layer(r, k), layer(r, k + 1), layer(r + 1, k + 1), layer(r + 1, k));
   for (int b = 0; b < m; ++b)
     for (int a = 0; a < n; ++a)
       add(id[a + (n + 1) * b], id[a + 1 + (n + 1) * b], id[a + 1 + (n + 1) * (b + 1)], id[a + (n + 1) * (b + 1)]);

@@ -36,7 +36,8 @@ struct QuadTopology {
 /// parameter triangles and lifted to the surface by their barycentric coordinates (so every
 /// point lies on the input surface); the contours' grid points shared across junctions, so the
 /// branches' grids join into one conforming mesh.  A blind end's disk cap gets a pole-free
-/// template: a central grid of n x m quads (2 (n + m) = V) and a ring of V quads.  Inner grid
+/// template: a central grid of n x m quads (2 (n + m) = V) and rings of V quads, as many as keep
+/// them no longer than wide.  Inner grid
 /// points next to a quad under 0.3 are then moved within the parameter domain (relax_branch_grid).
 /// \throw InternalError when a grid point falls in no parameter triangle
 [[nodiscard]] QuadResult build_quad_mesh(const DecompositionResult& decomposition,
