@@ -6,7 +6,10 @@
 #include <cstdio>
 #include <fstream>
 #include <limits>
+#include <memory>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "test_support.h"
 #include "tubemesh/centerline/centerline.h"
@@ -227,6 +230,27 @@ TEST(Centerline, ASideBranchHungFromAnotherBranchMakesAJunctionThere) {
   EXPECT_LT(nearest, 0.5 * c.graph.nodes[host_nodes[host_nodes.size() / 2]].radius);
   for (int node : moved.graph.vertex_to_node) EXPECT_GE(node, 0);
   EXPECT_THROW((void)reattach_branch(c, tree, side, side, opening), InternalError);
+}
+
+TEST(Centerline, TheSkeletonDoesNotDependOnTheHeap) {
+  // CGAL's contraction orders its edge collapses by the handles' addresses; before the
+  // allocation-order arena, the same input gave another skeleton after other allocations.
+  const RepairResult surface = repaired(synth::make_example("y"));
+  const CenterlineResult first = extract_centerline(surface);
+  for (int round = 0; round < 3; ++round) {
+    SCOPED_TRACE("round " + std::to_string(round));
+    // Leave the heap fragmented: blocks of many sizes, every other one freed.
+    std::vector<std::unique_ptr<char[]>> blocks;
+    for (int k = 0; k < 20000; ++k)
+      blocks.emplace_back(new char[static_cast<std::size_t>(16 + (k * 37 + round * 11) % 400)]);
+    for (std::size_t k = 0; k < blocks.size(); k += 2) blocks[k].reset();
+    const CenterlineResult again = extract_centerline(surface);
+    ASSERT_EQ(again.graph.nodes.size(), first.graph.nodes.size());
+    for (std::size_t n = 0; n < first.graph.nodes.size(); ++n)
+      EXPECT_EQ(again.graph.nodes[n].position, first.graph.nodes[n].position) << "node " << n;
+    EXPECT_EQ(again.graph.edges, first.graph.edges);
+    EXPECT_EQ(again.graph.vertex_to_node, first.graph.vertex_to_node);
+  }
 }
 
 TEST(Centerline, AClosedBlobIsNotTubular) {

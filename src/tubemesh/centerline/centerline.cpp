@@ -6,6 +6,9 @@
 // twigs and merging close junctions, keeping the map from every surface vertex to its node.
 #include "tubemesh/centerline/centerline.h"
 
+// Before any CGAL header: the skeleton's Polyhedron_3 allocates in allocation order.
+#include "tubemesh/centerline/allocation_order.h"
+// (keep the line above first)
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/extract_mean_curvature_flow_skeleton.h>
@@ -88,7 +91,11 @@ WorkGraph raw_skeleton(const RepairResult& surface, int& raw_ends) {
   if (!CGAL::is_closed(mesh))
     throw InternalError(kStage, "surface with its open ends fanned is not closed; cannot contract it");
   Skeletonization::Skeleton skeleton;
-  CGAL::extract_mean_curvature_flow_skeleton(mesh, skeleton);
+  {
+    // The contraction's internal mesh lives and dies in here (see allocation_order.h).
+    const detail::AllocationOrderArena arena(std::size_t{16} << 30);
+    CGAL::extract_mean_curvature_flow_skeleton(mesh, skeleton);
+  }
   WorkGraph graph;
   const std::size_t surface_vertices = surface.mesh.points.size();
   for (const auto s : CGAL::make_range(vertices(skeleton))) {
