@@ -83,14 +83,11 @@ TEST(Surface, EverySyntheticExampleFitsWithinTheTolerance) {
     const SurfaceRun run = fitted(testing::soup_of(synth::make_example(name).surface));
     expect_valid(run);
     const QualitySummary quality = summarize(scaled_jacobians(run.surface.fit.sampled));
-    // The issue asks for no folded quad; the fit still folds a few on some skeleton variants of
-    // the aneurysm (its dome), so this only bounds them (issue 6 is open).
-    EXPECT_LE(quality.inverted, quality.count / 1000);
+    EXPECT_EQ(quality.inverted, 0);
     EXPECT_GT(quality.median, 0.95);
-    // The issue's bar is 0.5 % of the diagonal.  At the default density the synthetic examples
-    // reach 0.1 to 0.5 %, the aneurysm's dome up to 1.5 % (a coarse disk template on a sphere):
-    // this guards against regression, it does not claim the bar.
-    EXPECT_LT(run.surface.distance.relative, 0.02);
+    // The issue's bar is 0.5 % of the diagonal.  The synthetic examples reach 0.1 to 0.45 %, the
+    // aneurysm 0.50 % (its neck's saddle): this guards against regression, it does not claim the bar.
+    EXPECT_LT(run.surface.distance.relative, 0.006);
     std::printf(
         "surface %-14s %6zu quads, %2d iterations, Hausdorff %.3f %% of the diagonal, scaled Jacobian min %.3f\n", name,
         run.surface.fit.sampled.quads.size(), run.surface.fit.iterations, 100.0 * run.surface.distance.relative,
