@@ -8,6 +8,10 @@
 // allocation order, makes the order of the handles (and the skeleton) a function of the input.
 // Include this before any CGAL header, in the one translation unit that runs the skeleton.
 
+#ifdef CGAL_ALLOCATOR
+#error "allocation_order.h must come before every CGAL header (CGAL_ALLOCATOR is already defined)"
+#endif
+
 #include <cstddef>
 #include <memory>
 

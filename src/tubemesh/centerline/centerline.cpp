@@ -6,9 +6,9 @@
 // twigs and merging close junctions, keeping the map from every surface vertex to its node.
 #include "tubemesh/centerline/centerline.h"
 
-// Before any CGAL header: the skeleton's Polyhedron_3 allocates in allocation order.
+// Before any CGAL header (it checks): the skeleton's Polyhedron_3 allocates in allocation order.
 #include "tubemesh/centerline/allocation_order.h"
-// (keep the line above first)
+// (keep the line above before the CGAL headers)
 #include <CGAL/Simple_cartesian.h>
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/extract_mean_curvature_flow_skeleton.h>
