@@ -104,7 +104,6 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
     refiner->RefineUniform(refinement);
   }
   std::vector<Point> level_points = control;
-  std::vector<int> branch = quad.quad_branch;
   std::vector<int> parent(target.quads.size());  // sampled quad -> control quad
   std::iota(parent.begin(), parent.end(), 0);
   for (int level = 1; level <= options.levels; ++level) {
@@ -112,9 +111,6 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
     primvar.Interpolate(level, level_points, finer);
     level_points = std::move(finer);
     const Far::TopologyLevel& topology = refiner->GetLevel(level);
-    std::vector<int> finer_branch(topology.GetNumFaces());
-    for (int f = 0; f < topology.GetNumFaces(); ++f) finer_branch[f] = branch[topology.GetFaceParentFace(f)];
-    branch = std::move(finer_branch);
     std::vector<int> finer_parent(topology.GetNumFaces());
     for (int f = 0; f < topology.GetNumFaces(); ++f) finer_parent[f] = parent[topology.GetFaceParentFace(f)];
     parent = std::move(finer_parent);
@@ -127,8 +123,9 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
     const Far::ConstIndexArray v = finest.GetFaceVertices(f);
     result.sampled.quads.push_back({v[0], v[1], v[2], v[3]});
   }
-  result.sampled_branch = branch;
-  result.sampled.attributes.cell_data.push_back({"BranchId", std::vector<std::int32_t>(branch.begin(), branch.end())});
+  for (int q : parent) result.sampled_branch.push_back(quad.quad_branch[q]);
+  result.sampled.attributes.cell_data.push_back(
+      {"BranchId", std::vector<std::int32_t>(result.sampled_branch.begin(), result.sampled_branch.end())});
   result.fit_seconds = clock.seconds();
   const std::vector<double> distance = point_distances(result.sampled.points, trimmed_input);
   const std::vector<double> jacobian = scaled_jacobians(result.sampled);
