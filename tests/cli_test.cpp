@@ -32,6 +32,12 @@ std::string quoted(const std::filesystem::path& p) {
   return "'" + p.string() + "'";
 }
 
+/// OUT/report.json, parsed.
+nlohmann::json read_report(const std::filesystem::path& out) {
+  std::ifstream in(out / "report.json");
+  return nlohmann::json::parse(in);
+}
+
 void write_off(const std::filesystem::path& path, const TriangleMesh& mesh) {
   std::ofstream out(path);
   out.precision(17);
@@ -150,8 +156,7 @@ TEST_F(CliBadInput, ScaledTubesAreMeshedTheSame) {
     const auto out = dir_ / ("scaled_out_" + std::to_string(scale));
     const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(out) + " --stop-after repair -q");
     ASSERT_EQ(r.exit_code, 0) << scale << ": " << r.stderr_text;
-    std::ifstream in(out / "report.json");
-    const auto report = nlohmann::json::parse(in);
+    const auto report = read_report(out);
     EXPECT_EQ(report["input"]["open_ends"], 2) << scale;
     EXPECT_EQ(report["input"]["repairs"].size(), 0u) << scale;
   }
@@ -185,8 +190,7 @@ TEST(Cli, MeshWritesReportAndLabelledSurfaceWithTimings) {
   const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "out") + " --stop-after repair");
   ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
   EXPECT_NE(r.stderr_text.find("repair done in"), std::string::npos) << "progress expected on stderr";
-  std::ifstream in(dir / "out" / "report.json");
-  const auto report = nlohmann::json::parse(in);
+  const auto report = read_report(dir / "out");
   EXPECT_EQ(report["version"], TUBEMESH_VERSION);
   for (const char* key : {"path", "triangles", "vertices", "open_ends", "caps", "bbox_diagonal", "repairs"})
     EXPECT_TRUE(report["input"].contains(key)) << key;
@@ -206,8 +210,7 @@ TEST(Cli, DecompositionWritesBranchPatchesContoursAndItsReport) {
   const auto r =
       run_cli("mesh " + quoted(dir / "y.stl") + " -o " + quoted(dir / "out") + " --stop-after decomposition -q");
   ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
-  std::ifstream in(dir / "out" / "report.json");
-  const auto report = nlohmann::json::parse(in);
+  const auto report = read_report(dir / "out");
   const auto& block = report["decomposition"];
   EXPECT_EQ(block["branches"], 3);
   EXPECT_NEAR(block["patch_area"].get<double>(), block["trimmed_area"].get<double>(),
@@ -237,8 +240,7 @@ TEST(Cli, QuadWritesTheInitialQuadMeshAndItsReport) {
   const auto r = run_cli("mesh " + quoted(dir / "y.stl") + " -o " + quoted(dir / "out") +
                          " --stop-after quad --circumferential 16 -q");
   ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
-  std::ifstream in(dir / "out" / "report.json");
-  const auto report = nlohmann::json::parse(in);
+  const auto report = read_report(dir / "out");
   const auto& quad = report["quad"];
   EXPECT_GT(quad["count"].get<int>(), 0);
   EXPECT_EQ(quad["inverted"], 0);
@@ -279,8 +281,7 @@ TEST(Cli, SurfaceWritesTheFittedSurfaceAndItsReport) {
   const auto r = run_cli("mesh " + quoted(dir / "y.stl") + " -o " + quoted(dir / "out") +
                          " --stop-after surface --tolerance 0.002 --surface-levels 1 -q");
   ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
-  std::ifstream in(dir / "out" / "report.json");
-  const auto report = nlohmann::json::parse(in);
+  const auto report = read_report(dir / "out");
   const auto& surface = report["surface"];
   // The fitted control mesh is the quad mesh plus the rows the refinement added.
   EXPECT_EQ(surface["count"].get<int>(), 4 * surface["control_quads"].get<int>());
