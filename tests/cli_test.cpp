@@ -292,6 +292,8 @@ TEST(Cli, SurfaceWritesTheFittedSurfaceAndItsReport) {
   EXPECT_EQ(surface["tolerance_relative"].get<double>(), 0.002);
   EXPECT_GT(surface["hausdorff_relative"].get<double>(), 0.0);
   EXPECT_GE(surface["iterations"].get<int>(), 0);
+  EXPECT_GT(surface["approximation_rounds"].get<int>(), 0);
+  EXPECT_LE(surface["max_sample_distance_relative"].get<double>(), surface["hausdorff_relative"].get<double>());
   EXPECT_GE(report["timings_s"]["surface"].get<double>(), 0.0);
   vtkNew<vtkXMLPolyDataReader> reader;
   reader->SetFileName((dir / "out" / "surface.vtp").c_str());
@@ -299,8 +301,9 @@ TEST(Cli, SurfaceWritesTheFittedSurfaceAndItsReport) {
   vtkPolyData* data = reader->GetOutput();
   ASSERT_EQ(data->GetNumberOfCells(), surface["count"].get<int>());
   ASSERT_NE(data->GetCellData()->GetArray("BranchId"), nullptr);
-  for (const char* option : {"--tolerance 0", "--tolerance 1", "--surface-levels 9", "--surface-levels -1",
-                             "--max-distance -0.1", "--max-distance 0.5", "--refinements 11"}) {
+  for (const char* option :
+       {"--tolerance 0", "--tolerance 1", "--surface-levels 9", "--surface-levels -1", "--max-distance -0.1",
+        "--max-distance 0.5", "--refinements 11", "--fit-rounds -1", "--fit-rounds 101"}) {
     SCOPED_TRACE(option);
     const auto bad = run_cli("mesh " + quoted(dir / "y.stl") + " -o " + quoted(dir / "bad") + " " + option + " -q");
     EXPECT_EQ(bad.exit_code, 2) << bad.stderr_text;

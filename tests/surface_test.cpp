@@ -3,6 +3,7 @@
 // stays an all-quad, conforming mesh labelled by branch, close to the trimmed input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 
 #include "test_support.h"
@@ -48,9 +49,9 @@ void expect_valid(const SurfaceRun& run, const SurfaceOptions& options = {}) {
   EXPECT_EQ(quad_mesh.non_manifold_edges, 0);
   EXPECT_EQ(quad_mesh.misoriented_edges, 0);
   EXPECT_EQ(quad_mesh.boundary_loops, static_cast<int>(run.input.ends.size()));
-  // The refinement's error estimate is a subset of the Hausdorff distance's forward samples.
+  // The refinement's error estimate is a subset of the Hausdorff distance's samples, both ways.
   ASSERT_EQ(s.quad_error.size(), quad.mesh.quads.size());
-  EXPECT_LE(run.surface.max_quad_error_relative * s.diagonal, run.surface.distance.forward * (1 + 1e-9));
+  EXPECT_LE(run.surface.max_quad_error_relative * s.diagonal, run.surface.distance.hausdorff * (1 + 1e-9));
   std::size_t children = 1;
   for (int l = 0; l < options.levels; ++l) children *= 4;
   ASSERT_EQ(s.sampled.quads.size(), children * quad.mesh.quads.size());
@@ -85,9 +86,8 @@ TEST(Surface, EverySyntheticExampleFitsWithinTheTolerance) {
     const QualitySummary quality = summarize(scaled_jacobians(run.surface.fit.sampled));
     EXPECT_EQ(quality.inverted, 0);
     EXPECT_GT(quality.median, 0.95);
-    // The bar is 0.5 % of the diagonal.  The synthetic examples reach 0.1 to 0.45 %, the
-    // aneurysm 0.50 % (its neck's saddle): this guards against regression, it does not claim the bar.
-    EXPECT_LT(run.surface.distance.relative, 0.006);
+    // The bar: 0.5 % of the diagonal (the synthetic examples reach 0.05 to 0.33 %).
+    EXPECT_LT(run.surface.distance.relative, 0.005);
     std::printf(
         "surface %-14s %6zu quads, %2d iterations, Hausdorff %.3f %% of the diagonal, scaled Jacobian min %.3f\n", name,
         run.surface.fit.sampled.quads.size(), run.surface.fit.iterations, 100.0 * run.surface.distance.relative,
@@ -116,6 +116,34 @@ TEST(Surface, ATighterToleranceTakesMoreIterations) {
   bad.max_iterations = 1;
   bad.tolerance = 1e-9 + 0.0;
   EXPECT_THROW((void)fit_surface(a.quad, a.decomposition.mesh, bad), SolverError);
+}
+
+TEST(Surface, TheLeastSquaresFitComesCloserThanInterpolationAlone) {
+  for (const char* name : {"y", "aneurysm"}) {
+    SCOPED_TRACE(name);
+    const PolygonSoup soup = testing::soup_of(synth::make_example(name).surface);
+    SurfaceOptions interpolating, approximating;
+    interpolating.approximation_rounds = 0;
+    interpolating.max_distance = approximating.max_distance = 0.0;  // the same quad mesh for both
+    const SurfaceRun a = fitted(soup, interpolating), b = fitted(soup, approximating);
+    expect_valid(a, interpolating);
+    expect_valid(b, approximating);
+    EXPECT_EQ(a.surface.fit.approximation_rounds, 0);
+    EXPECT_GT(b.surface.fit.approximation_rounds, 0);
+    EXPECT_LE(b.surface.fit.approximation_rounds, approximating.approximation_rounds);
+    // Every sampled point is on the limit surface the rounds fitted, so their figure bounds it.
+    EXPECT_GT(b.surface.fit.max_sample_distance, 0.0);
+    EXPECT_LE(b.surface.fit.max_sample_distance, b.surface.distance.forward * (1 + 1e-9));
+    EXPECT_LT(b.surface.distance.hausdorff, 0.8 * a.surface.distance.hausdorff);
+    EXPECT_LT(*std::max_element(b.surface.fit.quad_error.begin(), b.surface.fit.quad_error.end()),
+              *std::max_element(a.surface.fit.quad_error.begin(), a.surface.fit.quad_error.end()));
+  }
+  const SurfaceRun run = fitted(testing::soup_of(synth::make_example("cylinder").surface));
+  SurfaceOptions bad;
+  bad.approximation_rounds = -1;
+  EXPECT_THROW((void)fit_surface(run.quad, run.decomposition.mesh, bad), InvalidInputError);
+  bad.approximation_rounds = 101;
+  EXPECT_THROW((void)fit_surface(run.quad, run.decomposition.mesh, bad), InvalidInputError);
 }
 
 TEST(Surface, RowsAreAddedWhereTheFitStraysAndBringItCloser) {

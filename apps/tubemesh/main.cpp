@@ -148,6 +148,12 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0, 5));
   mesh_cmd
+      ->add_option("--fit-rounds", mesh.options.surface.approximation_rounds,
+                   "rounds of least-squares fitting of the surface to the input after the interpolation "
+                   "(0: interpolate the quad points only, as the paper)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100));
+  mesh_cmd
       ->add_option("--max-distance", mesh.options.surface.max_distance,
                    "add rows along a branch where the fitted surface strays farther from the input "
                    "than this, relative to the bounding-box diagonal (0: never; at least twice --tolerance)")

@@ -135,6 +135,8 @@ nlohmann::json surface_report(const RefinedSurface& surface, const SurfaceOption
           {"fit_s", fit.fit_seconds},
           {"tolerance_relative", options.tolerance},
           {"max_fit_error_relative", fit.max_fit_error / diagonal},
+          {"approximation_rounds", fit.approximation_rounds},
+          {"max_sample_distance_relative", fit.max_sample_distance / diagonal},
           {"scaled_jacobian", {{"min", quality.min}, {"median", quality.median}, {"max", quality.max}}},
           {"inverted", quality.inverted},
           {"boundary_loops", topology.boundary_loops},

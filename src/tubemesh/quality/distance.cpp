@@ -143,6 +143,9 @@ class SurfaceIndex {
   SurfaceIndex& operator=(const SurfaceIndex&) = delete;
 
   [[nodiscard]] const Tree& tree() const { return tree_; }
+  [[nodiscard]] int triangle_index(std::vector<Triangle>::const_iterator primitive) const {
+    return static_cast<int>(primitive - triangles_.cbegin());
+  }
 
  private:
   std::vector<Triangle> triangles_;  // the tree points into this vector
@@ -184,16 +187,55 @@ DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh&
   return result;
 }
 
-std::vector<double> point_distances(const std::vector<Vec3>& points, const TriangleMesh& reference) {
-  check_surface(reference, "reference");
-  const SurfaceIndex index(reference);
+struct SurfaceLocator::Index : SurfaceIndex {
+  using SurfaceIndex::SurfaceIndex;
+};
+
+SurfaceLocator::SurfaceLocator(const TriangleMesh& surface) {
+  check_surface(surface, "reference");
+  index_ = std::make_unique<Index>(surface);
+}
+
+SurfaceLocator::~SurfaceLocator() = default;
+
+std::vector<Vec3> SurfaceLocator::closest_points(const std::vector<Vec3>& points, const std::vector<Vec3>* near) const {
+  if (near && near->size() != points.size())
+    throw InvalidInputError("quality", "closest_points: " + std::to_string(near->size()) + " hints for " +
+                                           std::to_string(points.size()) + " points");
+  std::vector<Vec3> closest(points.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 256),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                        const Point c = near ? index_->tree().closest_point(to_point(points[i]), to_point((*near)[i]))
+                                             : index_->tree().closest_point(to_point(points[i]));
+                        closest[i] = Vec3(c.x(), c.y(), c.z());
+                      }
+                    });
+  return closest;
+}
+
+std::vector<int> SurfaceLocator::closest_triangles(const std::vector<Vec3>& points) const {
+  std::vector<int> closest(points.size());
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, points.size(), 256), [&](const tbb::blocked_range<std::size_t>& range) {
+        for (std::size_t i = range.begin(); i != range.end(); ++i)
+          closest[i] = index_->triangle_index(index_->tree().closest_point_and_primitive(to_point(points[i])).second);
+      });
+  return closest;
+}
+
+std::vector<double> SurfaceLocator::distances(const std::vector<Vec3>& points) const {
   std::vector<double> distance(points.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 256),
                     [&](const tbb::blocked_range<std::size_t>& range) {
                       for (std::size_t i = range.begin(); i != range.end(); ++i)
-                        distance[i] = std::sqrt(index.tree().squared_distance(to_point(points[i])));
+                        distance[i] = std::sqrt(index_->tree().squared_distance(to_point(points[i])));
                     });
   return distance;
+}
+
+std::vector<double> point_distances(const std::vector<Vec3>& points, const TriangleMesh& reference) {
+  return SurfaceLocator(reference).distances(points);
 }
 
 double max_point_distance(const std::vector<Vec3>& points, const TriangleMesh& reference) {

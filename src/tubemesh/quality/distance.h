@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <vector>
 
 #include "tubemesh/core/quad_mesh.h"
@@ -37,6 +38,30 @@ struct DistanceResult {
 ///        reference's bounding box has a zero diagonal
 [[nodiscard]] DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh& reference,
                                                  const DistanceOptions& options = {});
+
+/// \brief A triangle surface indexed for nearest-point queries (a CGAL AABB tree): built once,
+/// then queried in parallel as often as wanted.
+class SurfaceLocator {
+ public:
+  /// \throw InvalidInputError("quality", ...) when the surface is empty or invalid
+  explicit SurfaceLocator(const TriangleMesh& surface);
+  ~SurfaceLocator();
+  SurfaceLocator(const SurfaceLocator&) = delete;
+  SurfaceLocator& operator=(const SurfaceLocator&) = delete;
+
+  /// The point of the surface nearest to each of `points`; `near`, when given, holds a point of
+  /// the surface near each (such as the answer for a point close by), which speeds the search.
+  [[nodiscard]] std::vector<Vec3> closest_points(const std::vector<Vec3>& points,
+                                                 const std::vector<Vec3>* near = nullptr) const;
+  /// The index of the surface's triangle nearest to each of `points`.
+  [[nodiscard]] std::vector<int> closest_triangles(const std::vector<Vec3>& points) const;
+  /// Each of `points`' exact distance to the surface.
+  [[nodiscard]] std::vector<double> distances(const std::vector<Vec3>& points) const;
+
+ private:
+  struct Index;
+  std::unique_ptr<Index> index_;
+};
 
 /// \brief Each of `points`' exact distance to the surface `reference` (AABB tree, in parallel).
 /// \throw InvalidInputError("quality", ...) when the reference is empty or invalid

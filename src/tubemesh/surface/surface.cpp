@@ -2,11 +2,14 @@
 #include "tubemesh/surface/surface.h"
 
 #include <opensubdiv/far/primvarRefiner.h>
+#include <opensubdiv/far/stencilTableFactory.h>
 #include <opensubdiv/far/topologyDescriptor.h>
 #include <opensubdiv/far/topologyRefinerFactory.h>
 
+#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <numeric>
 
@@ -18,6 +21,8 @@ namespace tubemesh {
 namespace {
 
 constexpr const char* kStage = "surface";
+/// The least-squares fit pulls the limit points of this many uniform refinements to the input.
+constexpr int kSampleLevels = 2;
 
 using namespace OpenSubdiv;
 
@@ -50,10 +55,139 @@ std::unique_ptr<Far::TopologyRefiner> refiner_of(const QuadMesh& mesh) {
   return refiner;
 }
 
+using SparseMatrix = Eigen::SparseMatrix<double>;
+
+/// A source point of OpenSubdiv's refiner known only by its index, and a destination point that
+/// records the weights it is given: the limit masks applied to these yield the limit matrix.
+/// (The limit never adds one destination into another, which would not compile here.)
+struct SourceIndex {
+  int index = 0;
+};
+struct WeightRecorder {
+  std::vector<Eigen::Triplet<double>>* weights = nullptr;
+  int row = 0;
+  void Clear(void* = nullptr) {}
+  void AddWithWeight(const SourceIndex& source, double w) { weights->emplace_back(row, source.index, w); }
+};
+
+/// The matrix taking control points to the limit points of the vertices of `levels` uniform
+/// Catmull-Clark refinements: the linear map the sampled surface is.
+SparseMatrix sampling_matrix(const QuadMesh& mesh, int levels) {
+  std::unique_ptr<Far::TopologyRefiner> refiner = refiner_of(mesh);
+  if (levels > 0) {
+    Far::TopologyRefiner::UniformOptions refinement(levels);
+    refinement.fullTopologyInLastLevel = true;
+    refiner->RefineUniform(refinement);
+  }
+  const int fine = refiner->GetLevel(levels).GetNumVertices();
+  // The limit masks at the finest level, on its vertices.
+  std::vector<SourceIndex> sources(static_cast<std::size_t>(fine));
+  for (int i = 0; i < fine; ++i) sources[static_cast<std::size_t>(i)].index = i;
+  std::vector<Eigen::Triplet<double>> weights;
+  weights.reserve(10 * static_cast<std::size_t>(fine));
+  std::vector<WeightRecorder> destinations(static_cast<std::size_t>(fine));
+  for (int i = 0; i < fine; ++i) destinations[static_cast<std::size_t>(i)] = {&weights, i};
+  Far::PrimvarRefinerReal<double>(*refiner).Limit(sources, destinations);
+  SparseMatrix limit(fine, fine);
+  limit.setFromTriplets(weights.begin(), weights.end());  // sums repeated entries
+  if (levels == 0) return limit;
+  // The finest vertices from the control points: OpenSubdiv's stencils, factorized over the levels.
+  Far::StencilTableFactoryReal<double>::Options options;
+  options.generateIntermediateLevels = false;
+  options.maxLevel = static_cast<unsigned>(levels);
+  const std::unique_ptr<const Far::StencilTableReal<double>> stencils(
+      Far::StencilTableFactoryReal<double>::Create(*refiner, options));
+  ensure(stencils && stencils->GetNumStencils() == fine, kStage,
+         "OpenSubdiv gave no stencils for the " + std::to_string(fine) + " refined points");
+  weights.clear();
+  const std::vector<int>& sizes = stencils->GetSizes();
+  const std::vector<Far::Index>& indices = stencils->GetControlIndices();
+  const std::vector<double>& stencil_weights = stencils->GetWeights();
+  std::size_t k = 0;
+  for (int row = 0; row < fine; ++row)
+    for (int j = 0; j < sizes[static_cast<std::size_t>(row)]; ++j, ++k)
+      weights.emplace_back(row, indices[k], stencil_weights[k]);
+  SparseMatrix refine(fine, static_cast<Eigen::Index>(mesh.points.size()));
+  refine.setFromTriplets(weights.begin(), weights.end());
+  return limit * refine;
+}
+
+Eigen::MatrixX3d rows_of(const std::vector<Vec3>& points) {
+  Eigen::MatrixX3d matrix(points.size(), 3);
+  for (std::size_t i = 0; i < points.size(); ++i) matrix.row(static_cast<Eigen::Index>(i)) = points[i].transpose();
+  return matrix;
+}
+
+std::vector<Vec3> points_of_rows(const Eigen::MatrixX3d& matrix) {
+  std::vector<Vec3> points(static_cast<std::size_t>(matrix.rows()));
+  for (std::size_t i = 0; i < points.size(); ++i) points[i] = matrix.row(static_cast<Eigen::Index>(i)).transpose();
+  return points;
+}
+
 std::vector<Point> points_of(const std::vector<Vec3>& x) {
   std::vector<Point> points(x.size());
   for (std::size_t i = 0; i < x.size(); ++i) points[i].x = x[i];
   return points;
+}
+
+/// Weights of a quad point's own limit point in the least-squares fit, against 1 for each sample:
+/// inside, just enough to keep the grid from sliding along the input; on the open vessel ends, a
+/// rim that nothing but its own points holds in place.
+constexpr double kVertexWeight = 0.1;
+constexpr double kRimWeight = 10.0;
+
+struct Approximation {
+  std::vector<Vec3> control;
+  int rounds = 0;
+  double max_sample_distance = 0.0;  ///< of the samples of `control`
+};
+
+/// Least-squares fit of the limit surface to the input, beyond the paper's interpolation: the
+/// limit points of `kSampleLevels` refinements (16 per quad) are pulled to their nearest input
+/// points, and each quad point's own limit point (weakly) to the quad point, in rounds that
+/// re-project the samples (the matrix stays, so one factorization serves them all). Interpolating
+/// only the quad points leaves the surface between them free to cut a bend or a crotch, and on a
+/// faceted input makes it ripple; fitting the whole patch does neither.
+Approximation approximate_input(const QuadMesh& quads, const SurfaceLocator& input, const std::vector<Vec3>& start,
+                                const SurfaceOptions& options) {
+  const SparseMatrix sampling = sampling_matrix(quads, kSampleLevels);
+  const SparseMatrix vertex_limit = sampling_matrix(quads, 0);
+  std::unique_ptr<Far::TopologyRefiner> refiner = refiner_of(quads);
+  Eigen::VectorXd vertex_weight(static_cast<Eigen::Index>(quads.points.size()));
+  for (Eigen::Index v = 0; v < vertex_weight.size(); ++v)
+    vertex_weight[v] = refiner->GetLevel(0).IsVertexBoundary(static_cast<Far::Index>(v)) ? kRimWeight : kVertexWeight;
+  const SparseMatrix weighted_limit = vertex_weight.asDiagonal() * vertex_limit;
+  const SparseMatrix normal =
+      SparseMatrix(sampling.transpose() * sampling) + SparseMatrix(vertex_limit.transpose() * weighted_limit);
+  const Eigen::SimplicialLDLT<SparseMatrix> solver(normal);
+  ensure(solver.info() == Eigen::Success, kStage,
+         "the least-squares fit's normal matrix (" + std::to_string(normal.rows()) + " control points) is singular");
+  const Eigen::MatrixX3d held = weighted_limit.transpose() * rows_of(quads.points);
+  Approximation result;
+  Eigen::MatrixX3d control = rows_of(start), best = control;
+  result.max_sample_distance = std::numeric_limits<double>::infinity();
+  std::vector<Vec3> nearest_points;
+  for (int round = 0;; ++round) {
+    const Eigen::MatrixX3d samples = sampling * control;
+    // Last round's answers are close to this round's: they prune the search.
+    nearest_points = input.closest_points(points_of_rows(samples), round > 0 ? &nearest_points : nullptr);
+    const Eigen::MatrixX3d nearest = rows_of(nearest_points);
+    const double distance = (samples - nearest).rowwise().norm().maxCoeff();
+    // Each round moves the samples only part of the way (their neighbours hold them back): stop
+    // when a round gains less than a hundredth, and keep the better of its start and its end.
+    const bool gained = distance < 0.99 * result.max_sample_distance;
+    if (distance < result.max_sample_distance) {
+      best = control;
+      result.max_sample_distance = distance;
+    }
+    if (!gained || round == options.approximation_rounds) break;
+    control = solver.solve(sampling.transpose() * nearest + held);
+    ensure(solver.info() == Eigen::Success && control.allFinite(), kStage,
+           "the least-squares fit's solve failed in round " + std::to_string(round + 1));
+    result.rounds = round + 1;
+  }
+  result.control = points_of_rows(best);
+  return result;
 }
 
 }  // namespace
@@ -67,6 +201,9 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
                             "the surface levels must be between 0 and 5, not " + std::to_string(options.levels));
   if (!(options.weight > 0.0) || !(options.weight < 2.0) || options.max_iterations < 1)
     throw InvalidInputError(kStage, "the fit needs a step weight in (0, 2) and at least one iteration");
+  if (options.approximation_rounds < 0 || options.approximation_rounds > 100)
+    throw InvalidInputError(kStage, "the least-squares rounds must be between 0 and 100, not " +
+                                        std::to_string(options.approximation_rounds));
   const QuadMesh& target = quad.mesh;
   ensure(
       !target.quads.empty() && quad.quad_branch.size() == target.quads.size(), kStage,
@@ -75,6 +212,7 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
   SurfaceResult result;
   result.diagonal = bounding_box(trimmed_input.points).diagonal();
   result.tolerance = options.tolerance * result.diagonal;
+  const SurfaceLocator input(trimmed_input);
 
   // Progressive-iterative approximation: move every control point by its limit point's error
   // until all limit points are within the tolerance of the quad points.
@@ -95,6 +233,13 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
   }
   result.control.quads = target.quads;
   for (const Point& p : control) result.control.points.push_back(p.x);
+  if (options.approximation_rounds > 0) {
+    const Approximation approximation = approximate_input(target, input, result.control.points, options);
+    result.control.points = approximation.control;
+    result.approximation_rounds = approximation.rounds;
+    result.max_sample_distance = approximation.max_sample_distance;
+    control = points_of(result.control.points);
+  }
   result.control.attributes = target.attributes;
 
   // The fitted surface sampled: refine, then push the finest points to the limit.
@@ -127,14 +272,35 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
   result.sampled.attributes.cell_data.push_back(
       {"BranchId", std::vector<std::int32_t>(result.sampled_branch.begin(), result.sampled_branch.end())});
   result.fit_seconds = clock.seconds();
-  const std::vector<double> distance = point_distances(result.sampled.points, trimmed_input);
+  // Each control quad's error: the largest distance to the input of its sampled points and of
+  // the centroids of their quads' triangles (where the flat quads of surface.vtp cut the chords of
+  // a curved input), and the other way, of the input's points nearest to it (a sharp edge of the
+  // input that the smooth surface rounds off is seen only from that side).
+  const TriangleMesh sampled_triangles = triangulated(result.sampled);
+  std::vector<Vec3> measured = result.sampled.points;
+  for (const auto& t : sampled_triangles.triangles) {
+    Vec3 centroid = Vec3::Zero();
+    for (int v : t) centroid += result.sampled.points[static_cast<std::size_t>(v)] / 3.0;
+    measured.push_back(centroid);
+  }
+  const std::vector<double> distance = input.distances(measured);
+  const std::size_t first_centroid = result.sampled.points.size();
   const std::vector<double> jacobian = scaled_jacobians(result.sampled);
   result.quad_error.assign(target.quads.size(), 0.0);
   result.quad_min_jacobian.assign(target.quads.size(), 1.0);
   for (std::size_t f = 0; f < result.sampled.quads.size(); ++f) {
-    const int q = parent[f];
-    for (int v : result.sampled.quads[f]) result.quad_error[q] = std::max(result.quad_error[q], distance[v]);
-    result.quad_min_jacobian[q] = std::min(result.quad_min_jacobian[q], jacobian[f]);
+    double& error = result.quad_error[static_cast<std::size_t>(parent[f])];
+    for (int v : result.sampled.quads[f]) error = std::max(error, distance[static_cast<std::size_t>(v)]);
+    error = std::max({error, distance[first_centroid + 2 * f], distance[first_centroid + 2 * f + 1]});
+    double& jacobian_min = result.quad_min_jacobian[static_cast<std::size_t>(parent[f])];
+    jacobian_min = std::min(jacobian_min, jacobian[f]);
+  }
+  const SurfaceLocator sampled(sampled_triangles);
+  const std::vector<int> nearest = sampled.closest_triangles(trimmed_input.points);
+  const std::vector<double> away = sampled.distances(trimmed_input.points);
+  for (std::size_t i = 0; i < nearest.size(); ++i) {
+    double& error = result.quad_error[static_cast<std::size_t>(parent[static_cast<std::size_t>(nearest[i] / 2)])];
+    error = std::max(error, away[i]);
   }
   return result;
 }

@@ -16,6 +16,9 @@ struct SurfaceOptions {
   int levels = 2;            ///< Catmull-Clark refinements (0 to 5) of the fitted control mesh in surface.vtp
   int max_iterations = 500;  ///< progressive-iterative approximation steps before giving up
   double weight = 1.0;       ///< PIA step: P += weight (Q - limit(P)); the paper's is 1
+  /// Rounds of least-squares fitting to the input after the interpolation, at most (each stops
+  /// early once it gains less than a hundredth); 0 keeps the paper's interpolating fit.
+  int approximation_rounds = 10;
   /// Where a quad's limit surface lies farther than this x the diagonal from the input, its
   /// branch gets more rows there (refine_rows.h); 0 turns the refinement off.
   double max_distance = 0.004;
@@ -23,13 +26,15 @@ struct SurfaceOptions {
 };
 
 struct SurfaceResult {
-  QuadMesh control;                 ///< the fitted control mesh: the quad mesh's topology, moved points
-  QuadMesh sampled;                 ///< limit surface at `levels`: every point on it; cell data BranchId
-  std::vector<int> sampled_branch;  ///< BranchId per sampled quad
-  int iterations = 0;               ///< PIA steps taken
-  double diagonal = 0.0;            ///< of the trimmed input's bounding box: the unit of the relative figures
-  double tolerance = 0.0;           ///< absolute
-  double max_fit_error = 0.0;       ///< largest |limit point - quad point| at the end, absolute
+  QuadMesh control;                  ///< the fitted control mesh: the quad mesh's topology, moved points
+  QuadMesh sampled;                  ///< limit surface at `levels`: every point on it; cell data BranchId
+  std::vector<int> sampled_branch;   ///< BranchId per sampled quad
+  int iterations = 0;                ///< PIA steps taken
+  double diagonal = 0.0;             ///< of the trimmed input's bounding box: the unit of the relative figures
+  double tolerance = 0.0;            ///< absolute
+  double max_fit_error = 0.0;        ///< largest |limit point - quad point| of the interpolation, absolute
+  int approximation_rounds = 0;      ///< least-squares rounds taken after it
+  double max_sample_distance = 0.0;  ///< largest distance of the least-squares samples to the input, absolute
   /// Per control quad, the largest distance of its sampled limit points to the input, absolute.
   std::vector<double> quad_error;
   /// Per control quad, the smallest scaled Jacobian of its sampled quads (at most 0: folded).
@@ -40,9 +45,12 @@ struct SurfaceResult {
 /// \brief Paper section 4.5: progressive-iterative approximation (Cheng et al. 2009) of a
 /// Catmull-Clark surface whose limit points are the quad mesh's points (which lie on the input),
 /// limit masks and refinement by OpenSubdiv 3.5 (vessel-end rims as boundary curves, the
-/// extraordinary vertices at junctions by their exact masks); then the fitted control mesh refined
-/// `levels` times with its points pushed to the limit surface, and each sampled point's distance
-/// to the trimmed input.
+/// extraordinary vertices at junctions by their exact masks). Then, beyond the paper, up to
+/// `approximation_rounds` of least-squares fitting of the whole limit surface (16 samples per
+/// quad) to the input, which halves the distance between the quad points. Last, the fitted
+/// control mesh refined `levels` times with its points pushed to the limit surface, and each
+/// control quad's error: the largest distance of its sampled points and quad centres to the
+/// input, and of the input's points nearest to it to the sampled surface.
 /// \throw InvalidInputError for options out of range; SolverError when the fit does not reach
 /// the tolerance within max_iterations
 [[nodiscard]] SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_input,
