@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "test_support.h"
@@ -12,6 +13,7 @@
 #include "tubemesh/io/read_surface.h"
 #include "tubemesh/quality/scaled_jacobian.h"
 #include "tubemesh/repair/repair.h"
+#include "tubemesh/surface/point_normal_triangles.h"
 #include "tubemesh/surface/refine_rows.h"
 #include "tubemesh/synth/examples.h"
 
@@ -144,6 +146,25 @@ TEST(Surface, TheLeastSquaresFitComesCloserThanInterpolationAlone) {
   EXPECT_THROW((void)fit_surface(run.quad, run.decomposition.mesh, bad), InvalidInputError);
   bad.approximation_rounds = 101;
   EXPECT_THROW((void)fit_surface(run.quad, run.decomposition.mesh, bad), InvalidInputError);
+}
+
+TEST(Surface, PointNormalTrianglesRoundAFacetedCylinderOut) {
+  // 8 facets around: a triangle's centroid lies 12 % inside the circle, its curved patch 5 %.
+  const TriangleMesh cylinder = testing::open_cylinder(12, 8, 1.0, 4.0);
+  const PointNormalTriangles curved(cylinder);
+  int checked = 0;
+  for (int t = 0; t < static_cast<int>(cylinder.triangles.size()); ++t) {
+    const auto& tri = cylinder.triangles[static_cast<std::size_t>(t)];
+    const Vec3 centroid = (cylinder.points[tri[0]] + cylinder.points[tri[1]] + cylinder.points[tri[2]]) / 3.0;
+    if (centroid.z() < 1.0 || centroid.z() > 3.0) continue;  // the open rims' normals lean
+    const double flat = std::hypot(centroid.x(), centroid.y());
+    const Vec3 p = curved.curved({centroid, t});
+    EXPECT_LT(std::abs(std::hypot(p.x(), p.y()) - 1.0), 0.5 * (1.0 - flat)) << "triangle " << t;
+    for (int k = 0; k < 3; ++k)  // through the corners
+      EXPECT_LT((curved.curved({cylinder.points[tri[k]], t}) - cylinder.points[tri[k]]).norm(), 1e-12);
+    ++checked;
+  }
+  EXPECT_GT(checked, 0);
 }
 
 TEST(Surface, RowsAreAddedWhereTheFitStraysAndBringItCloser) {

@@ -146,6 +146,9 @@ class SurfaceIndex {
   [[nodiscard]] int triangle_index(std::vector<Triangle>::const_iterator primitive) const {
     return static_cast<int>(primitive - triangles_.cbegin());
   }
+  [[nodiscard]] std::vector<Triangle>::const_iterator primitive(int triangle) const {
+    return triangles_.cbegin() + triangle;
+  }
 
  private:
   std::vector<Triangle> triangles_;  // the tree points into this vector
@@ -198,30 +201,24 @@ SurfaceLocator::SurfaceLocator(const TriangleMesh& surface) {
 
 SurfaceLocator::~SurfaceLocator() = default;
 
-std::vector<Vec3> SurfaceLocator::closest_points(const std::vector<Vec3>& points, const std::vector<Vec3>* near) const {
+std::vector<SurfacePoint> SurfaceLocator::nearest(const std::vector<Vec3>& points,
+                                                  const std::vector<SurfacePoint>* near) const {
   if (near && near->size() != points.size())
-    throw InvalidInputError("quality", "closest_points: " + std::to_string(near->size()) + " hints for " +
+    throw InvalidInputError("quality", "nearest: " + std::to_string(near->size()) + " hints for " +
                                            std::to_string(points.size()) + " points");
-  std::vector<Vec3> closest(points.size());
+  std::vector<SurfacePoint> found(points.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 256),
                     [&](const tbb::blocked_range<std::size_t>& range) {
                       for (std::size_t i = range.begin(); i != range.end(); ++i) {
-                        const Point c = near ? index_->tree().closest_point(to_point(points[i]), to_point((*near)[i]))
-                                             : index_->tree().closest_point(to_point(points[i]));
-                        closest[i] = Vec3(c.x(), c.y(), c.z());
+                        const Point query = to_point(points[i]);
+                        const auto [point, primitive] =
+                            near ? index_->tree().closest_point_and_primitive(
+                                       query, {to_point((*near)[i].point), index_->primitive((*near)[i].triangle)})
+                                 : index_->tree().closest_point_and_primitive(query);
+                        found[i] = {Vec3(point.x(), point.y(), point.z()), index_->triangle_index(primitive)};
                       }
                     });
-  return closest;
-}
-
-std::vector<int> SurfaceLocator::closest_triangles(const std::vector<Vec3>& points) const {
-  std::vector<int> closest(points.size());
-  tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, points.size(), 256), [&](const tbb::blocked_range<std::size_t>& range) {
-        for (std::size_t i = range.begin(); i != range.end(); ++i)
-          closest[i] = index_->triangle_index(index_->tree().closest_point_and_primitive(to_point(points[i])).second);
-      });
-  return closest;
+  return found;
 }
 
 std::vector<double> SurfaceLocator::distances(const std::vector<Vec3>& points) const {

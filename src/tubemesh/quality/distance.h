@@ -39,6 +39,12 @@ struct DistanceResult {
 [[nodiscard]] DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh& reference,
                                                  const DistanceOptions& options = {});
 
+/// \brief A point on a triangle surface and the triangle it lies in.
+struct SurfacePoint {
+  Vec3 point = Vec3::Zero();
+  int triangle = -1;
+};
+
 /// \brief A triangle surface indexed for nearest-point queries (a CGAL AABB tree): built once,
 /// then queried in parallel as often as wanted.
 class SurfaceLocator {
@@ -49,12 +55,11 @@ class SurfaceLocator {
   SurfaceLocator(const SurfaceLocator&) = delete;
   SurfaceLocator& operator=(const SurfaceLocator&) = delete;
 
-  /// The point of the surface nearest to each of `points`; `near`, when given, holds a point of
-  /// the surface near each (such as the answer for a point close by), which speeds the search.
-  [[nodiscard]] std::vector<Vec3> closest_points(const std::vector<Vec3>& points,
-                                                 const std::vector<Vec3>* near = nullptr) const;
-  /// The index of the surface's triangle nearest to each of `points`.
-  [[nodiscard]] std::vector<int> closest_triangles(const std::vector<Vec3>& points) const;
+  /// The point of the surface nearest to each of `points`, and its triangle; `near`, when
+  /// given, holds a point of the surface near each (such as the answer for a point close by),
+  /// which speeds the search.
+  [[nodiscard]] std::vector<SurfacePoint> nearest(const std::vector<Vec3>& points,
+                                                  const std::vector<SurfacePoint>* near = nullptr) const;
   /// Each of `points`' exact distance to the surface.
   [[nodiscard]] std::vector<double> distances(const std::vector<Vec3>& points) const;
 

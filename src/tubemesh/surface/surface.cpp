@@ -16,6 +16,7 @@
 #include "tubemesh/core/error.h"
 #include "tubemesh/core/progress.h"
 #include "tubemesh/quality/scaled_jacobian.h"
+#include "tubemesh/surface/point_normal_triangles.h"
 
 namespace tubemesh {
 namespace {
@@ -142,14 +143,22 @@ struct Approximation {
   double max_sample_distance = 0.0;  ///< of the samples of `control`
 };
 
+/// Where between the input's flat facet (0) and its curved point-normal patch (1) a sample's
+/// target lies. The facets are chords of the vessel: a surface fitted to them alone stays inside
+/// the input's vertices by the chords' sagitta, one fitted to the patches outside the facets by
+/// as much; halfway halves the larger of the two, which matters on coarse inputs (measured:
+/// vampy_artery_tiny 0.55 -> 0.48 %, the fine models unchanged).
+constexpr double kCurvedTarget = 0.5;
+
 /// Least-squares fit of the limit surface to the input, beyond the paper's interpolation: the
-/// limit points of `kSampleLevels` refinements (16 per quad) are pulled to their nearest input
-/// points, and each quad point's own limit point (weakly) to the quad point, in rounds that
-/// re-project the samples (the matrix stays, so one factorization serves them all). Interpolating
-/// only the quad points leaves the surface between them free to cut a bend or a crotch, and on a
-/// faceted input makes it ripple; fitting the whole patch does neither.
-Approximation approximate_input(const QuadMesh& quads, const SurfaceLocator& input, const std::vector<Vec3>& start,
-                                const SurfaceOptions& options) {
+/// limit points of `kSampleLevels` refinements (16 per quad) are pulled to the input near them
+/// (kCurvedTarget), and each quad point's own limit point (weakly) to the quad point, in rounds
+/// that re-project the samples (the matrix stays, so one factorization serves them all).
+/// Interpolating only the quad points leaves the surface between them free to cut a bend or a
+/// crotch, and on a faceted input makes it ripple; fitting the whole patch does neither.
+Approximation approximate_input(const QuadMesh& quads, const TriangleMesh& input_mesh, const SurfaceLocator& input,
+                                const std::vector<Vec3>& start, const SurfaceOptions& options) {
+  const PointNormalTriangles curved(input_mesh);
   const SparseMatrix sampling = sampling_matrix(quads, kSampleLevels);
   const SparseMatrix vertex_limit = sampling_matrix(quads, 0);
   std::unique_ptr<Far::TopologyRefiner> refiner = refiner_of(quads);
@@ -166,13 +175,18 @@ Approximation approximate_input(const QuadMesh& quads, const SurfaceLocator& inp
   Approximation result;
   Eigen::MatrixX3d control = rows_of(start), best = control;
   result.max_sample_distance = std::numeric_limits<double>::infinity();
-  std::vector<Vec3> nearest_points;
+  std::vector<SurfacePoint> nearest;
+  Eigen::MatrixX3d targets(sampling.rows(), 3);
   for (int round = 0;; ++round) {
     const Eigen::MatrixX3d samples = sampling * control;
     // Last round's answers are close to this round's: they prune the search.
-    nearest_points = input.closest_points(points_of_rows(samples), round > 0 ? &nearest_points : nullptr);
-    const Eigen::MatrixX3d nearest = rows_of(nearest_points);
-    const double distance = (samples - nearest).rowwise().norm().maxCoeff();
+    nearest = input.nearest(points_of_rows(samples), round > 0 ? &nearest : nullptr);
+    double distance = 0.0;
+    for (Eigen::Index i = 0; i < samples.rows(); ++i) {
+      const SurfacePoint& flat = nearest[static_cast<std::size_t>(i)];
+      distance = std::max(distance, (samples.row(i).transpose() - flat.point).norm());
+      targets.row(i) = (flat.point + kCurvedTarget * (curved.curved(flat) - flat.point)).transpose();
+    }
     // Each round moves the samples only part of the way (their neighbours hold them back): stop
     // when a round gains less than a hundredth, and keep the better of its start and its end.
     const bool gained = distance < 0.99 * result.max_sample_distance;
@@ -181,7 +195,7 @@ Approximation approximate_input(const QuadMesh& quads, const SurfaceLocator& inp
       result.max_sample_distance = distance;
     }
     if (!gained || round == options.approximation_rounds) break;
-    control = solver.solve(sampling.transpose() * nearest + held);
+    control = solver.solve(sampling.transpose() * targets + held);
     ensure(solver.info() == Eigen::Success && control.allFinite(), kStage,
            "the least-squares fit's solve failed in round " + std::to_string(round + 1));
     result.rounds = round + 1;
@@ -234,7 +248,7 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
   result.control.quads = target.quads;
   for (const Point& p : control) result.control.points.push_back(p.x);
   if (options.approximation_rounds > 0) {
-    const Approximation approximation = approximate_input(target, input, result.control.points, options);
+    const Approximation approximation = approximate_input(target, trimmed_input, input, result.control.points, options);
     result.control.points = approximation.control;
     result.approximation_rounds = approximation.rounds;
     result.max_sample_distance = approximation.max_sample_distance;
@@ -296,11 +310,11 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
     jacobian_min = std::min(jacobian_min, jacobian[f]);
   }
   const SurfaceLocator sampled(sampled_triangles);
-  const std::vector<int> nearest = sampled.closest_triangles(trimmed_input.points);
-  const std::vector<double> away = sampled.distances(trimmed_input.points);
+  const std::vector<SurfacePoint> nearest = sampled.nearest(trimmed_input.points);
   for (std::size_t i = 0; i < nearest.size(); ++i) {
-    double& error = result.quad_error[static_cast<std::size_t>(parent[static_cast<std::size_t>(nearest[i] / 2)])];
-    error = std::max(error, away[i]);
+    double& error =
+        result.quad_error[static_cast<std::size_t>(parent[static_cast<std::size_t>(nearest[i].triangle / 2)])];
+    error = std::max(error, (nearest[i].point - trimmed_input.points[i]).norm());
   }
   return result;
 }
