@@ -9,6 +9,7 @@
 #include <map>
 
 #include "test_support.h"
+#include "tubemesh/core/error.h"
 #include "tubemesh/decomposition/decomposition.h"
 #include "tubemesh/decomposition/split_triangles.h"
 #include "tubemesh/io/read_surface.h"
@@ -128,12 +129,22 @@ TEST(Decomposition, FlatCapsAreTrimmedAway) {
   const synth::Example example = synth::make_example("capped");
   const RepairResult surface = repair_surface(testing::soup_of(example.surface));
   const CenterlineResult centerline = extract_centerline(surface);
-  const DecompositionResult d = decompose(surface, centerline);
-  double cap_area = 0.0;
-  for (const VesselEnd& end : surface.ends)
+  DecompositionOptions at_the_rim;
+  at_the_rim.end_margin = 0.0;
+  const DecompositionResult d = decompose(surface, centerline, at_the_rim);
+  double cap_area = 0.0, band_area = 0.0;
+  for (const VesselEnd& end : surface.ends) {
     for (int f : end.cap_triangles) cap_area += 0.5 * triangle_area_normal(surface.mesh, f).norm();
+    band_area += 2.0 * M_PI * end.radius * DecompositionOptions{}.end_margin * end.radius;
+  }
   EXPECT_GT(cap_area, 0.0);
   EXPECT_NEAR(d.removed_area, cap_area, 0.02 * cap_area);
+  // By default a band of the margin's width goes too.
+  const DecompositionResult with_margin = decompose(surface, centerline);
+  EXPECT_NEAR(with_margin.removed_area, cap_area + band_area, 0.02 * (cap_area + band_area));
+  DecompositionOptions bad;
+  bad.end_margin = -0.1;
+  EXPECT_THROW((void)decompose(surface, centerline, bad), InvalidInputError);
   int open_contours = 0;
   for (const BranchPatch& p : d.branches)
     for (const Contour& c : p.contours) open_contours += c.kind == ContourKind::vessel_end ? 1 : 0;

@@ -275,9 +275,10 @@ Vec3 end_direction(const CenterlineResult& centerline, int branch, int node, dou
 
 /// Vessel-end cuts: through the end node, normal to the centerline there (or to the end's own
 /// plane when that is within 15 degrees of it, so an end cut flat already stays as it is), moved
-/// inward just far enough that the whole rim lies on or beyond it: the new end is planar.
+/// inward far enough that the whole rim lies on or beyond it (the new end is planar), and then
+/// `margin` x the end's radius further.
 std::vector<PlaneCut> vessel_end_cuts(const RepairResult& surface, const CenterlineResult& centerline,
-                                      const std::vector<std::vector<int>>& rims) {
+                                      const std::vector<std::vector<int>>& rims, double margin) {
   const auto of = branches_of_nodes(centerline);
   std::vector<PlaneCut> cuts;
   for (int k = 0; k < static_cast<int>(surface.ends.size()); ++k) {
@@ -291,7 +292,7 @@ std::vector<PlaneCut> vessel_end_cuts(const RepairResult& surface, const Centerl
     cut.point = centerline.graph.nodes[node].position;
     double inward = 0.0;
     for (int v : rims[k]) inward = std::max(inward, -(surface.mesh.points[v] - cut.point).dot(cut.normal));
-    cut.point -= inward * cut.normal;
+    cut.point -= (inward + margin * end.radius) * cut.normal;
     cut.tolerance = 1e-6 * end.radius;
     cut.start = rims[k];
     cut.where = "vessel end " + std::to_string(k) + " at " + format_position(end.centre);
@@ -543,7 +544,15 @@ static DecompositionResult decompose_once(const RepairResult& surface, const Cen
   std::vector<int> drop(labelled.branch.size(), 0);
   for (std::size_t f = 0; f < drop.size(); ++f) drop[f] = on_cap[by_branch.parent_triangle[f]] ? kRemoved : 0;
   labelled = carry({labelled.mesh, drop, identity(drop.size())}, labelled.branch, labelled.cap, true);
-  labelled = cut_by_planes(labelled, vessel_end_cuts(surface, centerline, rims), true, options.snap);
+  try {
+    labelled =
+        cut_by_planes(labelled, vessel_end_cuts(surface, centerline, rims, options.end_margin), true, options.snap);
+  } catch (const NotMeshableError&) {
+    if (options.end_margin == 0.0) throw;
+    // A branch too short for the margin: trim every end at its rim only (the error stands if
+    // even that reaches a junction).
+    labelled = cut_by_planes(labelled, vessel_end_cuts(surface, centerline, rims, 0.0), true, options.snap);
+  }
   result.trimmed_area = surface_area(labelled.mesh);
   result.removed_area = before_trim - result.trimmed_area;
 
@@ -560,6 +569,9 @@ static DecompositionResult decompose_once(const RepairResult& surface, const Cen
 
 DecompositionResult decompose(const RepairResult& surface, const CenterlineResult& centerline,
                               const DecompositionOptions& options) {
+  if (!(options.end_margin >= 0.0) || !(options.end_margin <= 1.0))
+    throw InvalidInputError(
+        kStage, "the end margin must be between 0 and 1 end radius, not " + std::to_string(options.end_margin));
   CenterlineResult current = centerline;
   const int most_reattached = static_cast<int>(centerline.branches.size());
   for (int merged = 0, reattached = 0;;) {

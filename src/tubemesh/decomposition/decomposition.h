@@ -14,6 +14,9 @@ struct DecompositionOptions {
   double junction_reach = 1.0;  ///< the random walk decides this x radius around each junction
   double crease_sigma = 0.05;   ///< random-walk weight exp(-(1 - <N_i, N_j>) / sigma) x mean edge / |e|
   double snap = 0.1;            ///< a cut this close (fraction of the edge) to a vertex uses the vertex
+  /// Vessel ends are trimmed this x their radius inside their innermost rim point (none where the
+  /// branch is too short for it), past the lip that capping and clipping tools leave at an end.
+  double end_margin = 0.1;
 };
 
 /// \brief A piece of a contour along which one neighbouring patch lies.
