@@ -34,7 +34,7 @@ SurfaceRun fitted(const PolygonSoup& soup, const SurfaceOptions& options = {}) {
   run.decomposition = decompose(run.input, extract_centerline(run.input));
   run.parameterization = parameterize(run.decomposition);
   run.quad = build_quad_mesh(run.decomposition, run.parameterization);
-  run.surface = fit_refined_surface(run.decomposition, run.parameterization, run.quad, options);
+  run.surface = fit_refined_surface(run.decomposition, run.parameterization, run.quad, {}, options);
   return run;
 }
 
@@ -188,10 +188,43 @@ TEST(Surface, RowsAreAddedWhereTheFitStraysAndBringItCloser) {
   }
   SurfaceOptions bad;
   bad.max_distance = -0.01;
-  EXPECT_THROW((void)fit_refined_surface(a.decomposition, a.parameterization, a.quad, bad), InvalidInputError);
+  EXPECT_THROW((void)fit_refined_surface(a.decomposition, a.parameterization, a.quad, {}, bad), InvalidInputError);
   bad = {};
   bad.max_refinements = 11;
-  EXPECT_THROW((void)fit_refined_surface(a.decomposition, a.parameterization, a.quad, bad), InvalidInputError);
+  EXPECT_THROW((void)fit_refined_surface(a.decomposition, a.parameterization, a.quad, {}, bad), InvalidInputError);
+}
+
+TEST(Surface, WhereRowsDoNotReachTheTargetTheTreeIsParameterizedMoreDensely) {
+  // sv_mel: 166 quads at first, 12 around its branches; rows alone leave its crotch at 0.55 %.
+  TUBEMESH_REQUIRE_REAL_DATA();
+  const RepairResult input =
+      repair_surface(read_polygon_soup(testing::real_data_dir() / "sv_mel_bifurcation_aneurysm.vtp"));
+  const DecompositionResult decomposition = decompose(input, extract_centerline(input));
+  const ParameterizationOptions defaults;
+  const ParameterizationResult parameterization = parameterize(decomposition, defaults);
+  const QuadResult quad = build_quad_mesh(decomposition, parameterization);
+  SurfaceOptions rows_only;
+  rows_only.max_densifications = 0;
+  const RefinedSurface a = fit_refined_surface(decomposition, parameterization, quad, defaults, rows_only);
+  const RefinedSurface b = fit_refined_surface(decomposition, parameterization, quad, defaults);
+  EXPECT_EQ(a.densifications, 0);
+  EXPECT_EQ(a.density, 1.0);
+  EXPECT_GT(a.max_quad_error_relative, SurfaceOptions{}.max_distance);
+  ASSERT_GT(b.densifications, 0);
+  EXPECT_DOUBLE_EQ(b.density, std::pow(1.5, b.densifications));
+  EXPECT_GT(b.quad.mesh.quads.size(), a.quad.mesh.quads.size());
+  EXPECT_LT(b.max_quad_error_relative, a.max_quad_error_relative);
+  EXPECT_LT(b.distance.relative, 0.005);
+  // What was fitted is what is reported: the parameterization kept matches the quad mesh.
+  ASSERT_EQ(b.parameterization.branches.size(), b.quad.grid.size());
+  for (std::size_t branch = 0; branch < b.quad.grid.size(); ++branch) {
+    const BranchParameterization& p = b.parameterization.branches[branch];
+    EXPECT_EQ(b.quad.grid[branch].size(), static_cast<std::size_t>(p.u_intervals() + 1) * p.v_intervals)
+        << "branch " << branch;
+  }
+  SurfaceOptions bad;
+  bad.max_densifications = 6;
+  EXPECT_THROW((void)fit_refined_surface(decomposition, parameterization, quad, defaults, bad), InvalidInputError);
 }
 
 TEST(Surface, RealModelsConverge) {

@@ -164,6 +164,12 @@ int main(int argc, char** argv) {
                    "rounds of row insertion for --max-distance at most")
       ->capture_default_str()
       ->check(CLI::Range(0, 10));
+  mesh_cmd
+      ->add_option("--densifications", mesh.options.surface.max_densifications,
+                   "times the tree may be parameterized again, 1.5 x as densely, where added rows "
+                   "leave the fit farther than --max-distance")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 5));
   mesh_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");
 
   ExampleArgs example;

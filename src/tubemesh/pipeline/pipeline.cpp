@@ -196,10 +196,18 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
 
   if (last >= Stage::surface) {
     result.surface = timed("surface", progress, timings, [&] {
-      return fit_refined_surface(*result.decomposition, *result.parameterization, *result.quad, options.surface);
+      return fit_refined_surface(*result.decomposition, *result.parameterization, *result.quad,
+                                 options.parameterization, options.surface);
     });
     write_vtp(staging.file("surface.vtp"), result.surface->fit.sampled);
     const RefinedSurface& surface = *result.surface;
+    if (surface.densifications > 0) {
+      char message[160];
+      std::snprintf(message, sizeof message,
+                    "surface: parameterized %d more time(s), to density %.3g, where rows left the fit far",
+                    surface.densifications, surface.density);
+      progress.note(message);
+    }
     if (surface.inserted_rows > 0)
       progress.note("surface: " + std::to_string(surface.inserted_rows) + " row(s) added in " +
                     std::to_string(surface.rounds) + " round(s) where the fit strayed from the input");
@@ -207,8 +215,9 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
       char message[200];
       std::snprintf(message, sizeof message,
                     "surface: the fit stays up to %.2f %% of the diagonal from the input, above the target "
-                    "%.2f %%, after %d round(s) of added rows (rows do not refine caps or junction saddles)",
-                    100.0 * surface.max_quad_error_relative, 100.0 * options.surface.max_distance, surface.rounds);
+                    "%.2f %%, after %d round(s) of added rows and %d densification(s)",
+                    100.0 * surface.max_quad_error_relative, 100.0 * options.surface.max_distance, surface.rounds,
+                    surface.densifications);
       progress.warning(message);
     }
     result.report["surface"] = surface_report(*result.surface, options.surface);

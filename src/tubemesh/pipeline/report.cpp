@@ -129,6 +129,8 @@ nlohmann::json surface_report(const RefinedSurface& surface, const SurfaceOption
            {{"max_distance_relative", options.max_distance},
             {"rounds", surface.rounds},
             {"inserted_rows", surface.inserted_rows},
+            {"densifications", surface.densifications},
+            {"density", surface.density},
             {"max_quad_error_relative", surface.max_quad_error_relative}}},
           {"levels", options.levels},
           {"iterations", fit.iterations},

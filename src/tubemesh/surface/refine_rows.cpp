@@ -14,6 +14,8 @@ constexpr const char* kStage = "surface";
 /// A far quad's band is split together with this many bands on each side, so that the row
 /// spacing changes gradually: the fit's uniform knots overshoot where it halves abruptly.
 constexpr int kNeighbours = 1;
+/// Each densification scales the parameterization's density by this much.
+constexpr double kDensityStep = 1.5;
 
 /// Splits every row band of `parameterization` (and its neighbours) that holds a grid quad
 /// farther than `limit` from the input or folded in the fit; returns the number of rows inserted.
@@ -48,55 +50,32 @@ double max_of(const std::vector<double>& values) {
   return values.empty() ? 0.0 : *std::max_element(values.begin(), values.end());
 }
 
-}  // namespace
+/// The quads holding a fold, then the largest error: the order of preference between fits.
+std::pair<std::ptrdiff_t, double> score(const SurfaceResult& fit) {
+  const auto folded =
+      std::count_if(fit.quad_min_jacobian.begin(), fit.quad_min_jacobian.end(), [](double j) { return j <= 0.0; });
+  return {folded, max_of(fit.quad_error)};
+}
 
-RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
-                                   const ParameterizationResult& parameterization, QuadResult quad,
-                                   const SurfaceOptions& options) {
-  if (!(options.max_distance >= 0.0) || !(options.max_distance < 0.1) || options.max_refinements < 0 ||
-      options.max_refinements > 10)
-    throw InvalidInputError(
-        kStage, "the distance target must be in [0, 0.1) of the diagonal (not " + std::to_string(options.max_distance) +
-                    ") and the refinement rounds in 0..10 (not " + std::to_string(options.max_refinements) + ")");
-  ensure(quad.quad_row.size() == quad.mesh.quads.size() && quad.quad_branch.size() == quad.mesh.quads.size(), kStage,
-         std::to_string(quad.quad_row.size()) + " row bands and " + std::to_string(quad.quad_branch.size()) +
-             " branch ids for " + std::to_string(quad.mesh.quads.size()) + " quads");
-  for (std::size_t q = 0; q < quad.mesh.quads.size(); ++q) {
-    const int b = quad.quad_branch[q];
-    ensure(b >= 0 && b < static_cast<int>(parameterization.branches.size()) &&
-               quad.quad_row[q] < parameterization.branches[b].u_intervals(),
-           kStage,
-           "quad " + std::to_string(q) + " names branch " + std::to_string(b) + ", band " +
-               std::to_string(quad.quad_row[q]) + " outside the parameterization");
-  }
+/// The row refinement on one parameterization; `estimating` samples at two levels at least.
+RefinedSurface refine_rows(const DecompositionResult& decomposition, const ParameterizationResult& parameterization,
+                           QuadResult quad, const SurfaceOptions& estimating, double limit) {
   const TriangleMesh& trimmed = decomposition.mesh;
-  // The error is estimated at the sampled points, so at least two levels of them (25 per quad)
-  // whatever the output's level; the kept quad mesh is refitted at the output's level at the end.
-  SurfaceOptions estimating = options;
-  estimating.levels = std::max(options.levels, 2);
   RefinedSurface result;
   result.fit = fit_surface(quad, trimmed, estimating);
-  // A limit point may lie the tolerance off the input already, so the target never goes below
-  // twice that (a looser --tolerance loosens it).
-  const double limit = std::max(options.max_distance, 2.0 * options.tolerance) * result.fit.diagonal;
-  if (options.max_distance > 0.0) {
+  ParameterizationResult refined = parameterization;  // only the rows change
+  if (estimating.max_distance > 0.0) {
     // The result is the round with the fewest quads holding a fold, then the smallest error:
-    // rows much closer than the contour's spacing can make the interpolating fit ripple where the
-    // input is coarsely faceted, and then a coarser fit is the better result.  A round that folds
-    // more than the one before, or brings the error down by less than a tenth, ends the search
-    // (what rows cannot cure, more rows would only multiply).
-    auto score = [](const SurfaceResult& fit) {
-      const auto folded =
-          std::count_if(fit.quad_min_jacobian.begin(), fit.quad_min_jacobian.end(), [](double j) { return j <= 0.0; });
-      return std::pair{folded, max_of(fit.quad_error)};
-    };
+    // rows much closer than the contour's spacing can make the fit ripple where the input is
+    // coarsely faceted, and then a coarser fit is the better result.  A round that folds more
+    // than the one before, or brings the error down by less than a tenth, ends the search (what
+    // rows cannot cure, more rows would only multiply).
     auto best = score(result.fit), last = best;
-    ParameterizationResult refined = parameterization;  // only the rows change
     const SurfaceResult* latest = &result.fit;
     SurfaceResult candidate;
     QuadResult candidate_quad = quad;
     int inserted_rows = 0;
-    for (int round = 1; round <= options.max_refinements && (last.first > 0 || last.second > limit); ++round) {
+    for (int round = 1; round <= estimating.max_refinements && (last.first > 0 || last.second > limit); ++round) {
       const int inserted = split_far_bands(candidate_quad, *latest, limit, refined);
       if (inserted == 0) break;  // what is left lies on caps
       inserted_rows += inserted;
@@ -113,14 +92,68 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
         result.fit = candidate;
         result.rounds = round;
         result.inserted_rows = inserted_rows;
+        result.parameterization = refined;
       }
       if (!progressed) break;
     }
   }
+  if (result.rounds == 0) result.parameterization = parameterization;
   result.max_quad_error_relative = max_of(result.fit.quad_error) / result.fit.diagonal;
-  if (estimating.levels != options.levels) result.fit = fit_surface(quad, trimmed, options);
-  result.distance = symmetric_hausdorff(triangulated(result.fit.sampled), trimmed);
   result.quad = std::move(quad);
+  return result;
+}
+
+}  // namespace
+
+RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
+                                   const ParameterizationResult& parameterization, QuadResult quad,
+                                   const ParameterizationOptions& parameterized_with, const SurfaceOptions& options) {
+  if (!(options.max_distance >= 0.0) || !(options.max_distance < 0.1) || options.max_refinements < 0 ||
+      options.max_refinements > 10 || options.max_densifications < 0 || options.max_densifications > 5)
+    throw InvalidInputError(
+        kStage, "the distance target must be in [0, 0.1) of the diagonal (not " + std::to_string(options.max_distance) +
+                    "), the row rounds in 0..10 (not " + std::to_string(options.max_refinements) +
+                    ") and the densifications in 0..5 (not " + std::to_string(options.max_densifications) + ")");
+  ensure(quad.quad_row.size() == quad.mesh.quads.size() && quad.quad_branch.size() == quad.mesh.quads.size(), kStage,
+         std::to_string(quad.quad_row.size()) + " row bands and " + std::to_string(quad.quad_branch.size()) +
+             " branch ids for " + std::to_string(quad.mesh.quads.size()) + " quads");
+  for (std::size_t q = 0; q < quad.mesh.quads.size(); ++q) {
+    const int b = quad.quad_branch[q];
+    ensure(b >= 0 && b < static_cast<int>(parameterization.branches.size()) &&
+               quad.quad_row[q] < parameterization.branches[b].u_intervals(),
+           kStage,
+           "quad " + std::to_string(q) + " names branch " + std::to_string(b) + ", band " +
+               std::to_string(quad.quad_row[q]) + " outside the parameterization");
+  }
+  const TriangleMesh& trimmed = decomposition.mesh;
+  // The error is estimated at the sampled points, so at least two levels of them (25 per quad)
+  // whatever the output's level; the kept quad mesh is refitted at the output's level at the end.
+  SurfaceOptions estimating = options;
+  estimating.levels = std::max(options.levels, 2);
+  // A limit point may lie the tolerance off the input already, so the target never goes below
+  // twice that (a looser --tolerance loosens it).
+  const double diagonal = bounding_box(trimmed.points).diagonal();
+  const double limit = std::max(options.max_distance, 2.0 * options.tolerance) * diagonal;
+  RefinedSurface result = refine_rows(decomposition, parameterization, std::move(quad), estimating, limit);
+  result.density = parameterized_with.density;
+  // Rows refine along the branches only; where that leaves the fit far (around a junction's
+  // crotch, on a coarse input's facets), the whole tree is parameterized again more densely
+  // (both ways), kept while it fits better.
+  ParameterizationOptions denser = parameterized_with;
+  for (int k = 1; k <= options.max_densifications && options.max_distance > 0.0; ++k) {
+    const auto now = score(result.fit);
+    if (now.first == 0 && now.second <= limit) break;
+    denser.density *= kDensityStep;
+    const ParameterizationResult again = parameterize(decomposition, denser);
+    RefinedSurface candidate =
+        refine_rows(decomposition, again, build_quad_mesh(decomposition, again), estimating, limit);
+    if (!(score(candidate.fit) < now)) break;
+    result = std::move(candidate);
+    result.densifications = k;
+    result.density = denser.density;
+  }
+  if (estimating.levels != options.levels) result.fit = fit_surface(result.quad, trimmed, options);
+  result.distance = symmetric_hausdorff(triangulated(result.fit.sampled), trimmed);
   return result;
 }
 

@@ -21,23 +21,32 @@ struct RefinedSurface {
   /// above max_distance when more rows did not help, the rounds ran out or the far quads lie on
   /// blind-end caps, which rows do not refine.
   double max_quad_error_relative = 0.0;
+  /// The parameterization fitted: the rows inserted, and denser after densifications.
+  ParameterizationResult parameterization;
+  int densifications = 0;  ///< times the tree was parameterized again, more densely
+  double density = 1.0;    ///< the parameterization's density in the end
 };
 
 /// \brief Fits the quad mesh (fit_surface); wherever a branch quad's limit surface lies farther
 /// than options.max_distance x the diagonal from the input, the row band holding it is split
 /// (a row inserted halfway in u), the quad mesh rebuilt and fitted again, up to
 /// options.max_refinements rounds, while each round folds no more and brings the error down by a
-/// tenth at least; the best round is kept and the symmetric Hausdorff distance measured once.
+/// tenth at least; the best round is kept.  Where rows leave the fit far, or folded, the tree is
+/// parameterized again with 1.5 x the density (`parameterized_with` are the options the given
+/// parameterization was made with) and refined by rows again, up to options.max_densifications
+/// times, while that fits better.  The symmetric Hausdorff distance is measured once, at the end.
 ///
-/// Why rows: the quads are about square at the branch's circumference / V, so an axial feature
-/// shorter than that (a stenosis, a cone's shoulder, an aneurysm's neck, the saddle next to a
-/// junction) falls between two rows, and the interpolating fit overshoots it.  The contours'
-/// interval counts stay as the integer program chose them, so the mesh stays conforming.
+/// Why rows first: the quads are about square at the branch's circumference / V, so an axial
+/// feature shorter than that (a stenosis, a cone's shoulder, an aneurysm's neck, the saddle next
+/// to a junction) falls between two rows, and the fit overshoots it.  The contours' interval
+/// counts stay as the integer program chose them, so the mesh stays conforming.  Densifying
+/// refines around the branches too, for what rows cannot reach (a crotch, a coarse input's facets).
 /// The target is never below twice options.tolerance, which a limit point may use up already.
-/// \throw InvalidInputError for a target outside [0, 0.1) or rounds outside 0..10; otherwise as
-/// fit_surface and build_quad_mesh
+/// \throw InvalidInputError for a target outside [0, 0.1), rounds outside 0..10 or
+/// densifications outside 0..5; otherwise as fit_surface, parameterize and build_quad_mesh
 [[nodiscard]] RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
                                                  const ParameterizationResult& parameterization, QuadResult quad,
+                                                 const ParameterizationOptions& parameterized_with,
                                                  const SurfaceOptions& options = {});
 
 }  // namespace tubemesh

@@ -23,6 +23,8 @@ struct SurfaceOptions {
   /// branch gets more rows there (refine_rows.h); 0 turns the refinement off.
   double max_distance = 0.004;
   int max_refinements = 4;  ///< rounds of row insertion at most
+  /// Times the tree may be parameterized again, 1.5 x as densely, where rows leave the fit far.
+  int max_densifications = 2;
 };
 
 struct SurfaceResult {
