@@ -145,6 +145,8 @@ TEST(Decomposition, FlatCapsAreTrimmedAway) {
   DecompositionOptions bad;
   bad.end_margin = -0.1;
   EXPECT_THROW((void)decompose(surface, centerline, bad), InvalidInputError);
+  bad.end_margin = 1.5;
+  EXPECT_THROW((void)decompose(surface, centerline, bad), InvalidInputError);
   int open_contours = 0;
   for (const BranchPatch& p : d.branches)
     for (const Contour& c : p.contours) open_contours += c.kind == ContourKind::vessel_end ? 1 : 0;

@@ -539,6 +539,33 @@ TEST(QualityDistance, DegenerateReferenceTrianglesAreHarmless) {
   EXPECT_NEAR(r.hausdorff, 0.01, 1e-12);
 }
 
+TEST(QualityDistance, TheLocatorFindsTheNearestPointAndTriangleWithOrWithoutHints) {
+  // The unit square z = 0 as two triangles; points above it project straight down.
+  TriangleMesh square;
+  square.points = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}};
+  square.triangles = {{0, 1, 2}, {0, 2, 3}};
+  const SurfaceLocator locator(square);
+  const std::vector<Vec3> points = {{0.8, 0.2, 0.5}, {0.2, 0.8, -0.3}, {2.0, 0.5, 0.0}};
+  const std::vector<SurfacePoint> found = locator.nearest(points);
+  ASSERT_EQ(found.size(), 3U);
+  EXPECT_LT((found[0].point - Vec3(0.8, 0.2, 0.0)).norm(), 1e-12);
+  EXPECT_EQ(found[0].triangle, 0);
+  EXPECT_LT((found[1].point - Vec3(0.2, 0.8, 0.0)).norm(), 1e-12);
+  EXPECT_EQ(found[1].triangle, 1);
+  EXPECT_LT((found[2].point - Vec3(1.0, 0.5, 0.0)).norm(), 1e-12);
+  const std::vector<double> distance = locator.distances(points);
+  EXPECT_NEAR(distance[0], 0.5, 1e-12);
+  EXPECT_NEAR(distance[2], 1.0, 1e-12);
+  // Hints (even poor ones) give the same answers.
+  const std::vector<SurfacePoint> hints(3, SurfacePoint{Vec3(0.0, 0.0, 0.0), 1});
+  const std::vector<SurfacePoint> hinted = locator.nearest(points, &hints);
+  for (std::size_t i = 0; i < points.size(); ++i) EXPECT_LT((hinted[i].point - found[i].point).norm(), 1e-12);
+  const std::vector<SurfacePoint> too_few(2);
+  EXPECT_THROW((void)locator.nearest(points, &too_few), InvalidInputError);
+  const std::vector<SurfacePoint> out_of_range(3, SurfacePoint{Vec3::Zero(), 2});
+  EXPECT_THROW((void)locator.nearest(points, &out_of_range), InvalidInputError);
+}
+
 TEST(QualityDistance, RejectsEmptyAndInvalidMeshes) {
   const TriangleMesh sphere = uv_sphere(1.0, 8, 16);
   EXPECT_THROW((void)symmetric_hausdorff(TriangleMesh{}, sphere), InvalidInputError);

@@ -131,8 +131,7 @@ TEST(Surface, TheLeastSquaresFitComesCloserThanInterpolationAlone) {
     expect_valid(a, interpolating);
     expect_valid(b, approximating);
     EXPECT_EQ(a.surface.fit.approximation_rounds, 0);
-    EXPECT_GT(b.surface.fit.approximation_rounds, 0);
-    EXPECT_LE(b.surface.fit.approximation_rounds, approximating.approximation_rounds);
+    EXPECT_GT(b.surface.fit.approximation_rounds, 0) << "the interpolation was kept";
     // Every sampled point is on the limit surface the rounds fitted, so their figure bounds it.
     EXPECT_GT(b.surface.fit.max_sample_distance, 0.0);
     EXPECT_LE(b.surface.fit.max_sample_distance, b.surface.distance.forward * (1 + 1e-9));
@@ -171,7 +170,8 @@ TEST(Surface, RowsAreAddedWhereTheFitStraysAndBringItCloser) {
   const PolygonSoup y = testing::soup_of(synth::make_example("y").surface);
   SurfaceOptions none, target;
   none.max_distance = 0.0;
-  target.max_distance = 0.001;  // tighter than the y's first fit (about 0.4 %)
+  target.max_distance = 0.001;    // tighter than the y's first fit (about 0.35 %)
+  target.max_densifications = 0;  // rows only
   const SurfaceRun a = fitted(y, none), b = fitted(y, target);
   expect_valid(a, none);
   expect_valid(b, target);
@@ -181,8 +181,10 @@ TEST(Surface, RowsAreAddedWhereTheFitStraysAndBringItCloser) {
   EXPECT_GT(b.surface.quad.mesh.quads.size(), b.quad.mesh.quads.size());
   EXPECT_LT(b.surface.max_quad_error_relative, a.surface.max_quad_error_relative);
   // Rows only: every branch keeps its V around, so the contours (and the junctions) stay as they were.
+  ASSERT_EQ(b.surface.parameterization.branches.size(), b.parameterization.branches.size());
   for (std::size_t branch = 0; branch < b.parameterization.branches.size(); ++branch) {
     const auto V = static_cast<std::size_t>(b.parameterization.branches[branch].v_intervals);
+    EXPECT_EQ(b.surface.parameterization.branches[branch].v_intervals, b.parameterization.branches[branch].v_intervals);
     EXPECT_EQ(b.surface.quad.grid[branch].size() % V, 0U) << "branch " << branch;
     EXPECT_GE(b.surface.quad.grid[branch].size(), b.quad.grid[branch].size()) << "branch " << branch;
   }

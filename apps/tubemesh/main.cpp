@@ -139,7 +139,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.01, 1000.0));
   mesh_cmd
       ->add_option("--tolerance", mesh.options.surface.tolerance,
-                   "largest Catmull-Clark fit error, relative to the bounding-box diagonal")
+                   "largest error of the Catmull-Clark interpolation of the quad points, relative to "
+                   "the bounding-box diagonal")
       ->capture_default_str()
       ->check(CLI::Range(1e-6, 0.05));
   mesh_cmd

@@ -549,8 +549,8 @@ static DecompositionResult decompose_once(const RepairResult& surface, const Cen
         cut_by_planes(labelled, vessel_end_cuts(surface, centerline, rims, options.end_margin), true, options.snap);
   } catch (const NotMeshableError&) {
     if (options.end_margin == 0.0) throw;
-    // A branch too short for the margin: trim every end at its rim only (the error stands if
-    // even that reaches a junction).
+    // A branch too short for the margin: trim every end at its rim (the error stands if even
+    // that reaches a junction).
     labelled = cut_by_planes(labelled, vessel_end_cuts(surface, centerline, rims, 0.0), true, options.snap);
   }
   result.trimmed_area = surface_area(labelled.mesh);

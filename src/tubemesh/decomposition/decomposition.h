@@ -14,8 +14,9 @@ struct DecompositionOptions {
   double junction_reach = 1.0;  ///< the random walk decides this x radius around each junction
   double crease_sigma = 0.05;   ///< random-walk weight exp(-(1 - <N_i, N_j>) / sigma) x mean edge / |e|
   double snap = 0.1;            ///< a cut this close (fraction of the edge) to a vertex uses the vertex
-  /// Vessel ends are trimmed this x their radius inside their innermost rim point (none where the
-  /// branch is too short for it), past the lip that capping and clipping tools leave at an end.
+  /// Vessel ends are trimmed this x their radius inside their innermost rim point, past the lip
+  /// that capping and clipping tools leave at an end; where that would reach a junction on some
+  /// branch, every end is trimmed at its rim instead.
   double end_margin = 0.1;
 };
 
@@ -60,12 +61,13 @@ struct DecompositionResult {
 
 /// \brief Cuts the surface into one cylinder per branch (paper section 4.2): random walks
 /// (Lai et al. 2008) decide the junction regions, triangles split along the label boundaries,
-/// vessel ends trimmed by a plane through their end node normal to the centerline, blind ends cut
+/// vessel ends trimmed by a plane through their end node normal to the centerline (moved inward
+/// past the rim by options.end_margin x the end's radius), blind ends cut
 /// into a cylinder and a disk cap.
 /// A branch between two junctions that does not come out a cylinder makes them one n-furcation
 /// (`merge_junctions_along`) and the decomposition is run again.
 /// \throw NotMeshableError (stage "decomposition") naming the branch and the junction where it is
-/// when a patch is still not a cylinder
+/// when a patch is still not a cylinder; InvalidInputError for an end margin outside [0, 1]
 [[nodiscard]] DecompositionResult decompose(const RepairResult& surface, const CenterlineResult& centerline,
                                             const DecompositionOptions& options = {});
 

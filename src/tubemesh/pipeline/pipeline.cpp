@@ -208,6 +208,9 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
                     surface.densifications, surface.density);
       progress.note(message);
     }
+    if (!surface.densification_stopped.empty())
+      progress.warning("surface: a denser parameterization failed, the fit stays as it was: " +
+                       surface.densification_stopped);
     if (surface.inserted_rows > 0)
       progress.note("surface: " + std::to_string(surface.inserted_rows) + " row(s) added in " +
                     std::to_string(surface.rounds) + " round(s) where the fit strayed from the input");

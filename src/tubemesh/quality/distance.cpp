@@ -146,6 +146,7 @@ class SurfaceIndex {
   [[nodiscard]] int triangle_index(std::vector<Triangle>::const_iterator primitive) const {
     return static_cast<int>(primitive - triangles_.cbegin());
   }
+  [[nodiscard]] int triangle_count() const { return static_cast<int>(triangles_.size()); }
   [[nodiscard]] std::vector<Triangle>::const_iterator primitive(int triangle) const {
     return triangles_.cbegin() + triangle;
   }
@@ -206,6 +207,12 @@ std::vector<SurfacePoint> SurfaceLocator::nearest(const std::vector<Vec3>& point
   if (near && near->size() != points.size())
     throw InvalidInputError("quality", "nearest: " + std::to_string(near->size()) + " hints for " +
                                            std::to_string(points.size()) + " points");
+  if (near)
+    for (std::size_t i = 0; i < near->size(); ++i)
+      if ((*near)[i].triangle < 0 || (*near)[i].triangle >= index_->triangle_count())
+        throw InvalidInputError("quality", "nearest: hint " + std::to_string(i) + " names triangle " +
+                                               std::to_string((*near)[i].triangle) + " of " +
+                                               std::to_string(index_->triangle_count()));
   std::vector<SurfacePoint> found(points.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 256),
                     [&](const tbb::blocked_range<std::size_t>& range) {

@@ -56,8 +56,9 @@ class SurfaceLocator {
   SurfaceLocator& operator=(const SurfaceLocator&) = delete;
 
   /// The point of the surface nearest to each of `points`, and its triangle; `near`, when
-  /// given, holds a point of the surface near each (such as the answer for a point close by),
-  /// which speeds the search.
+  /// given, holds a point of this surface near each (such as this function's answer for a point
+  /// close by), which speeds the search.
+  /// \throw InvalidInputError when `near` has another size or names a triangle out of range
   [[nodiscard]] std::vector<SurfacePoint> nearest(const std::vector<Vec3>& points,
                                                   const std::vector<SurfacePoint>* near = nullptr) const;
   /// Each of `points`' exact distance to the surface.

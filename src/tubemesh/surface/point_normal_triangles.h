@@ -18,6 +18,7 @@ class PointNormalTriangles {
 
   /// The patch of `flat.triangle` at the barycentric coordinates of `flat.point` (a point of that
   /// triangle); the flat point itself on a degenerate triangle.
+  /// \pre flat.triangle indexes the mesh's triangles (as SurfaceLocator::nearest gives it)
   [[nodiscard]] Vec3 curved(const SurfacePoint& flat) const;
 
  private:

@@ -130,8 +130,8 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
   // whatever the output's level; the kept quad mesh is refitted at the output's level at the end.
   SurfaceOptions estimating = options;
   estimating.levels = std::max(options.levels, 2);
-  // A limit point may lie the tolerance off the input already, so the target never goes below
-  // twice that (a looser --tolerance loosens it).
+  // The interpolation leaves a limit point up to the tolerance off its quad point, so the target
+  // never goes below twice that (a looser --tolerance loosens it).
   const double diagonal = bounding_box(trimmed.points).diagonal();
   const double limit = std::max(options.max_distance, 2.0 * options.tolerance) * diagonal;
   RefinedSurface result = refine_rows(decomposition, parameterization, std::move(quad), estimating, limit);
@@ -144,9 +144,16 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
     const auto now = score(result.fit);
     if (now.first == 0 && now.second <= limit) break;
     denser.density *= kDensityStep;
-    const ParameterizationResult again = parameterize(decomposition, denser);
-    RefinedSurface candidate =
-        refine_rows(decomposition, again, build_quad_mesh(decomposition, again), estimating, limit);
+    RefinedSurface candidate;
+    try {
+      const ParameterizationResult again = parameterize(decomposition, denser);
+      candidate = refine_rows(decomposition, again, build_quad_mesh(decomposition, again), estimating, limit);
+    } catch (const Error& error) {
+      // The user's density meshed; a denser one that cannot (too many quads, an interval
+      // program or a fit that fails) leaves the result as it is.
+      result.densification_stopped = error.what();
+      break;
+    }
     if (!(score(candidate.fit) < now)) break;
     result = std::move(candidate);
     result.densifications = k;

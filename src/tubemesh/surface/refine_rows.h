@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
+#include <string>
+
 #include "tubemesh/decomposition/decomposition.h"
 #include "tubemesh/parameterization/parameterization.h"
 #include "tubemesh/quad/quad.h"
@@ -23,8 +25,9 @@ struct RefinedSurface {
   double max_quad_error_relative = 0.0;
   /// The parameterization fitted: the rows inserted, and denser after densifications.
   ParameterizationResult parameterization;
-  int densifications = 0;  ///< times the tree was parameterized again, more densely
-  double density = 1.0;    ///< the parameterization's density in the end
+  int densifications = 0;             ///< times the tree was parameterized again, more densely
+  double density = 1.0;               ///< the parameterization's density in the end
+  std::string densification_stopped;  ///< why a denser parameterization failed, if one did
 };
 
 /// \brief Fits the quad mesh (fit_surface); wherever a branch quad's limit surface lies farther
@@ -42,8 +45,10 @@ struct RefinedSurface {
 /// counts stay as the integer program chose them, so the mesh stays conforming.  Densifying
 /// refines around the branches too, for what rows cannot reach (a crotch, a coarse input's facets).
 /// The target is never below twice options.tolerance, which a limit point may use up already.
+/// A denser parameterization that fails (too many quads, say) ends the densification and keeps
+/// the result, saying why in densification_stopped.
 /// \throw InvalidInputError for a target outside [0, 0.1), rounds outside 0..10 or
-/// densifications outside 0..5; otherwise as fit_surface, parameterize and build_quad_mesh
+/// densifications outside 0..5; otherwise as fit_surface and build_quad_mesh on the given mesh
 [[nodiscard]] RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
                                                  const ParameterizationResult& parameterization, QuadResult quad,
                                                  const ParameterizationOptions& parameterized_with,

@@ -139,7 +139,7 @@ constexpr double kRimWeight = 10.0;
 
 struct Approximation {
   std::vector<Vec3> control;
-  int rounds = 0;
+  int rounds = 0;                    ///< solves that led to `control` (0: the interpolation was best)
   double max_sample_distance = 0.0;  ///< of the samples of `control`
 };
 
@@ -169,8 +169,9 @@ Approximation approximate_input(const QuadMesh& quads, const TriangleMesh& input
   const SparseMatrix normal =
       SparseMatrix(sampling.transpose() * sampling) + SparseMatrix(vertex_limit.transpose() * weighted_limit);
   const Eigen::SimplicialLDLT<SparseMatrix> solver(normal);
-  ensure(solver.info() == Eigen::Success, kStage,
-         "the least-squares fit's normal matrix (" + std::to_string(normal.rows()) + " control points) is singular");
+  if (solver.info() != Eigen::Success)
+    throw SolverError(kStage, "the least-squares fit's normal matrix (" + std::to_string(normal.rows()) +
+                                  " control points) could not be factorized");
   const Eigen::MatrixX3d held = weighted_limit.transpose() * rows_of(quads.points);
   Approximation result;
   Eigen::MatrixX3d control = rows_of(start), best = control;
@@ -193,12 +194,12 @@ Approximation approximate_input(const QuadMesh& quads, const TriangleMesh& input
     if (distance < result.max_sample_distance) {
       best = control;
       result.max_sample_distance = distance;
+      result.rounds = round;  // the solves that led to it
     }
     if (!gained || round == options.approximation_rounds) break;
     control = solver.solve(sampling.transpose() * targets + held);
-    ensure(solver.info() == Eigen::Success && control.allFinite(), kStage,
-           "the least-squares fit's solve failed in round " + std::to_string(round + 1));
-    result.rounds = round + 1;
+    if (solver.info() != Eigen::Success || !control.allFinite())
+      throw SolverError(kStage, "the least-squares fit's solve failed in round " + std::to_string(round + 1));
   }
   result.control = points_of_rows(best);
   return result;

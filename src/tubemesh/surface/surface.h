@@ -12,7 +12,7 @@ namespace tubemesh {
 
 /// \brief User intent for the Catmull-Clark fit; the tolerance is relative, never in the input's units.
 struct SurfaceOptions {
-  double tolerance = 0.001;  ///< largest limit-point error, x the input's bounding-box diagonal
+  double tolerance = 0.001;  ///< the interpolation's largest limit-point error, x the bounding-box diagonal
   int levels = 2;            ///< Catmull-Clark refinements (0 to 5) of the fitted control mesh in surface.vtp
   int max_iterations = 500;  ///< progressive-iterative approximation steps before giving up
   double weight = 1.0;       ///< PIA step: P += weight (Q - limit(P)); the paper's is 1
@@ -37,7 +37,8 @@ struct SurfaceResult {
   double max_fit_error = 0.0;        ///< largest |limit point - quad point| of the interpolation, absolute
   int approximation_rounds = 0;      ///< least-squares rounds taken after it
   double max_sample_distance = 0.0;  ///< largest distance of the least-squares samples to the input, absolute
-  /// Per control quad, the largest distance of its sampled limit points to the input, absolute.
+  /// Per control quad, absolute: the largest distance to the input of its sampled points and of
+  /// the centroids of their triangles, and of the input's points nearest to it to the sampled surface.
   std::vector<double> quad_error;
   /// Per control quad, the smallest scaled Jacobian of its sampled quads (at most 0: folded).
   std::vector<double> quad_min_jacobian;
@@ -49,12 +50,11 @@ struct SurfaceResult {
 /// limit masks and refinement by OpenSubdiv 3.5 (vessel-end rims as boundary curves, the
 /// extraordinary vertices at junctions by their exact masks). Then, beyond the paper, up to
 /// `approximation_rounds` of least-squares fitting of the whole limit surface (16 samples per
-/// quad) to the input, which halves the distance between the quad points. Last, the fitted
-/// control mesh refined `levels` times with its points pushed to the limit surface, and each
-/// control quad's error: the largest distance of its sampled points and quad centres to the
-/// input, and of the input's points nearest to it to the sampled surface.
-/// \throw InvalidInputError for options out of range; SolverError when the fit does not reach
-/// the tolerance within max_iterations
+/// quad) to the input, which then no longer interpolates the quad points but comes closer to the
+/// input between them. Last, the fitted control mesh refined `levels` times with its points
+/// pushed to the limit surface, and each control quad's error (quad_error).
+/// \throw InvalidInputError for options out of range; SolverError when the interpolation does not
+/// reach the tolerance within max_iterations or the least-squares system cannot be solved
 [[nodiscard]] SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_input,
                                         const SurfaceOptions& options = {});
 
