@@ -205,6 +205,9 @@ TEST(Quad, RealModelsGiveStructuredQuadsWithoutInversion) {
     SCOPED_TRACE(file);
     const QuadRun run = quads_of(read_polygon_soup(testing::real_data_dir() / file));
     const QualitySummary quality = expect_valid(run);
+    // No sliver either: the worst are 0.28 (v4a) to 0.31 (gmsh_aorta2, 0.03 before its junction
+    // contour points could slide).
+    EXPECT_GT(quality.min, 0.2);
     std::printf("quad %-38s %6zu quads, scaled Jacobian min %.3f median %.3f\n", file.c_str(), quality.count,
                 quality.min, quality.median);
   }

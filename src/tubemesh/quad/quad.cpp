@@ -13,6 +13,7 @@
 #include "tubemesh/parameterization/harmonic_map.h"
 #include "tubemesh/quad/parameter_triangle.h"
 #include "tubemesh/quad/relax_grid.h"
+#include "tubemesh/quality/scaled_jacobian.h"
 
 namespace tubemesh {
 namespace {
@@ -252,6 +253,79 @@ QuadTopology quad_topology(const QuadMesh& mesh) {
   return topology;
 }
 
+/// Slides the grid points of junction contours along their contour where a quad at them is under
+/// kRelaxBelow, to where the worst quad around them (in both branches) is best.  The inner points'
+/// relaxation cannot open a quad whose corner on the contour is acute because the branch's v
+/// lines meet the contour at a slant; moving that corner along the contour can.  A point where
+/// three branches meet stays.  \return the number of points moved
+int slide_junction_contour_points(const DecompositionResult& decomposition,
+                                  const ParameterizationResult& parameterization, QuadResult& result) {
+  std::vector<std::vector<int>> quads_at(result.mesh.points.size());
+  for (int q = 0; q < static_cast<int>(result.mesh.quads.size()); ++q)
+    for (int v : result.mesh.quads[q]) quads_at[v].push_back(q);
+  auto worst_at = [&](int v) {
+    double worst = std::numeric_limits<double>::infinity();
+    for (int q : quads_at[v]) {
+      const auto& quad = result.mesh.quads[q];
+      const auto& p = result.mesh.points;
+      worst = std::min(worst, quad_scaled_jacobian({p[quad[0]], p[quad[1]], p[quad[2]], p[quad[3]]}));
+    }
+    return worst;
+  };
+  const auto& surface = decomposition.mesh.points;
+  int moved = 0;
+  for (std::size_t b = 0; b < parameterization.branches.size(); ++b)
+    for (int c = 0; c < 2; ++c) {
+      const Contour& contour = decomposition.branches[b].contours[c];
+      if (contour.kind != ContourKind::junction || contour.loop.size() < 3) continue;
+      const std::vector<int>& loop = contour.loop;
+      std::vector<double> arc(loop.size() + 1, 0.0);  // arc length at each loop point, closed
+      for (std::size_t k = 0; k < loop.size(); ++k)
+        arc[k + 1] = arc[k] + (surface[loop[(k + 1) % loop.size()]] - surface[loop[k]]).norm();
+      const double length = arc.back();
+      if (!(length > 0.0)) continue;
+      auto point_at = [&](double s) {
+        s -= length * std::floor(s / length);
+        const std::size_t k = std::min<std::size_t>(
+            loop.size() - 1, static_cast<std::size_t>(std::upper_bound(arc.begin(), arc.end(), s) - arc.begin()) - 1);
+        const double t = arc[k + 1] > arc[k] ? (s - arc[k]) / (arc[k + 1] - arc[k]) : 0.0;
+        return Vec3((1.0 - t) * surface[loop[k]] + t * surface[loop[(k + 1) % loop.size()]]);
+      };
+      const std::vector<int>& ids = parameterization.branches[b].contour_grid[c];
+      const int V = static_cast<int>(ids.size());
+      for (int j = 0; j < V; ++j) {
+        const int id = ids[j];
+        double best = worst_at(id);
+        if (best >= kRelaxBelow) continue;
+        std::set<int> branches;
+        for (int q : quads_at[id]) branches.insert(result.quad_branch[q]);
+        if (branches.size() > 2) continue;
+        auto arc_of = [&](int point) { return length * arc_fraction(surface, loop, result.mesh.points[point]); };
+        const double s = arc_of(id);
+        auto gap = [&](int other) {  // along the loop from s to the neighbour, either way
+          double d = arc_of(other) - s;
+          d -= length * std::floor(d / length + 0.5);
+          return d;
+        };
+        const double towards_previous = gap(ids[(j + V - 1) % V]), towards_next = gap(ids[(j + 1) % V]);
+        const Vec3 start = result.mesh.points[id];
+        Vec3 kept = start;
+        for (const double fraction : {0.4, 0.2, 0.1, 0.05})
+          for (const double step : {fraction * towards_previous, fraction * towards_next}) {
+            result.mesh.points[id] = point_at(s + step);
+            const double worst = worst_at(id);
+            if (worst > best + 1e-9) {
+              best = worst;
+              kept = result.mesh.points[id];
+            }
+            result.mesh.points[id] = kept;
+          }
+        if (kept != start) ++moved;
+      }
+    }
+  return moved;
+}
+
 QuadResult build_quad_mesh(const DecompositionResult& decomposition, const ParameterizationResult& parameterization) {
   const int branch_count = static_cast<int>(parameterization.branches.size());
   ensure(branch_count == static_cast<int>(decomposition.branches.size()), kStage,
@@ -301,6 +375,7 @@ QuadResult build_quad_mesh(const DecompositionResult& decomposition, const Param
       if (decomposition.branches[b].contours[e].kind == ContourKind::blind_cap)
         mesh_cap(decomposition, decomposition.branches[b], branch.contour_grid[e], b, result);
   }
+  result.relaxed_points += slide_junction_contour_points(decomposition, parameterization, result);
   std::vector<std::int32_t> ids(result.quad_branch.begin(), result.quad_branch.end());
   result.mesh.attributes.cell_data.push_back({"BranchId", std::move(ids)});
   return result;

@@ -16,7 +16,7 @@ struct QuadResult {
   std::vector<int> quad_row;      ///< per quad its row band i (rows i..i+1 of its branch); -1 on a cap
   /// Per branch its (U + 1) x V grid of mesh points, row i (0 on the first contour) at i * V.
   std::vector<std::vector<int>> grid;
-  int relaxed_points = 0;  ///< inner grid points moved to unfold or improve poor quads
+  int relaxed_points = 0;  ///< grid points moved to unfold or improve poor quads (inner, or along a junction contour)
 };
 
 /// \brief How a quad mesh is stitched: edges in one quad (boundary), in more than two
@@ -38,7 +38,8 @@ struct QuadTopology {
 /// branches' grids join into one conforming mesh.  A blind end's disk cap gets a pole-free
 /// template: a central grid of n x m quads (2 (n + m) = V) and rings of V quads, as many as keep
 /// them no longer than wide.  Inner grid
-/// points next to a quad under 0.3 are then moved within the parameter domain (relax_branch_grid).
+/// points next to a quad under 0.3 are then moved within the parameter domain (relax_branch_grid),
+/// and junction-contour points at such a quad slide along their contour (counted in relaxed_points).
 /// \throw InternalError when a grid point falls in no parameter triangle
 [[nodiscard]] QuadResult build_quad_mesh(const DecompositionResult& decomposition,
                                          const ParameterizationResult& parameterization);
