@@ -63,6 +63,7 @@ RefinedSurface refine_rows(const DecompositionResult& decomposition, const Param
   const TriangleMesh& trimmed = decomposition.mesh;
   RefinedSurface result;
   result.fit = fit_surface(quad, trimmed, estimating);
+  result.parameterization = parameterization;
   ParameterizationResult refined = parameterization;  // only the rows change
   if (estimating.max_distance > 0.0) {
     // The result is the round with the fewest quads holding a fold, then the smallest error:
@@ -97,7 +98,6 @@ RefinedSurface refine_rows(const DecompositionResult& decomposition, const Param
       if (!progressed) break;
     }
   }
-  if (result.rounds == 0) result.parameterization = parameterization;
   result.max_quad_error_relative = max_of(result.fit.quad_error) / result.fit.diagonal;
   result.quad = std::move(quad);
   return result;

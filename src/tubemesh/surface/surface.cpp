@@ -71,27 +71,30 @@ struct WeightRecorder {
   void AddWithWeight(const SourceIndex& source, double w) { weights->emplace_back(row, source.index, w); }
 };
 
-/// The matrix taking control points to the limit points of the vertices of `levels` uniform
-/// Catmull-Clark refinements: the linear map the sampled surface is.
-SparseMatrix sampling_matrix(const QuadMesh& mesh, int levels) {
-  std::unique_ptr<Far::TopologyRefiner> refiner = refiner_of(mesh);
-  if (levels > 0) {
-    Far::TopologyRefiner::UniformOptions refinement(levels);
-    refinement.fullTopologyInLastLevel = true;
-    refiner->RefineUniform(refinement);
-  }
-  const int fine = refiner->GetLevel(levels).GetNumVertices();
-  // The limit masks at the finest level, on its vertices.
+/// The limit masks of the refiner's finest level as a matrix: its points to their limit points.
+SparseMatrix limit_matrix(const Far::TopologyRefiner& refiner) {
+  const int fine = refiner.GetLevel(refiner.GetMaxLevel()).GetNumVertices();
   std::vector<SourceIndex> sources(static_cast<std::size_t>(fine));
   for (int i = 0; i < fine; ++i) sources[static_cast<std::size_t>(i)].index = i;
   std::vector<Eigen::Triplet<double>> weights;
   weights.reserve(10 * static_cast<std::size_t>(fine));
   std::vector<WeightRecorder> destinations(static_cast<std::size_t>(fine));
   for (int i = 0; i < fine; ++i) destinations[static_cast<std::size_t>(i)] = {&weights, i};
-  Far::PrimvarRefinerReal<double>(*refiner).Limit(sources, destinations);
+  Far::PrimvarRefinerReal<double>(refiner).Limit(sources, destinations);
   SparseMatrix limit(fine, fine);
   limit.setFromTriplets(weights.begin(), weights.end());  // sums repeated entries
-  if (levels == 0) return limit;
+  return limit;
+}
+
+/// The matrix taking control points to the limit points of the vertices of `levels` (at least 1)
+/// uniform Catmull-Clark refinements: the linear map the sampled surface is.
+SparseMatrix sampling_matrix(const QuadMesh& mesh, int levels) {
+  std::unique_ptr<Far::TopologyRefiner> refiner = refiner_of(mesh);
+  Far::TopologyRefiner::UniformOptions refinement(levels);
+  refinement.fullTopologyInLastLevel = true;
+  refiner->RefineUniform(refinement);
+  const SparseMatrix limit = limit_matrix(*refiner);
+  const auto fine = static_cast<int>(limit.rows());
   // The finest vertices from the control points: OpenSubdiv's stencils, factorized over the levels.
   Far::StencilTableFactoryReal<double>::Options options;
   options.generateIntermediateLevels = false;
@@ -100,7 +103,7 @@ SparseMatrix sampling_matrix(const QuadMesh& mesh, int levels) {
       Far::StencilTableFactoryReal<double>::Create(*refiner, options));
   ensure(stencils && stencils->GetNumStencils() == fine, kStage,
          "OpenSubdiv gave no stencils for the " + std::to_string(fine) + " refined points");
-  weights.clear();
+  std::vector<Eigen::Triplet<double>> weights;
   const std::vector<int>& sizes = stencils->GetSizes();
   const std::vector<Far::Index>& indices = stencils->GetControlIndices();
   const std::vector<double>& stencil_weights = stencils->GetWeights();
@@ -156,15 +159,16 @@ constexpr double kCurvedTarget = 0.5;
 /// that re-project the samples (the matrix stays, so one factorization serves them all).
 /// Interpolating only the quad points leaves the surface between them free to cut a bend or a
 /// crotch, and on a faceted input makes it ripple; fitting the whole patch does neither.
-Approximation approximate_input(const QuadMesh& quads, const TriangleMesh& input_mesh, const SurfaceLocator& input,
+/// `topology` is the quads' refiner, unrefined.
+Approximation approximate_input(const QuadMesh& quads, const Far::TopologyRefiner& topology,
+                                const TriangleMesh& input_mesh, const SurfaceLocator& input,
                                 const std::vector<Vec3>& start, const SurfaceOptions& options) {
   const PointNormalTriangles curved(input_mesh);
   const SparseMatrix sampling = sampling_matrix(quads, kSampleLevels);
-  const SparseMatrix vertex_limit = sampling_matrix(quads, 0);
-  std::unique_ptr<Far::TopologyRefiner> refiner = refiner_of(quads);
+  const SparseMatrix vertex_limit = limit_matrix(topology);
   Eigen::VectorXd vertex_weight(static_cast<Eigen::Index>(quads.points.size()));
   for (Eigen::Index v = 0; v < vertex_weight.size(); ++v)
-    vertex_weight[v] = refiner->GetLevel(0).IsVertexBoundary(static_cast<Far::Index>(v)) ? kRimWeight : kVertexWeight;
+    vertex_weight[v] = topology.GetLevel(0).IsVertexBoundary(static_cast<Far::Index>(v)) ? kRimWeight : kVertexWeight;
   const SparseMatrix weighted_limit = vertex_weight.asDiagonal() * vertex_limit;
   const SparseMatrix normal =
       SparseMatrix(sampling.transpose() * sampling) + SparseMatrix(vertex_limit.transpose() * weighted_limit);
@@ -249,7 +253,8 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
   result.control.quads = target.quads;
   for (const Point& p : control) result.control.points.push_back(p.x);
   if (options.approximation_rounds > 0) {
-    const Approximation approximation = approximate_input(target, trimmed_input, input, result.control.points, options);
+    const Approximation approximation =
+        approximate_input(target, *refiner, trimmed_input, input, result.control.points, options);
     result.control.points = approximation.control;
     result.approximation_rounds = approximation.rounds;
     result.max_sample_distance = approximation.max_sample_distance;
