@@ -139,8 +139,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.01, 1000.0));
   mesh_cmd
       ->add_option("--tolerance", mesh.options.surface.tolerance,
-                   "largest error of the Catmull-Clark interpolation of the quad points, relative to "
-                   "the bounding-box diagonal")
+                   "largest error of the Catmull-Clark interpolation of the quad points, and of the hex "
+                   "boundary's points from the fitted limit surface, relative to the bounding-box diagonal")
       ->capture_default_str()
       ->check(CLI::Range(1e-6, 0.05));
   mesh_cmd
@@ -169,6 +169,12 @@ int main(int argc, char** argv) {
       ->add_option("--densifications", mesh.options.surface.max_densifications,
                    "times the tree may be parameterized again, 1.5 x as densely, where added rows "
                    "leave the fit farther than --max-distance")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 5));
+  mesh_cmd
+      ->add_option("--levels", mesh.options.hex.levels,
+                   "Catmull-Clark solid subdivision steps of the hex mesh (0: as many as bring the "
+                   "boundary within --tolerance of the fitted limit surface, at most 3; each makes 8 x the hexes)")
       ->capture_default_str()
       ->check(CLI::Range(0, 5));
   mesh_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");
@@ -215,7 +221,10 @@ int main(int argc, char** argv) {
 
   Progress progress(quiet);
   try {
-    if (mesh_cmd->parsed()) return run_mesh(mesh.input, mesh.output, mesh.options, mesh.stop_after, progress);
+    if (mesh_cmd->parsed()) {
+      mesh.options.hex.tolerance = mesh.options.surface.tolerance;
+      return run_mesh(mesh.input, mesh.output, mesh.options, mesh.stop_after, progress);
+    }
     if (example_cmd->parsed()) return run_example(example, progress);
     if (demo_cmd->parsed()) return run_demo(demo_output, progress);
     if (quality_cmd->parsed()) return run_quality(quality_file);

@@ -110,7 +110,8 @@ void check_tubular(const RepairResult& repaired) {
 }  // namespace
 
 std::vector<Stage> available_stages() {
-  return {Stage::repair, Stage::centerline, Stage::decomposition, Stage::parameterization, Stage::quad, Stage::surface};
+  return {Stage::repair, Stage::centerline, Stage::decomposition, Stage::parameterization,
+          Stage::quad,   Stage::surface,    Stage::hex};
 }
 
 std::string stage_name(Stage stage) {
@@ -225,6 +226,20 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     }
     result.report["surface"] = surface_report(*result.surface, options.surface);
     progress.note("surface: " + result.report["surface"].dump());
+  }
+
+  if (last >= Stage::hex) {
+    result.hex = timed("hex", progress, timings,
+                       [&] { return build_hex_mesh(*result.surface, *result.decomposition, options.hex); });
+    const HexResult& hex = *result.hex;
+    write_vtu(staging.file("hex.vtu"), hex.mesh);
+    write_vtp(staging.file("boundary.vtp"), hex.boundary);
+    write_msh(staging.file("hex.msh"), hex.mesh, hex.boundary);
+    if (hex.quality.inverted > 0)
+      progress.warning("hex: " + std::to_string(hex.quality.inverted) + " of " + std::to_string(hex.mesh.hexes.size()) +
+                       " hexes are inverted (scaled Jacobian <= 0)");
+    result.report["hex"] = hex_report(hex, options.hex);
+    progress.note("hex: " + result.report["hex"].dump());
   }
 
   timings.emplace_back("total", total.seconds());

@@ -10,6 +10,7 @@
 #include "tubemesh/centerline/centerline.h"
 #include "tubemesh/core/progress.h"
 #include "tubemesh/decomposition/decomposition.h"
+#include "tubemesh/hex/hex.h"
 #include "tubemesh/parameterization/parameterization.h"
 #include "tubemesh/quad/quad.h"
 #include "tubemesh/repair/repair.h"
@@ -33,6 +34,7 @@ struct PipelineOptions {
   DecompositionOptions decomposition;
   ParameterizationOptions parameterization;
   SurfaceOptions surface;
+  HexOptions hex;
   std::optional<Stage> stop_after;  ///< default: the last available stage
 };
 
@@ -43,6 +45,7 @@ struct PipelineResult {
   std::optional<ParameterizationResult> parameterization;
   std::optional<QuadResult> quad;  ///< as first built; the surface stage may add rows
   std::optional<RefinedSurface> surface;
+  std::optional<HexResult> hex;
   nlohmann::json report;  ///< also written to OUTDIR/report.json
 };
 

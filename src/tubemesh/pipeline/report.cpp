@@ -148,6 +148,43 @@ nlohmann::json surface_report(const RefinedSurface& surface, const SurfaceOption
           {"hausdorff_backward_relative", surface.distance.backward / diagonal}};
 }
 
+nlohmann::json hex_report(const HexResult& hex, const HexOptions& options) {
+  const QualitySummary& quality = hex.quality;
+  const double diagonal = hex.diagonal;
+  nlohmann::json ends = nlohmann::json::array();
+  for (const EndPatch& end : hex.ends)
+    ends.push_back({{"patch", end.patch},
+                    {"name", "end_" + std::to_string(end.patch)},
+                    {"vessel_end", end.vessel_end},
+                    {"quads", end.quads},
+                    {"area", end.area},
+                    {"centre", {end.centre.x(), end.centre.y(), end.centre.z()}},
+                    {"normal", {end.normal.x(), end.normal.y(), end.normal.z()}}});
+  return {{"count", hex.mesh.hexes.size()},
+          {"points", hex.mesh.points.size()},
+          {"inverted", quality.inverted},
+          {"scaled_jacobian",
+           {{"min", quality.min},
+            {"median", quality.median},
+            {"max", quality.max},
+            {"fraction_above_0.5", quality.fraction_above_half}}},
+          {"levels", hex.levels},
+          {"levels_requested", options.levels},
+          {"initial_prisms", hex.initial_prisms},
+          {"initial_tetrahedra", hex.initial_tetrahedra},
+          {"boundary_quads", hex.boundary.quads.size()},
+          {"tolerance_relative", options.tolerance},
+          {"limit_deviation_relative", hex.limit_deviation / diagonal},
+          {"hausdorff_relative", hex.distance.relative},
+          {"hausdorff_forward_relative", hex.distance.forward / diagonal},
+          {"hausdorff_backward_relative", hex.distance.backward / diagonal},
+          {"volume", hex.volume},
+          {"input_volume", hex.input_volume},
+          {"volume_relative_error", hex.input_volume != 0.0 ? hex.volume / hex.input_volume - 1.0 : 0.0},
+          {"ends", ends},
+          {"subdivision_s", hex.subdivision_seconds}};
+}
+
 nlohmann::json timings_report(const Timings& timings) {
   nlohmann::json timing = nlohmann::json::object();
   for (const auto& [stage, seconds] : timings) timing[stage] = seconds;

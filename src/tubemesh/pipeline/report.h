@@ -9,6 +9,7 @@
 
 #include "tubemesh/centerline/centerline.h"
 #include "tubemesh/decomposition/decomposition.h"
+#include "tubemesh/hex/hex.h"
 #include "tubemesh/parameterization/parameterization.h"
 #include "tubemesh/quad/quad.h"
 #include "tubemesh/repair/repair.h"
@@ -38,6 +39,9 @@ using Timings = std::vector<std::pair<std::string, double>>;
 /// quads' scaled Jacobian, the symmetric Hausdorff distance to the trimmed input (relative to
 /// its diagonal).
 [[nodiscard]] nlohmann::json surface_report(const RefinedSurface& surface, const SurfaceOptions& options);
+
+/// \brief The `hex` block of report.json.
+[[nodiscard]] nlohmann::json hex_report(const HexResult& hex, const HexOptions& options);
 
 /// \brief The `timings_s` block of report.json.
 [[nodiscard]] nlohmann::json timings_report(const Timings& timings);

@@ -205,6 +205,15 @@ void mesh_cap(const DecompositionResult& decomposition, const BranchPatch& patch
     if (r == rings) return id[perimeter[k]];
     return between_id[static_cast<std::size_t>(r - 1) * V + k];
   };
+  CapGrid& grid = result.caps.emplace_back();
+  grid.branch = branch;
+  grid.first_quad = static_cast<int>(result.mesh.quads.size());
+  grid.n = n;
+  grid.m = m;
+  for (int r = 0; r <= rings; ++r) {
+    auto& points_of_ring = grid.rings.emplace_back(V);
+    for (int k = 0; k < V; ++k) points_of_ring[k] = layer(r, k);
+  }
   for (int r = 0; r < rings; ++r)
     for (int k = 0; k < V; ++k) add(layer(r, k), layer(r, k + 1), layer(r + 1, k + 1), layer(r + 1, k));
   for (int b = 0; b < m; ++b)

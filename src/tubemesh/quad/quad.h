@@ -8,6 +8,18 @@
 
 namespace tubemesh {
 
+/// \brief A blind end's disk template in the quad mesh: rings of V points from the branch's
+/// contour inwards, then a central n x m grid.
+struct CapGrid {
+  int branch = -1;
+  /// rings[0] is the branch's contour, the last one the central grid's perimeter; ring quad k
+  /// between rings r and r + 1 has corners (r, k), (r, k + 1), (r + 1, k + 1), (r + 1, k).
+  std::vector<std::vector<int>> rings;
+  int first_quad = 0;  ///< the ring quads from here, r V + k, then the n x m central quads
+  int n = 0;
+  int m = 0;
+};
+
 /// \brief The structured quad surface of the whole tree.
 struct QuadResult {
   QuadMesh mesh;                  ///< cell data `BranchId`; outward, conforming across junctions
@@ -16,6 +28,7 @@ struct QuadResult {
   std::vector<int> quad_row;      ///< per quad its row band i (rows i..i+1 of its branch); -1 on a cap
   /// Per branch its (U + 1) x V grid of mesh points, row i (0 on the first contour) at i * V.
   std::vector<std::vector<int>> grid;
+  std::vector<CapGrid> caps;  ///< one per blind end
   int relaxed_points = 0;  ///< grid points moved to unfold or improve poor quads (inner, or along a junction contour)
 };
 

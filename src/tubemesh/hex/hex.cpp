@@ -1,0 +1,130 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tubemesh/hex/hex.h"
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <utility>
+
+#include "tubemesh/core/error.h"
+#include "tubemesh/hex/initial_volume.h"
+
+namespace tubemesh {
+
+namespace {
+
+constexpr const char* kStage = "hex";
+
+double signed_volume(const Vec3& a, const Vec3& b, const Vec3& c) { return a.dot(b.cross(c)) / 6.0; }
+
+/// Area, area-weighted centre and outward normal of every vessel end's patch.
+std::vector<EndPatch> end_patches(const QuadMesh& boundary, const std::vector<int>& patch,
+                                  const std::vector<int>& end_of_patch) {
+  std::vector<EndPatch> ends(end_of_patch.size());
+  std::vector<Vec3> area_normal(ends.size(), Vec3::Zero());
+  for (std::size_t k = 0; k < ends.size(); ++k) {
+    ends[k].patch = static_cast<int>(k) + 1;
+    ends[k].vessel_end = end_of_patch[k];
+  }
+  for (std::size_t q = 0; q < boundary.quads.size(); ++q) {
+    if (patch[q] < 1) continue;
+    EndPatch& end = ends.at(patch[q] - 1);
+    const auto& [a, b, c, d] = boundary.quads[q];
+    const auto& p = boundary.points;
+    for (const auto& [u, v, w] : {std::array{a, b, c}, std::array{a, c, d}}) {
+      const Vec3 n = 0.5 * (p[v] - p[u]).cross(p[w] - p[u]);
+      end.area += n.norm();
+      end.centre += n.norm() * (p[u] + p[v] + p[w]) / 3.0;
+      area_normal[patch[q] - 1] += n;
+    }
+    ++end.quads;
+  }
+  for (std::size_t k = 0; k < ends.size(); ++k) {
+    if (ends[k].area > 0.0) ends[k].centre /= ends[k].area;
+    ends[k].normal = area_normal[k].normalized();
+  }
+  return ends;
+}
+
+double boundary_volume(const QuadMesh& boundary) {
+  double volume = 0.0;
+  for (const auto& [a, b, c, d] : boundary.quads) {
+    const auto& p = boundary.points;
+    volume += signed_volume(p[a], p[b], p[c]) + signed_volume(p[a], p[c], p[d]);
+  }
+  return volume;
+}
+
+/// The boundary quads of one patch, as triangles.
+TriangleMesh patch_triangles(const QuadMesh& boundary, const std::vector<int>& patch, int which) {
+  QuadMesh selected;
+  selected.points = boundary.points;
+  for (std::size_t q = 0; q < boundary.quads.size(); ++q)
+    if (patch[q] == which) selected.quads.push_back(boundary.quads[q]);
+  return triangulated(selected);
+}
+
+}  // namespace
+
+HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResult& decomposition,
+                         const HexOptions& options) {
+  if (options.levels < 0 || options.levels > 5)
+    throw InvalidInputError(kStage, "the subdivision levels must be between 0 (automatic) and 5, not " +
+                                        std::to_string(options.levels));
+  if (options.max_levels < 1 || options.max_levels > 5)
+    throw InvalidInputError(kStage, "the most subdivision levels must be between 1 and 5, not " +
+                                        std::to_string(options.max_levels));
+  if (!(options.tolerance > 0.0 && options.tolerance < 0.1))
+    throw InvalidInputError(kStage, "the boundary tolerance must be in (0, 0.1) of the diagonal, not " +
+                                        std::to_string(options.tolerance));
+  const auto start = std::chrono::steady_clock::now();
+  HexResult result;
+  result.diagonal = surface.fit.diagonal;
+  InitialVolume volume = initial_volume(surface, decomposition);
+  result.initial_prisms = volume.prisms;
+  result.initial_tetrahedra = volume.tetrahedra;
+
+  // Every cell of the initial volume makes one hex per corner: 6 per prism, 4 per tetrahedron.
+  std::size_t next_count = 6 * static_cast<std::size_t>(volume.prisms) + 4 * static_cast<std::size_t>(volume.tetrahedra);
+  const int wanted = options.levels > 0 ? options.levels : options.max_levels;
+  SubdividedMesh mesh;
+  CellComplex cells = std::move(volume.cells);
+  for (int level = 1; level <= wanted; ++level) {
+    if (next_count > options.max_hexes) {
+      if (options.levels == 0 && level > 1) break;
+      throw InvalidInputError(kStage, "subdivision level " + std::to_string(level) + " would make " +
+                                          std::to_string(next_count) + " hexes, more than the most allowed (" +
+                                          std::to_string(options.max_hexes) + "); ask for fewer levels");
+    }
+    if (level > 1) cells = as_complex(std::move(mesh));
+    mesh = subdivide(cells);
+    result.levels = level;
+    result.limit_deviation = max_limit_deviation(mesh);
+    next_count = 8 * mesh.hexes.size();
+    if (options.levels == 0 && result.limit_deviation <= options.tolerance * result.diagonal) break;
+  }
+  cells = {};
+  result.subdivision_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  result.mesh.points = std::move(mesh.points);
+  result.mesh.hexes = std::move(mesh.hexes);
+  result.hex_branch = std::move(mesh.hex_branch);
+  result.scaled_jacobian = scaled_jacobians(result.mesh);
+  result.quality = summarize(result.scaled_jacobian);
+  result.mesh.attributes.cell_data.push_back(
+      {"BranchId", std::vector<std::int32_t>(result.hex_branch.begin(), result.hex_branch.end())});
+  result.mesh.attributes.cell_data.push_back({"ScaledJacobian", result.scaled_jacobian});
+
+  result.boundary = std::move(mesh.boundary);
+  result.boundary.points = result.mesh.points;
+  result.boundary_patch = std::move(mesh.boundary_patch);
+  result.boundary.attributes.cell_data.push_back(
+      {"PatchId", std::vector<std::int32_t>(result.boundary_patch.begin(), result.boundary_patch.end())});
+  result.ends = end_patches(result.boundary, result.boundary_patch, volume.end_of_patch);
+  result.volume = boundary_volume(result.boundary);
+  result.input_volume = enclosed_volume(decomposition.mesh);
+  result.distance = symmetric_hausdorff(patch_triangles(result.boundary, result.boundary_patch, 0), decomposition.mesh);
+  return result;
+}
+
+}  // namespace tubemesh

@@ -1,0 +1,63 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "tubemesh/core/quad_mesh.h"
+#include "tubemesh/decomposition/decomposition.h"
+#include "tubemesh/quality/distance.h"
+#include "tubemesh/quality/scaled_jacobian.h"
+#include "tubemesh/surface/refine_rows.h"
+
+namespace tubemesh {
+
+/// \brief User intent for the hex stage; the tolerance is relative, never in the input's units.
+struct HexOptions {
+  /// Solid subdivision steps; 0: as many as bring every boundary point within `tolerance` of its
+  /// place on the limit surface (at least 1, at most max_levels).
+  int levels = 0;
+  int max_levels = 3;
+  double tolerance = 0.001;           ///< x the bounding-box diagonal of the trimmed input
+  std::size_t max_hexes = 10'000'000;  ///< a step that would make more is refused (memory)
+};
+
+/// \brief A vessel end's boundary patch.
+struct EndPatch {
+  int patch = 0;       ///< PatchId, k >= 1
+  int vessel_end = 0;  ///< index of the vessel end of the repaired surface it closes
+  int quads = 0;
+  double area = 0.0;
+  Vec3 centre = Vec3::Zero();
+  Vec3 normal = Vec3::Zero();  ///< unit, out of the volume
+};
+
+struct HexResult {
+  HexMesh mesh;       ///< cell data BranchId, ScaledJacobian
+  QuadMesh boundary;  ///< cell data PatchId (0 wall, k a vessel end); its points are the mesh's
+  std::vector<int> hex_branch;
+  std::vector<int> boundary_patch;
+  std::vector<double> scaled_jacobian;
+  QualitySummary quality;
+  int levels = 0;
+  int initial_prisms = 0;
+  int initial_tetrahedra = 0;
+  double diagonal = 0.0;         ///< of the trimmed input's bounding box
+  double limit_deviation = 0.0;  ///< largest distance of a boundary point from its limit position, absolute
+  DistanceResult distance;       ///< symmetric Hausdorff, the wall to the trimmed input
+  double volume = 0.0;           ///< enclosed by the boundary
+  double input_volume = 0.0;     ///< of the trimmed input, its open ends closed by fans
+  std::vector<EndPatch> ends;
+  double subdivision_seconds = 0.0;  ///< building and subdividing, without the measurements
+};
+
+/// \brief Paper section 4.6: the prism volume of the fitted control mesh (initial_volume.h),
+/// refined by Catmull-Clark solid subdivision (solid_subdivision.h) into an all-hex mesh whose
+/// boundary converges to the fitted limit surface; then its quality, its distance to the input,
+/// its volume and its vessel-end patches.
+/// \throw InvalidInputError for options out of range or levels that would make more than
+/// max_hexes; NotMeshableError, InternalError as initial_volume and subdivide
+[[nodiscard]] HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResult& decomposition,
+                                       const HexOptions& options = {});
+
+}  // namespace tubemesh

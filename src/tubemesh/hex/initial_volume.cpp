@@ -1,0 +1,158 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tubemesh/hex/initial_volume.h"
+
+#include <algorithm>
+#include <map>
+#include <set>
+#include <string>
+
+#include "tubemesh/core/error.h"
+
+namespace tubemesh {
+
+namespace {
+
+constexpr const char* kStage = "hex";
+
+/// Builds the cells and keeps count.
+class VolumeBuilder {
+ public:
+  explicit VolumeBuilder(InitialVolume& volume) : volume_(volume) {}
+
+  int add_point(const Vec3& p, int label) {
+    volume_.cells.points.push_back(p);
+    volume_.cells.point_label.push_back(label);
+    return static_cast<int>(volume_.cells.points.size()) - 1;
+  }
+
+  Vec3 centroid(const std::vector<int>& ring) const {
+    Vec3 sum = Vec3::Zero();
+    for (int p : ring) sum += volume_.cells.points[p];
+    return sum / static_cast<double>(ring.size());
+  }
+
+  /// The prism under the outward quad (a, b, c, d), edge a-b on the ring around axis point x,
+  /// edge d-c on the ring around y.
+  void add_prism(const std::array<int, 4>& q, int x, int y, int branch) {
+    const auto [a, b, c, d] = q;
+    volume_.cells.add_cell({{a, b, c, d}, {b, a, x}, {d, c, y}, {c, b, x, y}, {a, d, y, x}}, branch);
+    ++volume_.prisms;
+  }
+
+  /// The tetrahedron under the outward triangle (a, b, c) with apex x.
+  void add_tetrahedron(int a, int b, int c, int x, int branch) {
+    volume_.cells.add_cell({{a, b, c}, {b, a, x}, {c, b, x}, {a, c, x}}, branch);
+    ++volume_.tetrahedra;
+  }
+
+ private:
+  InitialVolume& volume_;
+};
+
+}  // namespace
+
+InitialVolume initial_volume(const RefinedSurface& surface, const DecompositionResult& decomposition) {
+  const QuadResult& quad = surface.quad;
+  const ParameterizationResult& parameterization = surface.parameterization;
+  const int branch_count = static_cast<int>(quad.grid.size());
+  ensure(branch_count == static_cast<int>(decomposition.branches.size()) &&
+             branch_count == static_cast<int>(parameterization.branches.size()) &&
+             surface.fit.control.points.size() == quad.mesh.points.size(),
+         kStage,
+         "the surface has " + std::to_string(branch_count) + " branch grids for " +
+             std::to_string(decomposition.branches.size()) + " branches");
+  InitialVolume volume;
+  volume.cells.points = surface.fit.control.points;
+  volume.cells.point_label.assign(volume.cells.points.size(), 0);
+  VolumeBuilder builder(volume);
+  const auto& ends = decomposition.centerline.end_node_of_vessel_end;
+
+  // One axis point per junction, at the centroid of all its contours' points.
+  std::map<int, std::set<int>> junction_points;
+  for (int b = 0; b < branch_count; ++b) {
+    const int V = parameterization.branches[b].v_intervals;
+    const int U = static_cast<int>(quad.grid[b].size()) / V - 1;
+    for (int e = 0; e < 2; ++e) {
+      const Contour& contour = decomposition.branches[b].contours[e];
+      const auto row = quad.grid[b].begin() + (e == 0 ? 0 : static_cast<std::ptrdiff_t>(U) * V);
+      if (contour.kind == ContourKind::junction) junction_points[contour.node].insert(row, row + V);
+      if (contour.kind == ContourKind::vessel_end)
+        for (auto p = row; p != row + V; ++p) volume.cells.point_label[*p] = kRimPoint;
+    }
+  }
+  std::map<int, int> junction_axis;
+  for (const auto& [node, points] : junction_points)
+    junction_axis[node] = builder.add_point(builder.centroid({points.begin(), points.end()}), kInteriorPoint);
+
+  std::map<int, int> cap_axis;  // point of a blind end's contour -> its ring's axis point
+  for (int b = 0; b < branch_count; ++b) {
+    const std::vector<int>& grid = quad.grid[b];
+    const int V = parameterization.branches[b].v_intervals;
+    const int U = static_cast<int>(grid.size()) / V - 1;
+    ensure(V >= 3 && U >= 1 && static_cast<int>(grid.size()) == (U + 1) * V, kStage,
+           describe_branch(decomposition.centerline, b) + ": a grid of " + std::to_string(grid.size()) +
+               " points for " + std::to_string(V) + " around");
+    std::vector<int> axis(U + 1);
+    for (int i = 0; i <= U; ++i) {
+      const std::vector<int> ring(grid.begin() + static_cast<std::ptrdiff_t>(i) * V,
+                                  grid.begin() + static_cast<std::ptrdiff_t>(i + 1) * V);
+      const Contour* contour = i == 0   ? &decomposition.branches[b].contours[0]
+                               : i == U ? &decomposition.branches[b].contours[1]
+                                        : nullptr;
+      if (contour != nullptr && contour->kind == ContourKind::junction) {
+        axis[i] = junction_axis.at(contour->node);
+        continue;
+      }
+      int label = kInteriorPoint;
+      if (contour != nullptr && contour->kind == ContourKind::vessel_end) {
+        const auto end = std::find(ends.begin(), ends.end(), contour->node);
+        ensure(end != ends.end(), kStage,
+               describe_branch(decomposition.centerline, b) + " ends at node " + std::to_string(contour->node) +
+                   ", which closes no vessel end");
+        volume.end_of_patch.push_back(static_cast<int>(end - ends.begin()));
+        label = static_cast<int>(volume.end_of_patch.size());
+      }
+      axis[i] = builder.add_point(builder.centroid(ring), label);
+      if (contour != nullptr && contour->kind == ContourKind::blind_cap)
+        for (int p : ring) cap_axis[p] = axis[i];
+    }
+    for (int i = 0; i < U; ++i) {
+      if (axis[i] == axis[i + 1])
+        throw NotMeshableError(kStage, describe_branch(decomposition.centerline, b) +
+                                           " leaves and rejoins one junction with no ring between; the volume "
+                                           "would have no axis along it");
+      for (int j = 0; j < V; ++j) {
+        const int jn = (j + 1) % V;
+        builder.add_prism({grid[i * V + j], grid[i * V + jn], grid[(i + 1) * V + jn], grid[(i + 1) * V + j]}, axis[i],
+                          axis[i + 1], b);
+      }
+    }
+  }
+
+  for (const CapGrid& cap : quad.caps) {
+    const int V = static_cast<int>(cap.rings.front().size());
+    const int rings = static_cast<int>(cap.rings.size()) - 1;
+    const auto found = cap_axis.find(cap.rings.front().front());
+    ensure(found != cap_axis.end(), kStage,
+           "the cap of " + describe_branch(decomposition.centerline, cap.branch) + " starts on no blind-end contour");
+    std::vector<int> axis{found->second};
+    for (int r = 1; r <= rings; ++r) axis.push_back(builder.add_point(builder.centroid(cap.rings[r]), kInteriorPoint));
+    for (int r = 0; r < rings; ++r)
+      for (int k = 0; k < V; ++k)
+        builder.add_prism(quad.mesh.quads[cap.first_quad + r * V + k], axis[r], axis[r + 1], cap.branch);
+    const auto& points = volume.cells.points;
+    for (int q = cap.first_quad + rings * V; q < cap.first_quad + rings * V + cap.n * cap.m; ++q) {
+      const auto [a, b, c, d] = quad.mesh.quads[q];
+      if ((points[a] - points[c]).squaredNorm() <= (points[b] - points[d]).squaredNorm()) {
+        builder.add_tetrahedron(a, b, c, axis.back(), cap.branch);
+        builder.add_tetrahedron(a, c, d, axis.back(), cap.branch);
+      } else {
+        builder.add_tetrahedron(a, b, d, axis.back(), cap.branch);
+        builder.add_tetrahedron(b, c, d, axis.back(), cap.branch);
+      }
+    }
+  }
+  return volume;
+}
+
+}  // namespace tubemesh
