@@ -444,6 +444,7 @@ void find_side_branch(const TriangleMesh& mesh, const CenterlineResult& centerli
 /// Builds the patches and contours, and refuses any patch that is not a cylinder (or a disk cap).
 void build_patches(const Labelled& all, const CenterlineResult& centerline, DecompositionResult& result) {
   const int branch_count = static_cast<int>(centerline.branches.size());
+  const auto of = branches_of_nodes(centerline);
   result.branches.assign(branch_count, {});
   for (int f = 0; f < static_cast<int>(all.mesh.triangles.size()); ++f) {
     BranchPatch& patch = result.branches[all.branch[f]];
@@ -490,12 +491,29 @@ void build_patches(const Labelled& all, const CenterlineResult& centerline, Deco
             kStage, describe_branch(centerline, b) + ": a junction contour meets an end (the branch is too short)");
       contours[i] = std::move(c);
     }
+    // Which loop is at the branch's first node: an end's loop at the end node, a junction's loop
+    // at the node whose branches lie across it; only where that does not tell (a tube from end
+    // to end, a branch between junctions with the same neighbours at both) the one whose
+    // centroid is nearer.  (By the centroid alone, gmsh_aorta2's wide, short root took its
+    // vessel end for its junction.)
+    auto fits = [&](const Contour& contour, int node) {
+      const NodeType type = centerline.graph.nodes[node].type;
+      if (contour.kind != ContourKind::junction) return type == NodeType::junction ? 0 : 1;
+      if (type != NodeType::junction) return 0;
+      int across = 0;
+      for (const ContourSegment& segment : contour.segments)
+        across += std::count(of[node].begin(), of[node].end(), segment.neighbour) > 0 ? 1 : 0;
+      return across;
+    };
+    const int kept = fits(contours[0], nodes.front()) + fits(contours[1], nodes.back());
+    const int swapped = fits(contours[1], nodes.front()) + fits(contours[0], nodes.back());
     Vec3 centroid0 = Vec3::Zero();
     for (int v : contours[0].loop) centroid0 += all.mesh.points[v];
     centroid0 /= static_cast<double>(contours[0].loop.size());
     const Vec3& first = centerline.graph.nodes[nodes.front()].position;
     const Vec3& last = centerline.graph.nodes[nodes.back()].position;
-    if ((centroid0 - first).squaredNorm() > (centroid0 - last).squaredNorm()) std::swap(contours[0], contours[1]);
+    if (swapped > kept || (swapped == kept && (centroid0 - first).squaredNorm() > (centroid0 - last).squaredNorm()))
+      std::swap(contours[0], contours[1]);
     contours[0].node = nodes.front();
     contours[1].node = nodes.back();
     patch.contours = std::move(contours);

@@ -8,12 +8,19 @@
 
 #include "tubemesh/core/error.h"
 #include "tubemesh/hex/initial_volume.h"
+#include "tubemesh/hex/relax_hexes.h"
 
 namespace tubemesh {
 
 namespace {
 
 constexpr const char* kStage = "hex";
+
+// Hexes under this get their inner corners moved (relax_hexes.h).  Where a junction's crotch or a
+// tight bend bends the wall within a few cells, the averaging leaves a cell next to the wall
+// sheared flat (gmsh_cerebral 0.01, the coronary phantom -0.01 before).
+constexpr double kRelaxBelow = 0.3;
+constexpr int kRelaxRounds = 10;
 
 double signed_volume(const Vec3& a, const Vec3& b, const Vec3& c) { return a.dot(b.cross(c)) / 6.0; }
 
@@ -81,11 +88,13 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   HexResult result;
   result.diagonal = surface.fit.diagonal;
   InitialVolume volume = initial_volume(surface, decomposition);
+  result.initial_hexes = volume.shell_hexes;
   result.initial_prisms = volume.prisms;
   result.initial_tetrahedra = volume.tetrahedra;
 
-  // Every cell of the initial volume makes one hex per corner: 6 per prism, 4 per tetrahedron.
-  std::size_t next_count = 6 * static_cast<std::size_t>(volume.prisms) + 4 * static_cast<std::size_t>(volume.tetrahedra);
+  // Every cell of the initial volume makes one hex per corner.
+  std::size_t next_count = 8 * static_cast<std::size_t>(volume.shell_hexes) + 6 * static_cast<std::size_t>(volume.prisms) +
+                           4 * static_cast<std::size_t>(volume.tetrahedra);
   const int wanted = options.levels > 0 ? options.levels : options.max_levels;
   SubdividedMesh mesh;
   CellComplex cells = std::move(volume.cells);
@@ -104,6 +113,7 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     if (options.levels == 0 && result.limit_deviation <= options.tolerance * result.diagonal) break;
   }
   cells = {};
+  result.relaxed_points = relax_poor_hexes(mesh.points, mesh.hexes, mesh.point_label, kRelaxBelow, kRelaxRounds);
   result.subdivision_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
   result.mesh.points = std::move(mesh.points);

@@ -40,8 +40,10 @@ struct HexResult {
   std::vector<double> scaled_jacobian;
   QualitySummary quality;
   int levels = 0;
+  int initial_hexes = 0;
   int initial_prisms = 0;
   int initial_tetrahedra = 0;
+  int relaxed_points = 0;        ///< inner corners of poor hexes moved after the subdivision
   double diagonal = 0.0;         ///< of the trimmed input's bounding box
   double limit_deviation = 0.0;  ///< largest distance of a boundary point from its limit position, absolute
   DistanceResult distance;       ///< symmetric Hausdorff, the wall to the trimmed input

@@ -14,6 +14,13 @@ namespace {
 
 constexpr const char* kStage = "hex";
 
+/// The core's rings are the surface's, shrunk to this fraction about their axis point.  Between
+/// them, a shell of hexes; inside, the paper's prisms.  The prisms' triangles make, in every
+/// cross-section, an interior point of 3 cells (at most sin 120 = 0.87) per triangle and the axis
+/// of V cells; with the prisms only in the core, 14 % of the hexes of two steps touch them instead
+/// of 33 %, and the wall gets a layer of hexes with edges normal to it.
+constexpr double kCoreScale = 0.5;
+
 /// Builds the cells and keeps count.
 class VolumeBuilder {
  public:
@@ -31,22 +38,44 @@ class VolumeBuilder {
     return sum / static_cast<double>(ring.size());
   }
 
-  /// The prism under the outward quad (a, b, c, d), edge a-b on the ring around axis point x,
-  /// edge d-c on the ring around y.
-  void add_prism(const std::array<int, 4>& q, int x, int y, int branch) {
+  /// The core point under surface point p, on the way to its ring's axis point.
+  int core(int p, int axis) {
+    const auto [at, inserted] = core_.emplace(p, -1);
+    if (inserted) {
+      const Vec3& centre = volume_.cells.points[axis];
+      const Vec3 position = centre + kCoreScale * (volume_.cells.points[p] - centre);
+      // Under a vessel end's rim the core lies inside the end's disk.
+      const int label = volume_.cells.point_label[p] == kRimPoint ? volume_.cells.point_label[axis] : kInteriorPoint;
+      at->second = add_point(position, label);
+    }
+    return at->second;
+  }
+
+  /// Under the outward quad (a, b, c, d), edge a-b on the ring around axis point x and edge d-c
+  /// on the ring around y: a shell hex down to the core's quad, and the prism under that.
+  void add_column(const std::array<int, 4>& q, int x, int y, int branch) {
     const auto [a, b, c, d] = q;
-    volume_.cells.add_cell({{a, b, c, d}, {b, a, x}, {d, c, y}, {c, b, x, y}, {a, d, y, x}}, branch);
+    const int ca = core(a, x), cb = core(b, x), cc = core(c, y), cd = core(d, y);
+    volume_.cells.add_cell({{a, b, c, d}, {ca, cd, cc, cb}, {b, a, ca, cb}, {c, b, cb, cc}, {d, c, cc, cd}, {a, d, cd, ca}},
+                           branch);
+    volume_.cells.add_cell({{ca, cb, cc, cd}, {cb, ca, x}, {cd, cc, y}, {cc, cb, x, y}, {ca, cd, y, x}}, branch);
+    ++volume_.shell_hexes;
     ++volume_.prisms;
   }
 
-  /// The tetrahedron under the outward triangle (a, b, c) with apex x.
-  void add_tetrahedron(int a, int b, int c, int x, int branch) {
-    volume_.cells.add_cell({{a, b, c}, {b, a, x}, {c, b, x}, {a, c, x}}, branch);
+  /// Under the outward triangle (a, b, c) of a blind end's centre: a shell prism down to the
+  /// core's triangle, and the tetrahedron from that to axis point x.
+  void add_cap_column(int a, int b, int c, int x, int branch) {
+    const int ca = core(a, x), cb = core(b, x), cc = core(c, x);
+    volume_.cells.add_cell({{a, b, c}, {ca, cc, cb}, {b, a, ca, cb}, {c, b, cb, cc}, {a, c, cc, ca}}, branch);
+    volume_.cells.add_cell({{ca, cb, cc}, {cb, ca, x}, {cc, cb, x}, {ca, cc, x}}, branch);
+    ++volume_.prisms;
     ++volume_.tetrahedra;
   }
 
  private:
   InitialVolume& volume_;
+  std::map<int, int> core_;
 };
 
 }  // namespace
@@ -123,8 +152,8 @@ InitialVolume initial_volume(const RefinedSurface& surface, const DecompositionR
                                            "would have no axis along it");
       for (int j = 0; j < V; ++j) {
         const int jn = (j + 1) % V;
-        builder.add_prism({grid[i * V + j], grid[i * V + jn], grid[(i + 1) * V + jn], grid[(i + 1) * V + j]}, axis[i],
-                          axis[i + 1], b);
+        builder.add_column({grid[i * V + j], grid[i * V + jn], grid[(i + 1) * V + jn], grid[(i + 1) * V + j]}, axis[i],
+                           axis[i + 1], b);
       }
     }
   }
@@ -139,16 +168,16 @@ InitialVolume initial_volume(const RefinedSurface& surface, const DecompositionR
     for (int r = 1; r <= rings; ++r) axis.push_back(builder.add_point(builder.centroid(cap.rings[r]), kInteriorPoint));
     for (int r = 0; r < rings; ++r)
       for (int k = 0; k < V; ++k)
-        builder.add_prism(quad.mesh.quads[cap.first_quad + r * V + k], axis[r], axis[r + 1], cap.branch);
+        builder.add_column(quad.mesh.quads[cap.first_quad + r * V + k], axis[r], axis[r + 1], cap.branch);
     const auto& points = volume.cells.points;
     for (int q = cap.first_quad + rings * V; q < cap.first_quad + rings * V + cap.n * cap.m; ++q) {
       const auto [a, b, c, d] = quad.mesh.quads[q];
       if ((points[a] - points[c]).squaredNorm() <= (points[b] - points[d]).squaredNorm()) {
-        builder.add_tetrahedron(a, b, c, axis.back(), cap.branch);
-        builder.add_tetrahedron(a, c, d, axis.back(), cap.branch);
+        builder.add_cap_column(a, b, c, axis.back(), cap.branch);
+        builder.add_cap_column(a, c, d, axis.back(), cap.branch);
       } else {
-        builder.add_tetrahedron(a, b, d, axis.back(), cap.branch);
-        builder.add_tetrahedron(b, c, d, axis.back(), cap.branch);
+        builder.add_cap_column(a, b, d, axis.back(), cap.branch);
+        builder.add_cap_column(b, c, d, axis.back(), cap.branch);
       }
     }
   }

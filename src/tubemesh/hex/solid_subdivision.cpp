@@ -188,6 +188,7 @@ SubdividedMesh subdivide(const CellComplex& cells) {
     const std::size_t before = fine.hexes.size();
     split_cell(cells, topology, c, o, cell_base + c, edge_base, face_base, fine.hexes);
     fine.hex_branch.insert(fine.hex_branch.end(), fine.hexes.size() - before, cells.cell_branch[c]);
+    fine.hex_parent.insert(fine.hex_parent.end(), fine.hexes.size() - before, c);
     for (int at = cells.offsets[c]; at < cells.offsets[c + 1]; at += cells.data[at] + 1) ++o;
   }
 

@@ -1,0 +1,107 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tubemesh/hex/relax_hexes.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+
+#include "tubemesh/hex/solid_subdivision.h"
+#include "tubemesh/quality/scaled_jacobian.h"
+
+namespace tubemesh {
+
+namespace {
+
+/// The 12 edges of a hex in VTK order.
+constexpr std::array<std::array<int, 2>, 12> kHexEdges{{{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6},
+                                                         {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}}};
+
+double quality(const std::vector<Vec3>& points, const std::array<int, 8>& hex) {
+  std::array<Vec3, 8> corners;
+  for (int k = 0; k < 8; ++k) corners[k] = points[hex[k]];
+  const double q = hex_scaled_jacobian(corners);
+  return q == kVerdictDegenerate ? -1.0 : q;
+}
+
+/// Mean length of the hex edges at v.
+double edge_length(const std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
+                   const std::vector<int>& around, int v) {
+  double sum = 0.0;
+  int count = 0;
+  for (int h : around)
+    for (const auto& [a, b] : kHexEdges)
+      if (hexes[h][a] == v || hexes[h][b] == v) {
+        sum += (points[hexes[h][a]] - points[hexes[h][b]]).norm();
+        ++count;
+      }
+  return count > 0 ? sum / count : 0.0;
+}
+
+}  // namespace
+
+int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
+                     const std::vector<int>& point_label, double below, int rounds) {
+  std::vector<double> sj(hexes.size());
+  tbb::parallel_for(std::size_t{0}, hexes.size(), [&](std::size_t h) { sj[h] = quality(points, hexes[h]); });
+  int moved_points = 0;
+  for (int round = 0; round < rounds; ++round) {
+    // The points to move, and the hexes around each.
+    std::vector<int> slot(points.size(), -1);
+    std::vector<int> candidates;
+    for (std::size_t h = 0; h < hexes.size(); ++h) {
+      if (sj[h] >= below) continue;
+      for (int v : hexes[h])
+        if (point_label[v] == kInteriorPoint && slot[v] < 0) {
+          slot[v] = static_cast<int>(candidates.size());
+          candidates.push_back(v);
+        }
+    }
+    if (candidates.empty()) break;
+    std::vector<std::vector<int>> around(candidates.size());
+    for (std::size_t h = 0; h < hexes.size(); ++h)
+      for (int v : hexes[h])
+        if (slot[v] >= 0) around[slot[v]].push_back(static_cast<int>(h));
+    int moved = 0;
+    for (std::size_t c = 0; c < candidates.size(); ++c) {
+      const int v = candidates[c];
+      Vec3 mean = Vec3::Zero();
+      int count = 0;
+      double worst = 1.0;
+      for (int h : around[c]) {
+        worst = std::min(worst, sj[h]);
+        for (const auto& [a, b] : kHexEdges) {
+          if (hexes[h][a] == v) mean += points[hexes[h][b]], ++count;
+          if (hexes[h][b] == v) mean += points[hexes[h][a]], ++count;
+        }
+      }
+      if (count == 0) continue;
+      mean /= count;
+      // Toward the mean, or a step along an axis (which can open a corner the mean cannot).
+      const Vec3 start = points[v];
+      const double step = 0.25 * (mean - start).norm() + 0.05 * edge_length(points, hexes, around[c], v);
+      Vec3 best = start;
+      auto offer = [&](const Vec3& position) {
+        points[v] = position;
+        double w = 1.0;
+        for (int h : around[c]) w = std::min(w, quality(points, hexes[h]));
+        if (w > worst + 1e-9) {
+          worst = w;
+          best = position;
+        }
+      };
+      for (double t : {0.25, 0.5, 0.75, 1.0}) offer(start + t * (mean - start));
+      for (int axis = 0; axis < 3; ++axis)
+        for (double sign : {-1.0, 1.0}) offer(start + sign * step * Vec3::Unit(axis));
+      points[v] = best;
+      if (best != start) {
+        ++moved;
+        for (int h : around[c]) sj[h] = quality(points, hexes[h]);
+      }
+    }
+    moved_points += moved;
+    if (moved == 0) break;
+  }
+  return moved_points;
+}
+
+}  // namespace tubemesh

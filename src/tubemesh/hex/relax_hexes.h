@@ -1,0 +1,20 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "tubemesh/core/types.h"
+
+namespace tubemesh {
+
+/// \brief Moves points inside the volume (label kInteriorPoint) that are corners of a hex whose
+/// scaled Jacobian is under `below` to the best of a few tries (toward the mean of their
+/// neighbours along the hexes' edges, or a step along an axis) by the worst scaled Jacobian
+/// around them, if that is better (Gauss-Seidel, at most `rounds` sweeps).  The
+/// boundary is never moved, so the fit stays as it is.
+/// \return the points moved
+int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
+                     const std::vector<int>& point_label, double below, int rounds);
+
+}  // namespace tubemesh
