@@ -139,8 +139,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.01, 1000.0));
   mesh_cmd
       ->add_option("--tolerance", mesh.options.surface.tolerance,
-                   "largest error of the Catmull-Clark interpolation of the quad points, and of the hex "
-                   "boundary's points from the fitted limit surface, relative to the bounding-box diagonal")
+                   "largest error of the Catmull-Clark interpolation of the quad points, relative to "
+                   "the bounding-box diagonal")
       ->capture_default_str()
       ->check(CLI::Range(1e-6, 0.05));
   mesh_cmd
@@ -157,7 +157,8 @@ int main(int argc, char** argv) {
   mesh_cmd
       ->add_option("--max-distance", mesh.options.surface.max_distance,
                    "add rows along a branch where the fitted surface strays farther from the input "
-                   "than this, relative to the bounding-box diagonal (0: never; at least twice --tolerance)")
+                   "than this, relative to the bounding-box diagonal (0: never; at least twice --tolerance); "
+                   "the hex mesh's levels aim at it too")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 0.05));
   mesh_cmd
@@ -173,8 +174,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 5));
   mesh_cmd
       ->add_option("--levels", mesh.options.hex.levels,
-                   "Catmull-Clark solid subdivision steps of the hex mesh (0: as many as bring the "
-                   "boundary within --tolerance of the fitted limit surface, at most 3; each makes 8 x the hexes)")
+                   "Catmull-Clark solid subdivision steps of the hex mesh, each 8 x the hexes (0: until the "
+                   "wall is within --max-distance of the input or a step gains less than 5 %, at most 3)")
       ->capture_default_str()
       ->check(CLI::Range(0, 5));
   mesh_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");
@@ -222,7 +223,7 @@ int main(int argc, char** argv) {
   Progress progress(quiet);
   try {
     if (mesh_cmd->parsed()) {
-      mesh.options.hex.tolerance = mesh.options.surface.tolerance;
+      if (mesh.options.surface.max_distance > 0.0) mesh.options.hex.max_distance = mesh.options.surface.max_distance;
       return run_mesh(mesh.input, mesh.output, mesh.options, mesh.stop_after, progress);
     }
     if (example_cmd->parsed()) return run_example(example, progress);

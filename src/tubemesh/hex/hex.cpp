@@ -2,6 +2,7 @@
 #include "tubemesh/hex/hex.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <utility>
@@ -22,7 +23,13 @@ constexpr const char* kStage = "hex";
 constexpr double kRelaxBelow = 0.3;
 constexpr int kRelaxRounds = 10;
 
-double signed_volume(const Vec3& a, const Vec3& b, const Vec3& c) { return a.dot(b.cross(c)) / 6.0; }
+// The automatic levels also want the enclosed volume this close to the input's (one level leaves
+// the control net's corners standing out by 1.2 to 1.8 % of the volume on the synthetic tubes).
+constexpr double kVolumeTarget = 0.01;
+
+double signed_volume(const Vec3& a, const Vec3& b, const Vec3& c) {
+  return a.dot(b.cross(c)) / 6.0;
+}
 
 /// Area, area-weighted centre and outward normal of every vessel end's patch.
 std::vector<EndPatch> end_patches(const QuadMesh& boundary, const std::vector<int>& patch,
@@ -76,14 +83,14 @@ TriangleMesh patch_triangles(const QuadMesh& boundary, const std::vector<int>& p
 HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResult& decomposition,
                          const HexOptions& options) {
   if (options.levels < 0 || options.levels > 5)
-    throw InvalidInputError(kStage, "the subdivision levels must be between 0 (automatic) and 5, not " +
-                                        std::to_string(options.levels));
+    throw InvalidInputError(
+        kStage, "the subdivision levels must be between 0 (automatic) and 5, not " + std::to_string(options.levels));
   if (options.max_levels < 1 || options.max_levels > 5)
-    throw InvalidInputError(kStage, "the most subdivision levels must be between 1 and 5, not " +
-                                        std::to_string(options.max_levels));
-  if (!(options.tolerance > 0.0 && options.tolerance < 0.1))
-    throw InvalidInputError(kStage, "the boundary tolerance must be in (0, 0.1) of the diagonal, not " +
-                                        std::to_string(options.tolerance));
+    throw InvalidInputError(
+        kStage, "the most subdivision levels must be between 1 and 5, not " + std::to_string(options.max_levels));
+  if (!(options.max_distance > 0.0 && options.max_distance < 0.1))
+    throw InvalidInputError(kStage, "the wall's largest distance must be in (0, 0.1) of the diagonal, not " +
+                                        std::to_string(options.max_distance));
   const auto start = std::chrono::steady_clock::now();
   HexResult result;
   result.diagonal = surface.fit.diagonal;
@@ -93,11 +100,14 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   result.initial_tetrahedra = volume.tetrahedra;
 
   // Every cell of the initial volume makes one hex per corner.
-  std::size_t next_count = 8 * static_cast<std::size_t>(volume.shell_hexes) + 6 * static_cast<std::size_t>(volume.prisms) +
+  std::size_t next_count = 8 * static_cast<std::size_t>(volume.shell_hexes) +
+                           6 * static_cast<std::size_t>(volume.prisms) +
                            4 * static_cast<std::size_t>(volume.tetrahedra);
   const int wanted = options.levels > 0 ? options.levels : options.max_levels;
   SubdividedMesh mesh;
   CellComplex cells = std::move(volume.cells);
+  double measuring_seconds = 0.0;
+  const double input_volume = enclosed_volume(decomposition.mesh);
   for (int level = 1; level <= wanted; ++level) {
     if (next_count > options.max_hexes) {
       if (options.levels == 0 && level > 1) break;
@@ -110,11 +120,22 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     result.levels = level;
     result.limit_deviation = max_limit_deviation(mesh);
     next_count = 8 * mesh.hexes.size();
-    if (options.levels == 0 && result.limit_deviation <= options.tolerance * result.diagonal) break;
+    if (options.levels > 0) continue;
+    const auto measuring = std::chrono::steady_clock::now();
+    QuadMesh wall = mesh.boundary;
+    wall.points = mesh.points;
+    result.level_distance.push_back(
+        symmetric_hausdorff(patch_triangles(wall, mesh.boundary_patch, 0), decomposition.mesh).relative);
+    measuring_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - measuring).count();
+    const double now = result.level_distance.back();
+    const double volume_error = std::abs(boundary_volume(wall) / input_volume - 1.0);
+    if (now <= options.max_distance && volume_error <= kVolumeTarget) break;
+    if (level > 1 && now > 0.95 * result.level_distance[level - 2]) break;
   }
   cells = {};
   result.relaxed_points = relax_poor_hexes(mesh.points, mesh.hexes, mesh.point_label, kRelaxBelow, kRelaxRounds);
-  result.subdivision_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.subdivision_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() - measuring_seconds;
 
   result.mesh.points = std::move(mesh.points);
   result.mesh.hexes = std::move(mesh.hexes);
@@ -132,7 +153,7 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
       {"PatchId", std::vector<std::int32_t>(result.boundary_patch.begin(), result.boundary_patch.end())});
   result.ends = end_patches(result.boundary, result.boundary_patch, volume.end_of_patch);
   result.volume = boundary_volume(result.boundary);
-  result.input_volume = enclosed_volume(decomposition.mesh);
+  result.input_volume = input_volume;
   result.distance = symmetric_hausdorff(patch_triangles(result.boundary, result.boundary_patch, 0), decomposition.mesh);
   return result;
 }

@@ -14,11 +14,13 @@ namespace tubemesh {
 
 /// \brief User intent for the hex stage; the tolerance is relative, never in the input's units.
 struct HexOptions {
-  /// Solid subdivision steps; 0: as many as bring every boundary point within `tolerance` of its
-  /// place on the limit surface (at least 1, at most max_levels).
+  /// Solid subdivision steps; 0: as many as bring the wall within `max_distance` of the input
+  /// (the paper's rule) and the enclosed volume within 1 % of the input's, while a step still
+  /// brings the wall a twentieth closer (the limit surface's own distance is as close as it
+  /// gets); at least 1, at most max_levels.
   int levels = 0;
   int max_levels = 3;
-  double tolerance = 0.001;           ///< x the bounding-box diagonal of the trimmed input
+  double max_distance = 0.004;         ///< x the bounding-box diagonal of the trimmed input
   std::size_t max_hexes = 10'000'000;  ///< a step that would make more is refused (memory)
 };
 
@@ -43,12 +45,13 @@ struct HexResult {
   int initial_hexes = 0;
   int initial_prisms = 0;
   int initial_tetrahedra = 0;
-  int relaxed_points = 0;        ///< inner corners of poor hexes moved after the subdivision
-  double diagonal = 0.0;         ///< of the trimmed input's bounding box
-  double limit_deviation = 0.0;  ///< largest distance of a boundary point from its limit position, absolute
-  DistanceResult distance;       ///< symmetric Hausdorff, the wall to the trimmed input
-  double volume = 0.0;           ///< enclosed by the boundary
-  double input_volume = 0.0;     ///< of the trimmed input, its open ends closed by fans
+  int relaxed_points = 0;              ///< inner corners of poor hexes moved after the subdivision
+  double diagonal = 0.0;               ///< of the trimmed input's bounding box
+  double limit_deviation = 0.0;        ///< largest distance of a boundary point from its limit position, absolute
+  std::vector<double> level_distance;  ///< the wall's distance to the input after each level, relative
+  DistanceResult distance;             ///< symmetric Hausdorff, the wall to the trimmed input
+  double volume = 0.0;                 ///< enclosed by the boundary
+  double input_volume = 0.0;           ///< of the trimmed input, its open ends closed by fans
   std::vector<EndPatch> ends;
   double subdivision_seconds = 0.0;  ///< building and subdividing, without the measurements
 };

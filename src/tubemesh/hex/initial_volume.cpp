@@ -56,8 +56,8 @@ class VolumeBuilder {
   void add_column(const std::array<int, 4>& q, int x, int y, int branch) {
     const auto [a, b, c, d] = q;
     const int ca = core(a, x), cb = core(b, x), cc = core(c, y), cd = core(d, y);
-    volume_.cells.add_cell({{a, b, c, d}, {ca, cd, cc, cb}, {b, a, ca, cb}, {c, b, cb, cc}, {d, c, cc, cd}, {a, d, cd, ca}},
-                           branch);
+    volume_.cells.add_cell(
+        {{a, b, c, d}, {ca, cd, cc, cb}, {b, a, ca, cb}, {c, b, cb, cc}, {d, c, cc, cd}, {a, d, cd, ca}}, branch);
     volume_.cells.add_cell({{ca, cb, cc, cd}, {cb, ca, x}, {cd, cc, y}, {cc, cb, x, y}, {ca, cd, y, x}}, branch);
     ++volume_.shell_hexes;
     ++volume_.prisms;
@@ -105,8 +105,20 @@ InitialVolume initial_volume(const RefinedSurface& surface, const DecompositionR
       const Contour& contour = decomposition.branches[b].contours[e];
       const auto row = quad.grid[b].begin() + (e == 0 ? 0 : static_cast<std::ptrdiff_t>(U) * V);
       if (contour.kind == ContourKind::junction) junction_points[contour.node].insert(row, row + V);
-      if (contour.kind == ContourKind::vessel_end)
-        for (auto p = row; p != row + V; ++p) volume.cells.point_label[*p] = kRimPoint;
+      if (contour.kind == ContourKind::vessel_end) {
+        // The fit leaves the rim's control points off the end's plane by up to 1e-4 of the
+        // diagonal; on it, the end's disk is flat, as the end was cut.
+        const std::vector<int> rim(row, row + V);
+        const Vec3 centre = builder.centroid(rim);
+        Vec3 normal = Vec3::Zero();
+        for (int k = 0; k < V; ++k)
+          normal += (volume.cells.points[rim[k]] - centre).cross(volume.cells.points[rim[(k + 1) % V]] - centre);
+        normal.normalize();
+        for (int p : rim) {
+          volume.cells.points[p] -= (volume.cells.points[p] - centre).dot(normal) * normal;
+          volume.cells.point_label[p] = kRimPoint;
+        }
+      }
     }
   }
   std::map<int, int> junction_axis;

@@ -49,8 +49,7 @@ Topology topology_of(const CellComplex& cells) {
   std::size_t edge_count = 0;
   for (std::size_t o = 0; o < occurrences; ++o) {
     const int at = topology.occurrence_start[o], k = cells.data[at];
-    if (k < 3 || k > 4)
-      throw InternalError(kStage, "a cell has a face with " + std::to_string(k) + " corners");
+    if (k < 3 || k > 4) throw InternalError(kStage, "a cell has a face with " + std::to_string(k) + " corners");
     FaceKey key{INT_MAX, INT_MAX, INT_MAX, INT_MAX};
     std::copy(cells.data.begin() + at + 1, cells.data.begin() + at + 1 + k, key.begin());
     std::sort(key.begin(), key.end());
@@ -66,8 +65,8 @@ Topology topology_of(const CellComplex& cells) {
     }
     const int face = static_cast<int>(topology.face_uses.size()) - 1;
     if (++topology.face_uses[face] > 2)
-      throw InternalError(kStage, "a face is shared by more than two cells (corner " +
-                                      std::to_string(keys[i].first[0]) + ")");
+      throw InternalError(kStage,
+                          "a face is shared by more than two cells (corner " + std::to_string(keys[i].first[0]) + ")");
     topology.face_of_occurrence[keys[i].second] = face;
   }
   topology.edges.reserve(edge_count);
@@ -256,11 +255,12 @@ SubdividedMesh subdivide(const CellComplex& cells) {
     if (f0 < 0) continue;
     const int a = static_cast<int>(topology.edges[e] >> 32), b = static_cast<int>(topology.edges[e] & 0xffffffffu);
     if (f1 < 0)
-      throw InternalError(kStage, "the boundary is open at edge (" + std::to_string(a) + ", " + std::to_string(b) + ")");
+      throw InternalError(kStage,
+                          "the boundary is open at edge (" + std::to_string(a) + ", " + std::to_string(b) + ")");
     const bool crease = boundary_patch[f0] != boundary_patch[f1];
     const Vec3 f0_point = linear[face_base + boundary_faces[f0]], f1_point = linear[face_base + boundary_faces[f1]];
-    fine.points[edge_base + e] = crease ? linear[edge_base + e]
-                                        : 0.25 * (cells.points[a] + cells.points[b] + f0_point + f1_point);
+    fine.points[edge_base + e] =
+        crease ? linear[edge_base + e] : 0.25 * (cells.points[a] + cells.points[b] + f0_point + f1_point);
     on_boundary[edge_base + e] = true;
     for (const auto& [v, w] : {std::pair{a, b}, std::pair{b, a}}) {
       VertexRing& r = ring[v];
@@ -279,7 +279,8 @@ SubdividedMesh subdivide(const CellComplex& cells) {
       ring[v].face_points += linear[face_base + f];
       on_boundary[v] = true;
       // The new boundary quad at corner v, outward like its face.
-      fine.boundary.quads.push_back({v, edge_base + topology.edge_id(v, cells.data[at + 1 + (i + 1) % k]), face_base + f,
+      fine.boundary.quads.push_back({v, edge_base + topology.edge_id(v, cells.data[at + 1 + (i + 1) % k]),
+                                     face_base + f,
                                      edge_base + topology.edge_id(cells.data[at + 1 + (i + k - 1) % k], v)});
       fine.boundary_patch.push_back(boundary_patch[b]);
     }
@@ -302,9 +303,11 @@ SubdividedMesh subdivide(const CellComplex& cells) {
   std::copy(cells.point_label.begin(), cells.point_label.end(), fine.point_label.begin());
   for (int e = 0; e < edges; ++e) {
     const auto [f0, f1] = edge_faces[e];
-    if (f0 >= 0) fine.point_label[edge_base + e] = boundary_patch[f0] != boundary_patch[f1] ? kRimPoint : boundary_patch[f0];
+    if (f0 >= 0)
+      fine.point_label[edge_base + e] = boundary_patch[f0] != boundary_patch[f1] ? kRimPoint : boundary_patch[f0];
   }
-  for (std::size_t b = 0; b < boundary_faces.size(); ++b) fine.point_label[face_base + boundary_faces[b]] = boundary_patch[b];
+  for (std::size_t b = 0; b < boundary_faces.size(); ++b)
+    fine.point_label[face_base + boundary_faces[b]] = boundary_patch[b];
   return fine;
 }
 

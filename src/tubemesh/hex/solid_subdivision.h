@@ -44,7 +44,7 @@ struct SubdividedMesh {
   std::vector<int> point_label;
   std::vector<std::array<int, 8>> hexes;  ///< VTK node order
   std::vector<int> hex_branch;
-  std::vector<int> hex_parent;     ///< the cell each hex was split from
+  std::vector<int> hex_parent;      ///< the cell each hex was split from
   QuadMesh boundary;                ///< the new boundary faces, outward; they index `points` (its own are empty)
   std::vector<int> boundary_patch;  ///< per boundary quad
 };

@@ -110,8 +110,8 @@ void check_tubular(const RepairResult& repaired) {
 }  // namespace
 
 std::vector<Stage> available_stages() {
-  return {Stage::repair, Stage::centerline, Stage::decomposition, Stage::parameterization,
-          Stage::quad,   Stage::surface,    Stage::hex};
+  return {Stage::repair,  Stage::centerline, Stage::decomposition, Stage::parameterization, Stage::quad,
+          Stage::surface, Stage::hex};
 }
 
 std::string stage_name(Stage stage) {

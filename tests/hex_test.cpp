@@ -1,0 +1,194 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+// Hex stage: Catmull-Clark solid subdivision gives a conforming all-hex mesh whose boundary is the
+// Catmull-Clark refinement of the fitted control mesh, closed by the vessel ends' patches, with no
+// inverted hex, close to the input and enclosing its volume.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "test_support.h"
+#include "tubemesh/centerline/centerline.h"
+#include "tubemesh/core/error.h"
+#include "tubemesh/hex/hex.h"
+#include "tubemesh/hex/solid_subdivision.h"
+#include "tubemesh/io/read_surface.h"
+#include "tubemesh/repair/repair.h"
+#include "tubemesh/synth/examples.h"
+
+namespace tubemesh {
+namespace {
+
+CellComplex unit_cube() {
+  CellComplex cells;
+  for (int k = 0; k < 8; ++k) {
+    const int x = (k == 1 || k == 2 || k == 5 || k == 6) ? 1 : 0, y = (k % 4 >= 2) ? 1 : 0, z = k >= 4 ? 1 : 0;
+    cells.points.emplace_back(x, y, z);
+  }
+  cells.point_label.assign(8, 0);
+  cells.add_cell(hex_faces({0, 1, 2, 3, 4, 5, 6, 7}), 3);
+  return cells;
+}
+
+TEST(HexSubdivision, ACubeSplitsIntoEightWithTheCatmullClarkRulesOnItsBoundary) {
+  const SubdividedMesh fine = subdivide(unit_cube());
+  ASSERT_EQ(fine.hexes.size(), 8u);
+  EXPECT_EQ(fine.boundary.quads.size(), 24u);
+  EXPECT_EQ(std::count(fine.hex_branch.begin(), fine.hex_branch.end(), 3), 8);
+  // A corner of valence 3: ((n - 2) P + sum of neighbours / n + sum of face points / n) / n.
+  EXPECT_TRUE(fine.points[0].isApprox(Vec3::Constant(2.0 / 9.0), 1e-12)) << fine.points[0].transpose();
+  // The cell point is the mean of the centroids of its 8 hexes: the centre, by symmetry.
+  EXPECT_TRUE(fine.points.back().isApprox(Vec3::Constant(0.5), 1e-12));
+  HexMesh mesh{fine.points, fine.hexes, {}};
+  const QualitySummary quality = summarize(scaled_jacobians(mesh));
+  EXPECT_EQ(quality.inverted, 0u);
+}
+
+TEST(HexSubdivision, APrismMakesSixHexesAndATetrahedronFour) {
+  CellComplex cells;
+  cells.points = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}, {1, 0, 1}, {0, 1, 1}, {0, 0, 2}};
+  cells.point_label.assign(cells.points.size(), 0);
+  cells.add_cell({{0, 2, 1}, {3, 4, 5}, {0, 1, 4, 3}, {1, 2, 5, 4}, {2, 0, 3, 5}}, 0);
+  cells.add_cell({{3, 5, 4}, {3, 4, 6}, {4, 5, 6}, {5, 3, 6}}, 1);
+  const SubdividedMesh fine = subdivide(cells);
+  EXPECT_EQ(fine.hexes.size(), 10u);
+  EXPECT_EQ(std::count(fine.hex_branch.begin(), fine.hex_branch.end(), 1), 4);
+  // The shared triangle is inside: 3 + 3 + 3 x 4 quads from the prism, 3 x 3 from the tetrahedron.
+  EXPECT_EQ(fine.boundary.quads.size(), 2 * 3 + 3 * 4 + 3 * 3 - 3u);
+  HexMesh mesh{fine.points, fine.hexes, {}};
+  EXPECT_EQ(summarize(scaled_jacobians(mesh)).inverted, 0u);
+}
+
+TEST(HexSubdivision, APyramidIsRefused) {
+  CellComplex cells;
+  cells.points = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5, 0.5, 1}};
+  cells.point_label.assign(cells.points.size(), 0);
+  cells.add_cell({{0, 3, 2, 1}, {0, 1, 4}, {1, 2, 4}, {2, 3, 4}, {3, 0, 4}}, 0);
+  EXPECT_THROW((void)subdivide(cells), InternalError);
+}
+
+/// Every interior face in exactly two hexes, the boundary faces exactly the boundary quads, and
+/// those a closed, consistently oriented surface.
+void expect_conforming(const HexResult& hex) {
+  std::map<std::array<int, 4>, int> uses;
+  for (const auto& h : hex.mesh.hexes)
+    for (auto face : hex_faces(h)) {
+      std::array<int, 4> key{face[0], face[1], face[2], face[3]};
+      std::sort(key.begin(), key.end());
+      ++uses[key];
+    }
+  std::size_t boundary = 0;
+  for (const auto& [face, count] : uses) {
+    ASSERT_LE(count, 2);
+    boundary += count == 1;
+  }
+  EXPECT_EQ(boundary, hex.boundary.quads.size());
+  for (const auto& q : hex.boundary.quads) {
+    std::array<int, 4> key = q;
+    std::sort(key.begin(), key.end());
+    EXPECT_EQ(uses[key], 1);
+  }
+  std::map<std::pair<int, int>, int> directed;
+  for (const auto& q : hex.boundary.quads)
+    for (int k = 0; k < 4; ++k) ++directed[{q[k], q[(k + 1) % 4]}];
+  for (const auto& [edge, count] : directed) {
+    ASSERT_EQ(count, 1) << "edge used twice the same way";
+    ASSERT_EQ(directed.count({edge.second, edge.first}), 1u) << "open boundary at " << edge.first;
+  }
+}
+
+void expect_meets_the_issue(const HexResult& hex, std::size_t ends, const char* name) {
+  expect_conforming(hex);
+  EXPECT_EQ(hex.quality.inverted, 0u);
+  EXPECT_GT(hex.quality.min, 0.0);
+  EXPECT_GE(hex.quality.median, 0.9);
+  EXPECT_LT(hex.distance.relative, 0.005);
+  EXPECT_NEAR(hex.volume / hex.input_volume, 1.0, 0.02);
+  ASSERT_EQ(hex.ends.size(), ends);
+  for (const EndPatch& end : hex.ends) {
+    EXPECT_GT(end.quads, 0);
+    EXPECT_GT(end.area, 0.0);
+    EXPECT_NEAR(end.normal.norm(), 1.0, 1e-9);
+  }
+  // The rims are creases and the ends were cut by planes: every end stays flat.
+  for (std::size_t q = 0; q < hex.boundary.quads.size(); ++q) {
+    if (hex.boundary_patch[q] < 1) continue;
+    const EndPatch& end = hex.ends.at(hex.boundary_patch[q] - 1);
+    for (int v : hex.boundary.quads[q])
+      ASSERT_LT(std::abs((hex.mesh.points[v] - end.centre).dot(end.normal)), 1e-9 * hex.diagonal) << "end " << end.patch;
+  }
+  ASSERT_EQ(hex.hex_branch.size(), hex.mesh.hexes.size());
+  std::printf("hex %-38s %8zu hexes, %d levels, Hausdorff %.3f %%, volume %+.2f %%, scaled Jacobian %.3f / %.3f / %.3f\n",
+              name, hex.mesh.hexes.size(), hex.levels, 100.0 * hex.distance.relative,
+              100.0 * (hex.volume / hex.input_volume - 1.0), hex.quality.min, hex.quality.median, hex.quality.max);
+}
+
+struct HexRun {
+  RepairResult input;
+  DecompositionResult decomposition;
+  RefinedSurface surface;
+  HexResult hex;
+};
+
+HexRun meshed(const PolygonSoup& soup, const HexOptions& options = {}) {
+  HexRun run;
+  run.input = repair_surface(soup);
+  run.decomposition = decompose(run.input, extract_centerline(run.input));
+  const ParameterizationResult parameterization = parameterize(run.decomposition);
+  run.surface = fit_refined_surface(run.decomposition, parameterization,
+                                    build_quad_mesh(run.decomposition, parameterization), {});
+  run.hex = build_hex_mesh(run.surface, run.decomposition, options);
+  return run;
+}
+
+TEST(Hex, EverySyntheticExampleMeetsTheIssuesFigures) {
+  for (const char* name :
+       {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop", "aneurysm", "stub", "capped"}) {
+    SCOPED_TRACE(name);
+    const HexRun run = meshed(testing::soup_of(synth::make_example(name).surface));
+    expect_meets_the_issue(run.hex, run.input.ends.size(), name);
+    // Each vessel end's patch faces out of the volume at its end of the branch.
+    for (const EndPatch& end : run.hex.ends) {
+      const VesselEnd& vessel_end = run.input.ends.at(end.vessel_end);
+      EXPECT_GT(end.normal.dot(vessel_end.normal), 0.9);
+    }
+    // Every branch has its hexes.
+    const int branches = static_cast<int>(run.decomposition.branches.size());
+    for (int b = 0; b < branches; ++b)
+      EXPECT_GT(std::count(run.hex.hex_branch.begin(), run.hex.hex_branch.end(), b), 0) << "branch " << b;
+  }
+}
+
+TEST(Hex, MoreLevelsComeCloserToTheLimitSurface) {
+  const PolygonSoup y = testing::soup_of(synth::make_example("y").surface);
+  HexOptions one, two;
+  one.levels = 1;
+  two.levels = 2;
+  const HexRun first = meshed(y, one), second = meshed(y, two);
+  EXPECT_EQ(first.hex.levels, 1);
+  EXPECT_EQ(second.hex.levels, 2);
+  EXPECT_EQ(second.hex.mesh.hexes.size(), 8 * first.hex.mesh.hexes.size());
+  EXPECT_LT(second.hex.limit_deviation, 0.5 * first.hex.limit_deviation);
+  EXPECT_LE(second.hex.distance.relative, first.hex.distance.relative);
+  HexOptions too_many;
+  too_many.levels = 3;
+  too_many.max_hexes = 1000;
+  EXPECT_THROW((void)build_hex_mesh(first.surface, first.decomposition, too_many), InvalidInputError);
+  HexOptions bad;
+  bad.levels = 6;
+  EXPECT_THROW((void)build_hex_mesh(first.surface, first.decomposition, bad), InvalidInputError);
+}
+
+TEST(Hex, RealModelsMeetTheIssuesFigures) {
+  TUBEMESH_REQUIRE_REAL_DATA();
+  for (const std::string& file : testing::real_mesh_files()) {
+    SCOPED_TRACE(file);
+    const HexRun run = meshed(read_polygon_soup(testing::real_data_dir() / file));
+    expect_meets_the_issue(run.hex, run.input.ends.size(), file.c_str());
+  }
+}
+
+}  // namespace
+}  // namespace tubemesh
