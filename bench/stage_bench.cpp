@@ -1,14 +1,18 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Time per stage on real models (skipped when ../shared/data/real is absent) and on synthetic
-// trees.  Run: build/bench/tubemesh_bench [--benchmark_filter=centerline|decomposition|quad|surface]
+// trees.  Run: build/bench/tubemesh_bench [--benchmark_filter=centerline|decomposition|quad|surface|hex]
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
 
 #include "tubemesh/centerline/centerline.h"
+#include <sys/resource.h>
+
 #include "tubemesh/decomposition/decomposition.h"
+#include "tubemesh/hex/hex.h"
 #include "tubemesh/io/read_surface.h"
 #include "tubemesh/quad/quad.h"
+#include "tubemesh/surface/refine_rows.h"
 #include "tubemesh/surface/surface.h"
 #include "tubemesh/synth/examples.h"
 
@@ -69,6 +73,34 @@ void surface_real(benchmark::State& state, const char* file) {
   state.counters["control_points"] = static_cast<double>(quad.mesh.points.size());
 }
 
+/// The hex stage at two levels, at the density that gives about 400k hexes on the cerebral tree
+/// (issue aim: under 2 s and 2 GiB).  `subdivision_s` leaves out the measurements (quality,
+/// distance, volume); `peak_rss_mb` is the whole process's.
+void hex_real(benchmark::State& state, const char* file, double density) {
+  if (!std::filesystem::exists(real(file))) return state.SkipWithError("real data absent");
+  const RepairResult surface = repair_surface(read_polygon_soup(real(file)));
+  const DecompositionResult decomposition = decompose(surface, extract_centerline(surface));
+  ParameterizationOptions options;
+  options.density = density;
+  const ParameterizationResult parameterization = parameterize(decomposition, options);
+  const RefinedSurface fitted = fit_refined_surface(decomposition, parameterization,
+                                                    build_quad_mesh(decomposition, parameterization), options);
+  HexOptions hex_options;
+  hex_options.levels = 2;
+  double subdivision = 0.0;
+  std::size_t hexes = 0;
+  for (auto _ : state) {
+    const HexResult hex = build_hex_mesh(fitted, decomposition, hex_options);
+    subdivision = hex.subdivision_seconds;
+    hexes = hex.mesh.hexes.size();
+  }
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  state.counters["hexes"] = static_cast<double>(hexes);
+  state.counters["subdivision_s"] = subdivision;
+  state.counters["peak_rss_mb"] = static_cast<double>(usage.ru_maxrss) / 1024.0;
+}
+
 void centerline_random_tree(benchmark::State& state) {
   synth::ExampleOptions options;
   options.branches = static_cast<int>(state.range(0));
@@ -89,6 +121,7 @@ BENCHMARK_CAPTURE(centerline_real, Aorta2, "gmsh_aorta2.stl")->Unit(benchmark::k
 BENCHMARK_CAPTURE(decomposition_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(parameterization_and_quad_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(surface_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(hex_real, Cerebral400k, "gmsh_cerebral.stl", 0.45)->Unit(benchmark::kMillisecond);
 BENCHMARK(centerline_random_tree)->Arg(10)->Arg(40)->Unit(benchmark::kMillisecond);
 
 }  // namespace

@@ -5,9 +5,14 @@
 #include <vtkCellData.h>
 #include <vtkDataArray.h>
 #include <vtkNew.h>
+#include <vtkMeshQuality.h>
 #include <vtkPolyData.h>
+#include <vtkUnstructuredGrid.h>
+#include <vtkXMLUnstructuredGridReader.h>
 #include <vtkXMLPolyDataReader.h>
 
+#include <algorithm>
+#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -172,12 +177,9 @@ TEST_F(CliBadInput, UnwritableOutputFolderExitsWithTwo) {
   EXPECT_NE(r.stderr_text.find("cannot create output folder"), std::string::npos) << r.stderr_text;
 }
 
-TEST_F(CliBadInput, UnimplementedStageIsAUsageError) {
+TEST_F(CliBadInput, UnknownStageIsAUsageError) {
   const auto input = dir_ / "tube.off";
   write_off(input, testing::open_cylinder());
-  const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(dir_ / "o") + " --stop-after hex -q");
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.stderr_text.find("not implemented"), std::string::npos) << r.stderr_text;
   const auto unknown = run_cli("mesh " + quoted(input) + " -o " + quoted(dir_ / "o") + " --stop-after nothing -q");
   EXPECT_EQ(unknown.exit_code, 2);
   EXPECT_NE(unknown.stderr_text.find("unknown stage"), std::string::npos) << unknown.stderr_text;
@@ -308,6 +310,59 @@ TEST(Cli, SurfaceWritesTheFittedSurfaceAndItsReport) {
     const auto bad = run_cli("mesh " + quoted(dir / "y.stl") + " -o " + quoted(dir / "bad") + " " + option + " -q");
     EXPECT_EQ(bad.exit_code, 2) << bad.stderr_text;
   }
+}
+
+TEST(Cli, DemoWritesTheHexMeshThatVtkAndGmshRead) {
+  const auto dir = fresh_temp_dir("cli_demo");
+  const auto r = run_cli("demo -o " + quoted(dir / "out") + " -q");
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  const auto report = read_report(dir / "out");
+  const auto& hex = report["hex"];
+  EXPECT_GT(hex["count"].get<int>(), 0);
+  EXPECT_EQ(hex["inverted"].get<int>(), 0);
+  EXPECT_GE(hex["scaled_jacobian"]["median"].get<double>(), 0.9);
+  EXPECT_LT(hex["hausdorff_relative"].get<double>(), 0.005);
+  EXPECT_EQ(hex["ends"].size(), 3u);
+  EXPECT_GE(report["timings_s"]["hex"].get<double>(), 0.0);
+  // hex.vtu: VTK reads hexahedra, and its own vtkMeshQuality agrees with our ScaledJacobian.
+  vtkNew<vtkXMLUnstructuredGridReader> reader;
+  reader->SetFileName((dir / "out" / "hex.vtu").c_str());
+  reader->Update();
+  vtkUnstructuredGrid* grid = reader->GetOutput();
+  ASSERT_EQ(grid->GetNumberOfCells(), hex["count"].get<int>());
+  vtkNew<vtkMeshQuality> quality;
+  quality->SetInputData(grid);
+  quality->SetHexQualityMeasureToScaledJacobian();
+  quality->Update();
+  vtkDataArray* theirs = vtkDataSet::SafeDownCast(quality->GetOutput())->GetCellData()->GetArray("Quality");
+  vtkDataArray* ours = grid->GetCellData()->GetArray("ScaledJacobian");
+  ASSERT_NE(ours, nullptr);
+  ASSERT_NE(grid->GetCellData()->GetArray("BranchId"), nullptr);
+  double worst = 1.0;
+  for (vtkIdType c = 0; c < grid->GetNumberOfCells(); ++c) {
+    ASSERT_EQ(grid->GetCellType(c), 12);
+    ASSERT_NEAR(theirs->GetTuple1(c), ours->GetTuple1(c), 1e-9) << "hex " << c;
+    worst = std::min(worst, theirs->GetTuple1(c));
+  }
+  EXPECT_GT(worst, 0.0);
+  // boundary.vtp: the wall and one patch per vessel end.
+  vtkNew<vtkXMLPolyDataReader> boundary;
+  boundary->SetFileName((dir / "out" / "boundary.vtp").c_str());
+  boundary->Update();
+  vtkDataArray* patch = boundary->GetOutput()->GetCellData()->GetArray("PatchId");
+  ASSERT_NE(patch, nullptr);
+  EXPECT_EQ(patch->GetRange()[0], 0.0);
+  EXPECT_EQ(patch->GetRange()[1], 3.0);
+  // hex.msh: the gmsh program reads it without complaint.
+  if (std::system("command -v gmsh >/dev/null 2>&1") != 0) GTEST_SKIP() << "gmsh program not installed";
+  const auto log = dir / "gmsh.log";
+  const std::string command = "gmsh -v 2 " + quoted(dir / "out" / "hex.msh") + " -0 -o " +
+                              quoted(dir / "from_gmsh.msh") + " > " + quoted(log) + " 2>&1";
+  ASSERT_EQ(std::system(command.c_str()), 0);
+  std::ifstream in(log);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text.find("Error"), std::string::npos) << text;
+  EXPECT_EQ(text.find("Warning"), std::string::npos) << text;
 }
 
 TEST(Cli, QualityOfAHexAndQuadFile) {
