@@ -121,7 +121,7 @@ BENCHMARK_CAPTURE(centerline_real, Aorta2, "gmsh_aorta2.stl")->Unit(benchmark::k
 BENCHMARK_CAPTURE(decomposition_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(parameterization_and_quad_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(surface_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(hex_real, Cerebral400k, "gmsh_cerebral.stl", 0.45)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(hex_real, Cerebral400k, "gmsh_cerebral.stl", 0.55)->Unit(benchmark::kMillisecond);
 BENCHMARK(centerline_random_tree)->Arg(10)->Arg(40)->Unit(benchmark::kMillisecond);
 
 }  // namespace
