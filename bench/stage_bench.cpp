@@ -5,8 +5,8 @@
 
 #include <filesystem>
 
-#include "tubemesh/centerline/centerline.h"
 #include <sys/resource.h>
+#include "tubemesh/centerline/centerline.h"
 
 #include "tubemesh/decomposition/decomposition.h"
 #include "tubemesh/hex/hex.h"
@@ -83,8 +83,8 @@ void hex_real(benchmark::State& state, const char* file, double density) {
   ParameterizationOptions options;
   options.density = density;
   const ParameterizationResult parameterization = parameterize(decomposition, options);
-  const RefinedSurface fitted = fit_refined_surface(decomposition, parameterization,
-                                                    build_quad_mesh(decomposition, parameterization), options);
+  const RefinedSurface fitted =
+      fit_refined_surface(decomposition, parameterization, build_quad_mesh(decomposition, parameterization), options);
   HexOptions hex_options;
   hex_options.levels = 2;
   double subdivision = 0.0;

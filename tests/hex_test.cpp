@@ -117,12 +117,14 @@ void expect_meets_the_issue(const HexResult& hex, std::size_t ends, const char* 
     if (hex.boundary_patch[q] < 1) continue;
     const EndPatch& end = hex.ends.at(hex.boundary_patch[q] - 1);
     for (int v : hex.boundary.quads[q])
-      ASSERT_LT(std::abs((hex.mesh.points[v] - end.centre).dot(end.normal)), 1e-9 * hex.diagonal) << "end " << end.patch;
+      ASSERT_LT(std::abs((hex.mesh.points[v] - end.centre).dot(end.normal)), 1e-9 * hex.diagonal)
+          << "end " << end.patch;
   }
   ASSERT_EQ(hex.hex_branch.size(), hex.mesh.hexes.size());
-  std::printf("hex %-38s %8zu hexes, %d levels, Hausdorff %.3f %%, volume %+.2f %%, scaled Jacobian %.3f / %.3f / %.3f\n",
-              name, hex.mesh.hexes.size(), hex.levels, 100.0 * hex.distance.relative,
-              100.0 * (hex.volume / hex.input_volume - 1.0), hex.quality.min, hex.quality.median, hex.quality.max);
+  std::printf(
+      "hex %-38s %8zu hexes, %d levels, Hausdorff %.3f %%, volume %+.2f %%, scaled Jacobian %.3f / %.3f / %.3f\n", name,
+      hex.mesh.hexes.size(), hex.levels, 100.0 * hex.distance.relative, 100.0 * (hex.volume / hex.input_volume - 1.0),
+      hex.quality.min, hex.quality.median, hex.quality.max);
 }
 
 struct HexRun {

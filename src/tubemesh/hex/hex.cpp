@@ -117,6 +117,9 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     }
     if (level > 1) cells = as_complex(std::move(mesh));
     mesh = subdivide(cells);
+    // Relaxed at every level, so the next one starts from the better cells (gmsh_aorta2's worst
+    // 0.05 -> 0.07, the coronary phantom's 0.09 -> 0.11, against relaxing the last level only).
+    result.relaxed_points += relax_poor_hexes(mesh.points, mesh.hexes, mesh.point_label, kRelaxBelow, kRelaxRounds);
     result.levels = level;
     result.limit_deviation = max_limit_deviation(mesh);
     next_count = 8 * mesh.hexes.size();
@@ -133,7 +136,6 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     if (level > 1 && now > 0.95 * result.level_distance[level - 2]) break;
   }
   cells = {};
-  result.relaxed_points = relax_poor_hexes(mesh.points, mesh.hexes, mesh.point_label, kRelaxBelow, kRelaxRounds);
   result.subdivision_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() - measuring_seconds;
 

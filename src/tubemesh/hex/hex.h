@@ -45,7 +45,7 @@ struct HexResult {
   int initial_hexes = 0;
   int initial_prisms = 0;
   int initial_tetrahedra = 0;
-  int relaxed_points = 0;              ///< inner corners of poor hexes moved after the subdivision
+  int relaxed_points = 0;              ///< inner corners of poor hexes moved, over all levels
   double diagonal = 0.0;               ///< of the trimmed input's bounding box
   double limit_deviation = 0.0;        ///< largest distance of a boundary point from its limit position, absolute
   std::vector<double> level_distance;  ///< the wall's distance to the input after each level, relative
