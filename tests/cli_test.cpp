@@ -323,7 +323,7 @@ TEST(Cli, DemoWritesTheHexMeshThatVtkAndGmshRead) {
   EXPECT_GE(hex["scaled_jacobian"]["median"].get<double>(), 0.9);
   EXPECT_LT(hex["hausdorff_relative"].get<double>(), 0.005);
   EXPECT_EQ(hex["ends"].size(), 3u);
-  EXPECT_GE(report["timings_s"]["hex"].get<double>(), 0.0);
+  EXPECT_TRUE(report["timings_s"].contains("hex"));
   // hex.vtu: VTK reads hexahedra, and its own vtkMeshQuality agrees with our ScaledJacobian.
   vtkNew<vtkXMLUnstructuredGridReader> reader;
   reader->SetFileName((dir / "out" / "hex.vtu").c_str());

@@ -158,7 +158,7 @@ int main(int argc, char** argv) {
       ->add_option("--max-distance", mesh.options.surface.max_distance,
                    "add rows along a branch where the fitted surface strays farther from the input "
                    "than this, relative to the bounding-box diagonal (0: never; at least twice --tolerance); "
-                   "the hex mesh's levels aim at it too")
+                   "the hex mesh's levels aim at it too (at 0.004 when it is 0)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 0.05));
   mesh_cmd
@@ -175,7 +175,8 @@ int main(int argc, char** argv) {
   mesh_cmd
       ->add_option("--levels", mesh.options.hex.levels,
                    "Catmull-Clark solid subdivision steps of the hex mesh, each 8 x the hexes (0: until the "
-                   "wall is within --max-distance of the input or a step gains less than 5 %, at most 3)")
+                   "wall is within --max-distance of the input and the volume within 1 %, or a step gains "
+                   "less than 5 %; at most 3)")
       ->capture_default_str()
       ->check(CLI::Range(0, 5));
   mesh_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");

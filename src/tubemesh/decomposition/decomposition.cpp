@@ -474,7 +474,6 @@ void build_patches(const Labelled& all, const CenterlineResult& centerline, Deco
                                 " component(s), Euler characteristic " + std::to_string(cap.euler) + ", " +
                                 std::to_string(cap.loops.size()) + " boundary loop(s)"};
     }
-    // Which loop is at the branch's first node: the one whose centroid is nearer to it.
     std::array<Contour, 2> contours;
     for (std::size_t i = 0; i < 2; ++i) {
       Contour c;

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -27,18 +28,20 @@ constexpr int kRelaxRounds = 10;
 // the control net's corners standing out by 1.2 to 1.8 % of the volume on the synthetic tubes).
 constexpr double kVolumeTarget = 0.01;
 
+// The cells' face lists are indexed by int, 30 entries per hex: far below 2^31 at this count.
+constexpr std::size_t kMostHexes = 50'000'000;
+
 double signed_volume(const Vec3& a, const Vec3& b, const Vec3& c) {
   return a.dot(b.cross(c)) / 6.0;
 }
 
 /// Area, area-weighted centre and outward normal of every vessel end's patch.
-std::vector<EndPatch> end_patches(const QuadMesh& boundary, const std::vector<int>& patch,
-                                  const std::vector<int>& end_of_patch) {
-  std::vector<EndPatch> ends(end_of_patch.size());
+std::vector<EndPatch> end_patches(const QuadMesh& boundary, const std::vector<int>& patch, int end_count) {
+  std::vector<EndPatch> ends(end_count);
   std::vector<Vec3> area_normal(ends.size(), Vec3::Zero());
   for (std::size_t k = 0; k < ends.size(); ++k) {
     ends[k].patch = static_cast<int>(k) + 1;
-    ends[k].vessel_end = end_of_patch[k];
+    ends[k].vessel_end = static_cast<int>(k);
   }
   for (std::size_t q = 0; q < boundary.quads.size(); ++q) {
     if (patch[q] < 1) continue;
@@ -80,6 +83,25 @@ TriangleMesh patch_triangles(const QuadMesh& boundary, const std::vector<int>& p
 
 }  // namespace
 
+QuadMesh compact_boundary(const HexResult& hex) {
+  QuadMesh boundary;
+  std::vector<int> index(hex.mesh.points.size(), -1);
+  for (const auto& quad : hex.boundary.quads) {
+    std::array<int, 4> corners{};
+    for (int k = 0; k < 4; ++k) {
+      int& at = index[quad[k]];
+      if (at < 0) {
+        at = static_cast<int>(boundary.points.size());
+        boundary.points.push_back(hex.mesh.points[quad[k]]);
+      }
+      corners[k] = at;
+    }
+    boundary.quads.push_back(corners);
+  }
+  boundary.attributes.cell_data = hex.boundary.attributes.cell_data;
+  return boundary;
+}
+
 HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResult& decomposition,
                          const HexOptions& options) {
   if (options.levels < 0 || options.levels > 5)
@@ -88,6 +110,9 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   if (options.max_levels < 1 || options.max_levels > 5)
     throw InvalidInputError(
         kStage, "the most subdivision levels must be between 1 and 5, not " + std::to_string(options.max_levels));
+  if (options.max_hexes < 1 || options.max_hexes > kMostHexes)
+    throw InvalidInputError(kStage, "the most hexes must be between 1 and " + std::to_string(kMostHexes) + ", not " +
+                                        std::to_string(options.max_hexes));
   if (!(options.max_distance > 0.0 && options.max_distance < 0.1))
     throw InvalidInputError(kStage, "the wall's largest distance must be in (0, 0.1) of the diagonal, not " +
                                         std::to_string(options.max_distance));
@@ -107,13 +132,18 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   SubdividedMesh mesh;
   CellComplex cells = std::move(volume.cells);
   double measuring_seconds = 0.0;
+  std::optional<DistanceResult> measured;  // the last level's, when the levels are automatic
   const double input_volume = enclosed_volume(decomposition.mesh);
   for (int level = 1; level <= wanted; ++level) {
     if (next_count > options.max_hexes) {
-      if (options.levels == 0 && level > 1) break;
+      if (options.levels == 0 && level > 1) {
+        result.levels_stopped = "the next level would make more than " + std::to_string(options.max_hexes) + " hexes";
+        break;
+      }
       throw InvalidInputError(kStage, "subdivision level " + std::to_string(level) + " would make " +
                                           std::to_string(next_count) + " hexes, more than the most allowed (" +
-                                          std::to_string(options.max_hexes) + "); ask for fewer levels");
+                                          std::to_string(options.max_hexes) + "); " +
+                                          (level > 1 ? "ask for fewer levels" : "mesh the surface less densely"));
     }
     if (level > 1) cells = as_complex(std::move(mesh));
     mesh = subdivide(cells);
@@ -127,14 +157,22 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     const auto measuring = std::chrono::steady_clock::now();
     QuadMesh wall = mesh.boundary;
     wall.points = mesh.points;
-    result.level_distance.push_back(
-        symmetric_hausdorff(patch_triangles(wall, mesh.boundary_patch, 0), decomposition.mesh).relative);
+    measured = symmetric_hausdorff(patch_triangles(wall, mesh.boundary_patch, 0), decomposition.mesh);
+    result.level_distance.push_back(measured->relative);
     measuring_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - measuring).count();
     const double now = result.level_distance.back();
     const double volume_error = std::abs(boundary_volume(wall) / input_volume - 1.0);
-    if (now <= options.max_distance && volume_error <= kVolumeTarget) break;
-    if (level > 1 && now > 0.95 * result.level_distance[level - 2]) break;
+    if (now <= options.max_distance && volume_error <= kVolumeTarget) {
+      result.levels_stopped = "the wall is within the distance and the volume within 1 %";
+      break;
+    }
+    if (level > 1 && now > 0.95 * result.level_distance[level - 2]) {
+      result.levels_stopped = "this level brought the wall less than 5 % closer";
+      break;
+    }
+    if (level == wanted) result.levels_stopped = "the most levels";
   }
+  if (options.levels > 0) result.levels_stopped = "the levels asked for";
   cells = {};
   result.subdivision_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() - measuring_seconds;
@@ -153,10 +191,12 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   result.boundary_patch = std::move(mesh.boundary_patch);
   result.boundary.attributes.cell_data.push_back(
       {"PatchId", std::vector<std::int32_t>(result.boundary_patch.begin(), result.boundary_patch.end())});
-  result.ends = end_patches(result.boundary, result.boundary_patch, volume.end_of_patch);
+  result.ends = end_patches(result.boundary, result.boundary_patch, volume.end_patches);
   result.volume = boundary_volume(result.boundary);
   result.input_volume = input_volume;
-  result.distance = symmetric_hausdorff(patch_triangles(result.boundary, result.boundary_patch, 0), decomposition.mesh);
+  result.distance =
+      measured ? *measured
+               : symmetric_hausdorff(patch_triangles(result.boundary, result.boundary_patch, 0), decomposition.mesh);
   return result;
 }
 

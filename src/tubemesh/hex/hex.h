@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <string>
 #include <vector>
 
 #include "tubemesh/core/quad_mesh.h"
@@ -14,14 +15,14 @@ namespace tubemesh {
 
 /// \brief User intent for the hex stage; the tolerance is relative, never in the input's units.
 struct HexOptions {
-  /// Solid subdivision steps; 0: as many as bring the wall within `max_distance` of the input
-  /// (the paper's rule) and the enclosed volume within 1 % of the input's, while a step still
-  /// brings the wall a twentieth closer (the limit surface's own distance is as close as it
-  /// gets); at least 1, at most max_levels.
+  /// Solid subdivision steps; 0: until the wall is within `max_distance` of the input (the
+  /// paper's rule) and the enclosed volume within 1 % of the input's, or a step brought the wall
+  /// less than a twentieth closer (that step is kept; the fitted surface's own distance is as
+  /// close as it gets); at least 1, at most max_levels.
   int levels = 0;
   int max_levels = 3;
   double max_distance = 0.004;         ///< x the bounding-box diagonal of the trimmed input
-  std::size_t max_hexes = 10'000'000;  ///< a step that would make more is refused (memory)
+  std::size_t max_hexes = 10'000'000;  ///< a step that would make more is refused (memory); at most 50M
 };
 
 /// \brief A vessel end's boundary patch.
@@ -42,6 +43,7 @@ struct HexResult {
   std::vector<double> scaled_jacobian;
   QualitySummary quality;
   int levels = 0;
+  std::string levels_stopped;  ///< why there are no more levels
   int initial_hexes = 0;
   int initial_prisms = 0;
   int initial_tetrahedra = 0;
@@ -53,15 +55,19 @@ struct HexResult {
   double volume = 0.0;                 ///< enclosed by the boundary
   double input_volume = 0.0;           ///< of the trimmed input, its open ends closed by fans
   std::vector<EndPatch> ends;
-  double subdivision_seconds = 0.0;  ///< building and subdividing, without the measurements
+  double subdivision_seconds = 0.0;  ///< building, subdividing and relaxing, without the measurements
 };
 
 /// \brief Paper section 4.6: the prism volume of the fitted control mesh (initial_volume.h),
 /// refined by Catmull-Clark solid subdivision (solid_subdivision.h) into an all-hex mesh whose
-/// boundary converges to the fitted limit surface; then its quality, its distance to the input,
-/// its volume and its vessel-end patches.
+/// wall converges to the fitted limit surface (except on a blind end's central grid, split into
+/// triangles, and at the vessel ends' rims, put on the ends' planes); then its quality, its
+/// distance to the input, its volume and its vessel-end patches.
 /// \throw InvalidInputError for options out of range or levels that would make more than
 /// max_hexes; NotMeshableError, InternalError as initial_volume and subdivide
+/// \brief The boundary quads with only their own points (for boundary.vtp).
+[[nodiscard]] QuadMesh compact_boundary(const HexResult& hex);
+
 [[nodiscard]] HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResult& decomposition,
                                        const HexOptions& options = {});
 

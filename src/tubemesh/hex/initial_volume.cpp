@@ -85,16 +85,28 @@ InitialVolume initial_volume(const RefinedSurface& surface, const DecompositionR
   const ParameterizationResult& parameterization = surface.parameterization;
   const int branch_count = static_cast<int>(quad.grid.size());
   ensure(branch_count == static_cast<int>(decomposition.branches.size()) &&
-             branch_count == static_cast<int>(parameterization.branches.size()) &&
-             surface.fit.control.points.size() == quad.mesh.points.size(),
+             branch_count == static_cast<int>(parameterization.branches.size()),
          kStage,
-         "the surface has " + std::to_string(branch_count) + " branch grids for " +
+         "the surface has " + std::to_string(branch_count) + " branch grids and " +
+             std::to_string(parameterization.branches.size()) + " parameterized branches for " +
              std::to_string(decomposition.branches.size()) + " branches");
+  ensure(surface.fit.control.points.size() == quad.mesh.points.size(), kStage,
+         "the control mesh has " + std::to_string(surface.fit.control.points.size()) + " points for " +
+             std::to_string(quad.mesh.points.size()) + " quad-mesh points");
+  for (int b = 0; b < branch_count; ++b) {
+    const int V = parameterization.branches[b].v_intervals;
+    const std::size_t size = quad.grid[b].size();
+    ensure(V >= 3 && size >= 2 * static_cast<std::size_t>(V) && size % V == 0, kStage,
+           describe_branch(decomposition.centerline, b) + ": a grid of " + std::to_string(size) + " points for " +
+               std::to_string(V) + " around");
+  }
   InitialVolume volume;
   volume.cells.points = surface.fit.control.points;
   volume.cells.point_label.assign(volume.cells.points.size(), 0);
   VolumeBuilder builder(volume);
   const auto& ends = decomposition.centerline.end_node_of_vessel_end;
+  volume.end_patches = static_cast<int>(ends.size());
+  std::vector<int> patch_uses(ends.size(), 0);
 
   // One axis point per junction, at the centroid of all its contours' points.
   std::map<int, std::set<int>> junction_points;
@@ -130,9 +142,6 @@ InitialVolume initial_volume(const RefinedSurface& surface, const DecompositionR
     const std::vector<int>& grid = quad.grid[b];
     const int V = parameterization.branches[b].v_intervals;
     const int U = static_cast<int>(grid.size()) / V - 1;
-    ensure(V >= 3 && U >= 1 && static_cast<int>(grid.size()) == (U + 1) * V, kStage,
-           describe_branch(decomposition.centerline, b) + ": a grid of " + std::to_string(grid.size()) +
-               " points for " + std::to_string(V) + " around");
     std::vector<int> axis(U + 1);
     for (int i = 0; i <= U; ++i) {
       const std::vector<int> ring(grid.begin() + static_cast<std::ptrdiff_t>(i) * V,
@@ -150,8 +159,10 @@ InitialVolume initial_volume(const RefinedSurface& surface, const DecompositionR
         ensure(end != ends.end(), kStage,
                describe_branch(decomposition.centerline, b) + " ends at node " + std::to_string(contour->node) +
                    ", which closes no vessel end");
-        volume.end_of_patch.push_back(static_cast<int>(end - ends.begin()));
-        label = static_cast<int>(volume.end_of_patch.size());
+        // Patch k closes vessel end k - 1 of the repaired surface, as report.json lists them.
+        label = static_cast<int>(end - ends.begin()) + 1;
+        ensure(++patch_uses[label - 1] == 1, kStage,
+               "vessel end " + std::to_string(label - 1) + " closes more than one branch");
       }
       axis[i] = builder.add_point(builder.centroid(ring), label);
       if (contour != nullptr && contour->kind == ContourKind::blind_cap)

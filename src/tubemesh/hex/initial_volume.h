@@ -15,8 +15,8 @@ struct InitialVolume {
   int shell_hexes = 0;
   int prisms = 0;
   int tetrahedra = 0;
-  /// Per vessel-end patch k >= 1 (at k - 1): the vessel end of the repaired surface it closes.
-  std::vector<int> end_of_patch;
+  /// Vessel-end patches: patch k >= 1 closes vessel end k - 1 of the repaired surface.
+  int end_patches = 0;
 };
 
 /// \brief Paper section 4.6: a point on the axis of every circumferential ring of the fitted

@@ -243,13 +243,16 @@ SubdividedMesh subdivide(const CellComplex& cells) {
       const int e = topology.edge_id(cells.data[at + 1 + i], cells.data[at + 1 + (i + 1) % k]);
       auto& pair = edge_faces[e];
       if (pair[1] >= 0)
-        throw InternalError(kStage, "the boundary is not a 2-manifold: edge " + std::to_string(e) +
+        throw InternalError(kStage, "the boundary is not a 2-manifold: edge (" +
+                                        std::to_string(cells.data[at + 1 + i]) + ", " +
+                                        std::to_string(cells.data[at + 1 + (i + 1) % k]) + ") at " +
+                                        format_position(cells.points[cells.data[at + 1 + i]]) +
                                         " lies in more than two boundary faces");
       pair[pair[0] < 0 ? 0 : 1] = static_cast<int>(b);
     }
   }
   std::vector<VertexRing> ring(points);
-  std::vector<bool> on_boundary(linear.size(), false);
+  std::vector<bool> on_boundary(points, false);  // old points on the boundary
   for (int e = 0; e < edges; ++e) {
     const auto [f0, f1] = edge_faces[e];
     if (f0 < 0) continue;
@@ -261,7 +264,6 @@ SubdividedMesh subdivide(const CellComplex& cells) {
     const Vec3 f0_point = linear[face_base + boundary_faces[f0]], f1_point = linear[face_base + boundary_faces[f1]];
     fine.points[edge_base + e] =
         crease ? linear[edge_base + e] : 0.25 * (cells.points[a] + cells.points[b] + f0_point + f1_point);
-    on_boundary[edge_base + e] = true;
     for (const auto& [v, w] : {std::pair{a, b}, std::pair{b, a}}) {
       VertexRing& r = ring[v];
       r.neighbours += cells.points[w];
@@ -272,7 +274,6 @@ SubdividedMesh subdivide(const CellComplex& cells) {
   for (std::size_t b = 0; b < boundary_faces.size(); ++b) {
     const int f = boundary_faces[b];
     const int at = topology.occurrence_start[topology.face_occurrence[f]], k = cells.data[at];
-    on_boundary[face_base + f] = true;
     fine.points[face_base + f] = linear[face_base + f];
     for (int i = 0; i < k; ++i) {
       const int v = cells.data[at + 1 + i];

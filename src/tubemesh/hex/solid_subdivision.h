@@ -31,14 +31,7 @@ struct CellComplex {
 /// \brief The 8 corners of a hex in VTK order, as a cell of a complex.
 [[nodiscard]] std::vector<std::vector<int>> hex_faces(const std::array<int, 8>& hex);
 
-/// \brief One step of Catmull-Clark solid subdivision: every cell is split linearly into one
-/// hex per corner (its corner, the midpoints of its 3 edges there, the centroids of its 3 faces
-/// there, its centroid), then each new point inside the volume moves to the mean of the centroids
-/// of the hexes around it (Bajaj, Schaefer, Warren & Joy 2002); new points on the boundary follow
-/// the Catmull-Clark surface rules of the boundary faces instead, with the edges between two
-/// patches as infinitely sharp creases (the curve rule), so the boundary is the Catmull-Clark
-/// refinement of the old boundary (OpenSubdiv's Catmark rules, boundaries as sharp edges).
-/// \cite MacCracken & Joy 1996, Free-form deformations with lattices of arbitrary topology
+/// \brief The result of one step of solid subdivision: hexes only.
 struct SubdividedMesh {
   std::vector<Vec3> points;
   std::vector<int> point_label;
@@ -49,6 +42,14 @@ struct SubdividedMesh {
   std::vector<int> boundary_patch;  ///< per boundary quad
 };
 
+/// \brief One step of Catmull-Clark solid subdivision: every cell is split linearly into one
+/// hex per corner (its corner, the midpoints of its 3 edges there, the centroids of its 3 faces
+/// there, its centroid), then each new point inside the volume moves to the mean of the centroids
+/// of the hexes around it (Bajaj, Schaefer, Warren & Joy 2002); new points on the boundary follow
+/// the Catmull-Clark surface rules of the boundary faces instead, with the edges between two
+/// patches as infinitely sharp creases (the curve rule), so the boundary is the Catmull-Clark
+/// refinement of the old boundary (OpenSubdiv's Catmark rules, boundaries as sharp edges).
+/// \cite MacCracken & Joy 1996, Free-form deformations with lattices of arbitrary topology
 /// \pre every corner of every cell has 3 edges in that cell (prisms, tetrahedra, hexahedra)
 /// \throw InternalError when a corner has more edges, a face is shared by more than two cells or
 /// the boundary is not a closed 2-manifold

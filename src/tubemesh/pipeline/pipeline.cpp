@@ -233,7 +233,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
                        [&] { return build_hex_mesh(*result.surface, *result.decomposition, options.hex); });
     const HexResult& hex = *result.hex;
     write_vtu(staging.file("hex.vtu"), hex.mesh);
-    write_vtp(staging.file("boundary.vtp"), hex.boundary);
+    write_vtp(staging.file("boundary.vtp"), compact_boundary(hex));
     write_msh(staging.file("hex.msh"), hex.mesh, hex.boundary);
     if (hex.quality.inverted > 0)
       progress.warning("hex: " + std::to_string(hex.quality.inverted) + " of " + std::to_string(hex.mesh.hexes.size()) +

@@ -170,6 +170,7 @@ nlohmann::json hex_report(const HexResult& hex, const HexOptions& options) {
             {"fraction_above_0.5", quality.fraction_above_half}}},
           {"levels", hex.levels},
           {"levels_requested", options.levels},
+          {"levels_stopped", hex.levels_stopped},
           {"initial_hexes", hex.initial_hexes},
           {"initial_prisms", hex.initial_prisms},
           {"initial_tetrahedra", hex.initial_tetrahedra},
