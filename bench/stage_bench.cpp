@@ -73,9 +73,10 @@ void surface_real(benchmark::State& state, const char* file) {
   state.counters["control_points"] = static_cast<double>(quad.mesh.points.size());
 }
 
-/// The hex stage at two levels, at the density that gives about 400k hexes on the cerebral tree
-/// (issue aim: under 2 s and 2 GiB).  `subdivision_s` leaves out the measurements (quality,
-/// distance, volume); `peak_rss_mb` is the whole process's.
+/// The hex stage at two levels, at a density that gives 477k hexes on the cerebral tree, the
+/// paper's 474k (issue aim: about 400k under 2 s and 2 GiB).  The thin branches stay at their
+/// least intervals, so the count falls slowly with the density (0.6: 603k).  `subdivision_s` leaves out the
+/// measurements (quality, distance, volume); `peak_rss_mb` is the whole process's.
 void hex_real(benchmark::State& state, const char* file, double density) {
   if (!std::filesystem::exists(real(file))) return state.SkipWithError("real data absent");
   const RepairResult surface = repair_surface(read_polygon_soup(real(file)));
@@ -83,8 +84,10 @@ void hex_real(benchmark::State& state, const char* file, double density) {
   ParameterizationOptions options;
   options.density = density;
   const ParameterizationResult parameterization = parameterize(decomposition, options);
-  const RefinedSurface fitted =
-      fit_refined_surface(decomposition, parameterization, build_quad_mesh(decomposition, parameterization), options);
+  SurfaceOptions surface_options;
+  surface_options.max_densifications = 0;  // the density is the benchmark's
+  const RefinedSurface fitted = fit_refined_surface(
+      decomposition, parameterization, build_quad_mesh(decomposition, parameterization), options, surface_options);
   HexOptions hex_options;
   hex_options.levels = 2;
   double subdivision = 0.0;
@@ -121,7 +124,7 @@ BENCHMARK_CAPTURE(centerline_real, Aorta2, "gmsh_aorta2.stl")->Unit(benchmark::k
 BENCHMARK_CAPTURE(decomposition_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(parameterization_and_quad_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(surface_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(hex_real, Cerebral400k, "gmsh_cerebral.stl", 0.55)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(hex_real, CerebralAtPaperSize, "gmsh_cerebral.stl", 0.3)->Unit(benchmark::kMillisecond);
 BENCHMARK(centerline_random_tree)->Arg(10)->Arg(40)->Unit(benchmark::kMillisecond);
 
 }  // namespace

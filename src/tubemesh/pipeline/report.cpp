@@ -158,8 +158,8 @@ nlohmann::json hex_report(const HexResult& hex, const HexOptions& options) {
                     {"vessel_end", end.vessel_end},
                     {"quads", end.quads},
                     {"area", end.area},
-                    {"centre", {end.centre.x(), end.centre.y(), end.centre.z()}},
-                    {"normal", {end.normal.x(), end.normal.y(), end.normal.z()}}});
+                    {"centre", vector_json(end.centre)},
+                    {"normal", vector_json(end.normal)}});
   return {{"count", hex.mesh.hexes.size()},
           {"points", hex.mesh.points.size()},
           {"inverted", quality.inverted},
