@@ -37,32 +37,41 @@ double edge_length(const std::vector<Vec3>& points, const std::vector<std::array
   return count > 0 ? sum / count : 0.0;
 }
 
+// A move must raise the worst scaled Jacobian around the point by this much: small steps add up
+// (a least gain of 0.01 left gmsh_cerebral's worst at 0.04, against 0.12), but none that small
+// is worth another sweep.
+constexpr double kLeastGain = 1e-4;
+
 }  // namespace
 
 int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
                      const std::vector<int>& point_label, double below, int rounds) {
   std::vector<double> sj(hexes.size());
   tbb::parallel_for(std::size_t{0}, hexes.size(), [&](std::size_t h) { sj[h] = quality(points, hexes[h]); });
+  // The points to move, and the hexes around each.
+  std::vector<int> slot(points.size(), -1);
+  std::vector<int> candidates;
+  for (std::size_t h = 0; h < hexes.size(); ++h) {
+    if (sj[h] >= below) continue;
+    for (int v : hexes[h])
+      if (point_label[v] == kInteriorPoint && slot[v] < 0) {
+        slot[v] = static_cast<int>(candidates.size());
+        candidates.push_back(v);
+      }
+  }
+  std::vector<std::vector<int>> around(candidates.size());
+  for (std::size_t h = 0; h < hexes.size(); ++h)
+    for (int v : hexes[h])
+      if (slot[v] >= 0) around[slot[v]].push_back(static_cast<int>(h));
+  // A point is tried again only when a hex around it changed since its last try.
+  std::vector<bool> dirty(candidates.size(), true);
+  std::vector<bool> moved_at(points.size(), false);
   int moved_points = 0;
   for (int round = 0; round < rounds; ++round) {
-    // The points to move, and the hexes around each.
-    std::vector<int> slot(points.size(), -1);
-    std::vector<int> candidates;
-    for (std::size_t h = 0; h < hexes.size(); ++h) {
-      if (sj[h] >= below) continue;
-      for (int v : hexes[h])
-        if (point_label[v] == kInteriorPoint && slot[v] < 0) {
-          slot[v] = static_cast<int>(candidates.size());
-          candidates.push_back(v);
-        }
-    }
-    if (candidates.empty()) break;
-    std::vector<std::vector<int>> around(candidates.size());
-    for (std::size_t h = 0; h < hexes.size(); ++h)
-      for (int v : hexes[h])
-        if (slot[v] >= 0) around[slot[v]].push_back(static_cast<int>(h));
     int moved = 0;
     for (std::size_t c = 0; c < candidates.size(); ++c) {
+      if (!dirty[c]) continue;
+      dirty[c] = false;
       const int v = candidates[c];
       Vec3 mean = Vec3::Zero();
       int count = 0;
@@ -74,9 +83,9 @@ int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int
           if (hexes[h][b] == v) mean += points[hexes[h][a]], ++count;
         }
       }
-      if (count == 0) continue;
+      if (count == 0 || worst >= below) continue;
       mean /= count;
-      // Toward the mean, or a step along an axis (which can open a corner the mean cannot).
+      // Toward the mean, or else a step along an axis (which can open a corner the mean cannot).
       const Vec3 start = points[v];
       const double step = 0.25 * (mean - start).norm() + 0.05 * edge_length(points, hexes, around[c], v);
       Vec3 best = start;
@@ -84,21 +93,26 @@ int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int
         points[v] = position;
         double w = 1.0;
         for (int h : around[c]) w = std::min(w, quality(points, hexes[h]));
-        if (w > worst + 1e-9) {
+        if (w > worst + kLeastGain) {
           worst = w;
           best = position;
         }
       };
       for (double t : {0.25, 0.5, 0.75, 1.0}) offer(start + t * (mean - start));
-      for (int axis = 0; axis < 3; ++axis)
-        for (double sign : {-1.0, 1.0}) offer(start + sign * step * Vec3::Unit(axis));
+      if (best == start)
+        for (int axis = 0; axis < 3; ++axis)
+          for (double sign : {-1.0, 1.0}) offer(start + sign * step * Vec3::Unit(axis));
       points[v] = best;
-      if (best != start) {
-        ++moved;
-        for (int h : around[c]) sj[h] = quality(points, hexes[h]);
+      if (best == start) continue;
+      ++moved;
+      if (!moved_at[v]) ++moved_points;
+      moved_at[v] = true;
+      for (int h : around[c]) {
+        sj[h] = quality(points, hexes[h]);
+        for (int w : hexes[h])
+          if (slot[w] >= 0) dirty[slot[w]] = true;
       }
     }
-    moved_points += moved;
     if (moved == 0) break;
   }
   return moved_points;
