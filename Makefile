@@ -3,7 +3,7 @@ BUILD ?= build
 JOBS ?= 2
 CMAKE_FLAGS ?=
 
-.PHONY: setup build demo test format check-format fuzz clean
+.PHONY: setup build demo test tables format check-format fuzz clean
 
 setup:
 	scripts/setup.sh
@@ -17,6 +17,10 @@ demo: build
 
 test: build
 	ctest --test-dir $(BUILD) -j$(JOBS) --output-on-failure
+
+# Our Tables 1 and 2 (every real model and the synthetic examples, default options): build/tables.md.
+tables: build
+	$(BUILD)/bench/tubemesh_tables | tee $(BUILD)/tables.md
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.h')
