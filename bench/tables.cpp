@@ -91,6 +91,10 @@ std::string number(const nlohmann::json& value, const char* format) {
   return text;
 }
 
+std::string percent(const nlohmann::json& value) {
+  return value.is_number() ? number(100.0 * value.get<double>(), "%.2f") : "–";
+}
+
 void print_row(const std::string& name, const Run& run) {
   const nlohmann::json& r = run.report;
   if (run.exit_code != 0 || !r.is_object() || !r.contains("hex")) {
@@ -103,11 +107,11 @@ void print_row(const std::string& name, const Run& run) {
   const auto& hex = r["hex"];
   const auto& sj = hex["scaled_jacobian"];
   const auto& t = r["timings_s"];
-  std::printf("| %s | %s | %s | %s | %s | %s / %s / %s | %s |", name.c_str(), number(r["input"]["triangles"], "%.0f").c_str(),
-              number(r["surface"]["control_quads"], "%.0f").c_str(), number(hex["count"], "%.0f").c_str(),
-              number(hex["hausdorff_relative"], "%.4f").c_str(), number(sj["min"], "%.3f").c_str(),
-              number(sj["median"], "%.3f").c_str(), number(sj["max"], "%.3f").c_str(),
-              number(sj["fraction_above_0.5"], "%.3f").c_str());
+  std::printf("| %s | %s | %s | %s | %s | %s / %s / %s | %s |", name.c_str(),
+              number(r["input"]["triangles"], "%.0f").c_str(), number(r["surface"]["control_quads"], "%.0f").c_str(),
+              number(hex["count"], "%.0f").c_str(), percent(hex["hausdorff_relative"]).c_str(),
+              number(sj["min"], "%.3f").c_str(), number(sj["median"], "%.3f").c_str(),
+              number(sj["max"], "%.3f").c_str(), number(sj["fraction_above_0.5"], "%.3f").c_str());
   for (const char* stage :
        {"repair", "centerline", "decomposition", "parameterization", "quad", "surface", "hex", "total"})
     std::printf(" %s |", number(t[stage], "%.2f").c_str());
@@ -121,7 +125,7 @@ int main(int argc, char** argv) {
   const fs::path work = fs::temp_directory_path() / ("tubemesh_tables_" + std::to_string(getpid()));
   fs::create_directories(work);
   std::printf(
-      "| model | input triangles | quads | hexes | max rel. distance | scaled Jacobian min / median / max | "
+      "| model | input triangles | quads | hexes | max rel. distance % | scaled Jacobian min / median / max | "
       "above 0.5 | repair s | centerline s | decomposition s | parameterization s | quad s | surface s | hex s | "
       "total s | peak MB |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::fflush(stdout);
@@ -144,7 +148,8 @@ int main(int argc, char** argv) {
     synth::ExampleOptions options;
     options.seed = seed;
     options.branches = 10 * static_cast<int>(seed);
-    const std::string name = "random seed " + std::to_string(seed) + ", " + std::to_string(options.branches) + " branches";
+    const std::string name =
+        "random seed " + std::to_string(seed) + ", " + std::to_string(options.branches) + " branches";
     const fs::path input = work / ("random" + std::to_string(seed) + ".stl");
     write_stl(input, synth::make_example("random", options).surface);
     print_row("synthetic " + name, run_child(input, work / ("random" + std::to_string(seed))));
