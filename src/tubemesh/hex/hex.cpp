@@ -63,41 +63,43 @@ std::vector<EndPatch> end_patches(const QuadMesh& boundary, const std::vector<in
   return ends;
 }
 
-double boundary_volume(const QuadMesh& boundary) {
+double boundary_volume(const std::vector<Vec3>& p, const std::vector<std::array<int, 4>>& quads) {
   double volume = 0.0;
-  for (const auto& [a, b, c, d] : boundary.quads) {
-    const auto& p = boundary.points;
-    volume += signed_volume(p[a], p[b], p[c]) + signed_volume(p[a], p[c], p[d]);
-  }
+  for (const auto& [a, b, c, d] : quads) volume += signed_volume(p[a], p[b], p[c]) + signed_volume(p[a], p[c], p[d]);
   return volume;
 }
 
-/// The boundary quads of one patch, as triangles.
-TriangleMesh patch_triangles(const QuadMesh& boundary, const std::vector<int>& patch, int which) {
+/// The quads of one patch (all of them when `which` < 0) with only their own points.
+QuadMesh compacted(const std::vector<Vec3>& points, const std::vector<std::array<int, 4>>& quads,
+                   const std::vector<int>& patch, int which) {
   QuadMesh selected;
-  selected.points = boundary.points;
-  for (std::size_t q = 0; q < boundary.quads.size(); ++q)
-    if (patch[q] == which) selected.quads.push_back(boundary.quads[q]);
-  return triangulated(selected);
+  std::vector<int> index(points.size(), -1);
+  for (std::size_t q = 0; q < quads.size(); ++q) {
+    if (which >= 0 && patch[q] != which) continue;
+    std::array<int, 4> corners{};
+    for (int k = 0; k < 4; ++k) {
+      int& at = index[quads[q][k]];
+      if (at < 0) {
+        at = static_cast<int>(selected.points.size());
+        selected.points.push_back(points[quads[q][k]]);
+      }
+      corners[k] = at;
+    }
+    selected.quads.push_back(corners);
+  }
+  return selected;
+}
+
+/// The wall's symmetric Hausdorff distance to the trimmed input.
+DistanceResult wall_distance(const std::vector<Vec3>& points, const std::vector<std::array<int, 4>>& quads,
+                             const std::vector<int>& patch, const TriangleMesh& input) {
+  return symmetric_hausdorff(triangulated(compacted(points, quads, patch, 0)), input);
 }
 
 }  // namespace
 
 QuadMesh compact_boundary(const HexResult& hex) {
-  QuadMesh boundary;
-  std::vector<int> index(hex.mesh.points.size(), -1);
-  for (const auto& quad : hex.boundary.quads) {
-    std::array<int, 4> corners{};
-    for (int k = 0; k < 4; ++k) {
-      int& at = index[quad[k]];
-      if (at < 0) {
-        at = static_cast<int>(boundary.points.size());
-        boundary.points.push_back(hex.mesh.points[quad[k]]);
-      }
-      corners[k] = at;
-    }
-    boundary.quads.push_back(corners);
-  }
+  QuadMesh boundary = compacted(hex.mesh.points, hex.boundary.quads, hex.boundary_patch, -1);
   boundary.attributes.cell_data = hex.boundary.attributes.cell_data;
   return boundary;
 }
@@ -151,17 +153,14 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     // 0.05 -> 0.07, the coronary phantom's 0.09 -> 0.11, against relaxing the last level only).
     result.relaxed_points += relax_poor_hexes(mesh.points, mesh.hexes, mesh.point_label, kRelaxBelow, kRelaxRounds);
     result.levels = level;
-    result.limit_deviation = max_limit_deviation(mesh);
     next_count = 8 * mesh.hexes.size();
     if (options.levels > 0) continue;
     const auto measuring = std::chrono::steady_clock::now();
-    QuadMesh wall = mesh.boundary;
-    wall.points = mesh.points;
-    measured = symmetric_hausdorff(patch_triangles(wall, mesh.boundary_patch, 0), decomposition.mesh);
+    measured = wall_distance(mesh.points, mesh.boundary.quads, mesh.boundary_patch, decomposition.mesh);
     result.level_distance.push_back(measured->relative);
     measuring_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - measuring).count();
     const double now = result.level_distance.back();
-    const double volume_error = std::abs(boundary_volume(wall) / input_volume - 1.0);
+    const double volume_error = std::abs(boundary_volume(mesh.points, mesh.boundary.quads) / input_volume - 1.0);
     if (now <= options.max_distance && volume_error <= kVolumeTarget) {
       result.levels_stopped = "the wall is within the distance and the volume within 1 %";
       break;
@@ -174,6 +173,7 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   }
   if (options.levels > 0) result.levels_stopped = "the levels asked for";
   cells = {};
+  result.limit_deviation = max_limit_deviation(mesh);
   result.subdivision_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() - measuring_seconds;
 
@@ -192,11 +192,11 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   result.boundary.attributes.cell_data.push_back(
       {"PatchId", std::vector<std::int32_t>(result.boundary_patch.begin(), result.boundary_patch.end())});
   result.ends = end_patches(result.boundary, result.boundary_patch, volume.end_patches);
-  result.volume = boundary_volume(result.boundary);
+  result.volume = boundary_volume(result.mesh.points, result.boundary.quads);
   result.input_volume = input_volume;
   result.distance =
       measured ? *measured
-               : symmetric_hausdorff(patch_triangles(result.boundary, result.boundary_patch, 0), decomposition.mesh);
+               : wall_distance(result.mesh.points, result.boundary.quads, result.boundary_patch, decomposition.mesh);
   return result;
 }
 
