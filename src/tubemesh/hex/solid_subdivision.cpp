@@ -33,6 +33,10 @@ struct Topology {
   std::vector<int> face_uses;
   std::vector<std::uint64_t> edges;  ///< sorted (low << 32 | high)
 
+  [[nodiscard]] std::array<int, 2> edge_ends(int e) const {
+    return {static_cast<int>(edges[e] >> 32), static_cast<int>(edges[e] & 0xffffffffu)};
+  }
+
   [[nodiscard]] int edge_id(int a, int b) const {
     const auto at = std::lower_bound(edges.begin(), edges.end(), edge_key(a, b));
     return static_cast<int>(at - edges.begin());
@@ -195,7 +199,7 @@ SubdividedMesh subdivide(const CellComplex& cells) {
   std::vector<Vec3> linear(static_cast<std::size_t>(cell_base + cell_count));
   std::copy(cells.points.begin(), cells.points.end(), linear.begin());
   tbb::parallel_for(0, edges, [&](int e) {
-    const int a = static_cast<int>(topology.edges[e] >> 32), b = static_cast<int>(topology.edges[e] & 0xffffffffu);
+    const auto [a, b] = topology.edge_ends(e);
     linear[edge_base + e] = 0.5 * (cells.points[a] + cells.points[b]);
   });
   tbb::parallel_for(0, faces, [&](int f) {
@@ -256,7 +260,7 @@ SubdividedMesh subdivide(const CellComplex& cells) {
   for (int e = 0; e < edges; ++e) {
     const auto [f0, f1] = edge_faces[e];
     if (f0 < 0) continue;
-    const int a = static_cast<int>(topology.edges[e] >> 32), b = static_cast<int>(topology.edges[e] & 0xffffffffu);
+    const auto [a, b] = topology.edge_ends(e);
     if (f1 < 0)
       throw InternalError(kStage,
                           "the boundary is open at edge (" + std::to_string(a) + ", " + std::to_string(b) + ")");
