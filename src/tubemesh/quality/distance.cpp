@@ -62,68 +62,123 @@ std::array<Vec3, 3> corners(const TriangleMesh& mesh, std::size_t t) {
           mesh.points[static_cast<std::size_t>(tri[2])]};
 }
 
-// Samples of one triangle split into n segments per edge: the barycentric grid plus the edge
-// midpoints and the centroid (which the grid misses for some n).
-std::uint64_t samples_per_triangle(int n) {
-  const auto m = static_cast<std::uint64_t>(n);
-  return (m + 1) * (m + 2) / 2 + 4;
+// Where `mesh` is sampled for a spacing: every vertex, every edge at `edge_segments` equal steps
+// (an even number, once longer than the spacing) and every triangle on a barycentric grid of
+// `triangle_segments` steps per edge (plus its centroid). Vertices and edge points are shared by the triangles around them, so they are
+// measured once: on a mesh finer than the spacing, only its vertices are.
+struct SamplePlan {
+  std::vector<int> vertices;                // referenced by a triangle, each once
+  std::vector<std::array<int, 2>> edges;    // each once, lower index first
+  std::vector<int> edge_segments;           // per edge
+  std::vector<int> triangle_segments;       // per triangle: the most of its edges' (1: no inner sample)
+  std::uint64_t samples = 0;
+};
+
+int segments_for(double length, double spacing) {
+  const double segments = std::ceil(length / spacing);
+  return segments >= kMaxSubdivisions ? kMaxSubdivisions : std::max(1, static_cast<int>(segments));
 }
 
-// Segments per edge for every triangle of `mesh`, for a spacing of `spacing` or coarser when
-// that would give more than `max_samples` samples.
-std::vector<int> subdivisions(const TriangleMesh& mesh, double spacing, std::size_t max_samples) {
+// Inner grid points of a triangle of n segments per edge, plus its centroid when n > 1.
+std::uint64_t inner_samples(int n) {
+  const auto m = static_cast<std::uint64_t>(n);
+  return n <= 1 ? 0 : (m - 1) * (m - 2) / 2 + 1;
+}
+
+// The samples of `mesh` at `spacing`, or at a coarser one when that would give more than
+// `max_samples` (the vertices are always measured).
+SamplePlan sample_plan(const TriangleMesh& mesh, double spacing, std::size_t max_samples) {
+  SamplePlan plan;
+  std::vector<char> referenced(mesh.points.size(), 0);
+  std::vector<std::array<int, 2>> edges;
+  edges.reserve(3 * mesh.triangles.size());
+  for (const auto& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) {
+      referenced[static_cast<std::size_t>(t[k])] = 1;
+      edges.push_back({std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3])});
+    }
+  for (std::size_t v = 0; v < referenced.size(); ++v)
+    if (referenced[v]) plan.vertices.push_back(static_cast<int>(v));
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  plan.edges = std::move(edges);
+  std::vector<double> length(plan.edges.size());
+  for (std::size_t e = 0; e < plan.edges.size(); ++e)
+    length[e] = (mesh.points[static_cast<std::size_t>(plan.edges[e][0])] -
+                 mesh.points[static_cast<std::size_t>(plan.edges[e][1])])
+                    .norm();
   std::vector<double> longest(mesh.triangles.size());
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
     const auto [a, b, c] = corners(mesh, t);
     longest[t] = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
   }
-  std::vector<int> n(mesh.triangles.size(), 1);
+  plan.edge_segments.resize(plan.edges.size());
+  plan.triangle_segments.resize(mesh.triangles.size());
   for (int attempt = 0; attempt < 64; ++attempt) {
-    std::uint64_t total = 0;
+    plan.samples = plan.vertices.size();
     bool all_coarsest = true;
-    for (std::size_t t = 0; t < longest.size(); ++t) {
-      const double segments = std::ceil(longest[t] / spacing);
-      n[t] = segments >= kMaxSubdivisions ? kMaxSubdivisions : std::max(1, static_cast<int>(segments));
-      all_coarsest = all_coarsest && n[t] == 1;
-      total += samples_per_triangle(n[t]);
+    for (std::size_t e = 0; e < length.size(); ++e) {
+      // An even count puts a sample at the midpoint (where a chord is farthest from an arc).
+      const int m = segments_for(length[e], spacing);
+      plan.edge_segments[e] = m > 1 && m % 2 == 1 && m < kMaxSubdivisions ? m + 1 : m;
+      plan.samples += static_cast<std::uint64_t>(plan.edge_segments[e] - 1);
+      all_coarsest = all_coarsest && plan.edge_segments[e] == 1;
     }
-    if (total <= max_samples || all_coarsest) break;
-    spacing *= std::max(1.05, 1.01 * std::sqrt(static_cast<double>(total) / static_cast<double>(max_samples)));
+    for (std::size_t t = 0; t < longest.size(); ++t) {
+      plan.triangle_segments[t] = segments_for(longest[t], spacing);
+      plan.samples += inner_samples(plan.triangle_segments[t]);
+    }
+    if (plan.samples <= max_samples || all_coarsest) break;
+    spacing *= std::max(1.05, 1.01 * std::sqrt(static_cast<double>(plan.samples) / static_cast<double>(max_samples)));
   }
-  return n;
+  return plan;
 }
 
-// Max over the samples of `mesh`'s triangles of the distance to the surface held by `tree`.
-double max_distance(const TriangleMesh& mesh, const std::vector<int>& n, const Tree& tree) {
-  return tbb::parallel_reduce(
-      tbb::blocked_range<std::size_t>(0, mesh.triangles.size(), 64), 0.0,
-      [&](const tbb::blocked_range<std::size_t>& range, double best) {
-        for (std::size_t t = range.begin(); t != range.end(); ++t) {
-          const auto [a, b, c] = corners(mesh, t);
-          bool first = true;
-          Point hint;
-          const auto measure = [&](const Vec3& p) {
-            const Point q = to_point(p);
-            hint = first ? tree.closest_point(q) : tree.closest_point(q, hint);
-            first = false;
-            best = std::max(best, std::sqrt(CGAL::squared_distance(q, hint)));
-          };
-          const int m = n[t];
-          const Vec3 u = (b - a) / m, v = (c - a) / m;
-          measure(a);
-          measure(b);
-          measure(c);
-          for (int i = 0; i <= m; ++i)
-            for (int j = 0; i + j <= m; ++j)
-              if (i != m && j != m && (i | j) != 0) measure(a + i * u + j * v);  // corners exact
-          measure(0.5 * (a + b));
-          measure(0.5 * (b + c));
-          measure(0.5 * (c + a));
-          measure((a + b + c) / 3.0);
-        }
-        return best;
-      },
-      [](double x, double y) { return std::max(x, y); });
+// Max over the samples of `mesh` of the distance to the surface held by `tree`. A vertex's
+// nearest point is the hint for the samples of its edges and triangles (a hint only speeds the
+// search up; the answer is exact either way).
+double max_distance(const TriangleMesh& mesh, const SamplePlan& plan, const Tree& tree) {
+  std::vector<Point> nearest_to_vertex(mesh.points.size());
+  const auto max_over = [](std::size_t count, const auto& measure) {
+    return tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, count, 64), 0.0,
+        [&](const tbb::blocked_range<std::size_t>& range, double best) {
+          for (std::size_t i = range.begin(); i != range.end(); ++i) best = std::max(best, measure(i));
+          return best;
+        },
+        [](double x, double y) { return std::max(x, y); });
+  };
+  const auto distance = [&](const Vec3& p, const Point& hint) {
+    const Point q = to_point(p);
+    return std::sqrt(CGAL::squared_distance(q, tree.closest_point(q, hint)));
+  };
+  double best = max_over(plan.vertices.size(), [&](std::size_t i) {
+    const auto v = static_cast<std::size_t>(plan.vertices[i]);
+    const Point q = to_point(mesh.points[v]);
+    nearest_to_vertex[v] = tree.closest_point(q);
+    return std::sqrt(CGAL::squared_distance(q, nearest_to_vertex[v]));
+  });
+  best = std::max(best, max_over(plan.edges.size(), [&](std::size_t e) {
+    const int m = plan.edge_segments[e];
+    const Vec3& a = mesh.points[static_cast<std::size_t>(plan.edges[e][0])];
+    const Vec3 step = (mesh.points[static_cast<std::size_t>(plan.edges[e][1])] - a) / m;
+    const Point& hint = nearest_to_vertex[static_cast<std::size_t>(plan.edges[e][0])];
+    double far = 0.0;
+    for (int k = 1; k < m; ++k) far = std::max(far, distance(a + k * step, hint));
+    return far;
+  }));
+  best = std::max(best, max_over(mesh.triangles.size(), [&](std::size_t t) {
+    const int m = plan.triangle_segments[t];
+    if (m <= 1) return 0.0;
+    const auto [a, b, c] = corners(mesh, t);
+    const Point& hint = nearest_to_vertex[static_cast<std::size_t>(mesh.triangles[t][0])];
+    const Vec3 u = (b - a) / m, v = (c - a) / m;
+    double far = distance((a + b + c) / 3.0, hint);
+    for (int i = 1; i < m; ++i)
+      for (int j = 1; i + j < m; ++j) far = std::max(far, distance(a + i * u + j * v, hint));
+    return far;
+  }));
+  return best;
 }
 
 // The triangles of `mesh` with an AABB tree over them, ready for concurrent queries.
@@ -180,11 +235,11 @@ DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh&
   DistanceResult result;
   {
     const SurfaceIndex to_reference(reference);
-    result.forward = max_distance(mesh, subdivisions(mesh, spacing, options.max_samples), to_reference.tree());
+    result.forward = max_distance(mesh, sample_plan(mesh, spacing, options.max_samples), to_reference.tree());
   }
   {
     const SurfaceIndex to_mesh(mesh);
-    result.backward = max_distance(reference, subdivisions(reference, spacing, options.max_samples), to_mesh.tree());
+    result.backward = max_distance(reference, sample_plan(reference, spacing, options.max_samples), to_mesh.tree());
   }
   result.hausdorff = std::max(result.forward, result.backward);
   result.relative = result.hausdorff / diagonal;

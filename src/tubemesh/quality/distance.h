@@ -14,8 +14,8 @@ namespace tubemesh {
 struct DistanceOptions {
   /// Sample spacing on every triangle, relative to the bounding-box diagonal of the reference.
   double relative_spacing = 0.002;
-  /// Per direction; beyond it the spacing is coarsened until the samples fit (but every triangle
-  /// keeps its vertices, edge midpoints and centroid, so a huge mesh may still exceed it).
+  /// Per direction; beyond it the spacing is coarsened until the samples fit (but every vertex
+  /// is always measured, so a huge mesh may still exceed it).
   std::size_t max_samples = 2'000'000;
 };
 
@@ -29,10 +29,12 @@ struct DistanceResult {
 
 /// \brief Symmetric Hausdorff distance between two triangle surfaces, sampled densely.
 ///
-/// Every triangle is sampled at its vertices, edge midpoints, centroid and on a barycentric grid
-/// of about `relative_spacing * diag(reference)` spacing; each sample's exact distance to the
-/// other surface comes from a CGAL AABB tree. The result is a lower bound of the true Hausdorff
-/// distance that converges to it as the spacing shrinks (error at most one spacing).
+/// Each surface is sampled at every vertex, along every edge and on a barycentric grid (with the
+/// centroid) inside every triangle, at about `relative_spacing * diag(reference)` spacing, so
+/// that every point of it is within one spacing of a sample; a triangle smaller than the spacing
+/// is sampled at its vertices only. Each sample is measured once, its exact distance to the other
+/// surface from a CGAL AABB tree. The result is a lower bound of the true Hausdorff distance that
+/// converges to it as the spacing shrinks (error at most one spacing).
 /// \pre both meshes have points and triangles, indices in range, finite coordinates
 /// \throw InvalidInputError("quality", ...) when a mesh is empty or invalid, or when the
 ///        reference's bounding box has a zero diagonal

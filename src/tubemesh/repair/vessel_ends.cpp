@@ -212,18 +212,22 @@ bool closes_a_tube(const RayCaster& rays, const Vec3& centre, const Vec3& normal
 /// Adds to the region the small pockets of faces it encloses (noisy faces inside a rough cap that
 /// missed the normal test).  A pocket is a component of the other faces, reached across the
 /// region's border, smaller than the region; the rest of the surface is far larger.
+/// `mark` (one per triangle, kept between calls) records the faces searched: a search that
+/// reaches a face already searched from this region's border is in the same component, which
+/// was found too large or open, so it stops there (without it, every border edge searched the
+/// whole rest of the surface again, up to the region's size each time).
 void fill_pockets(const TriangleMesh& mesh, const TriangleAdjacency& adjacency, Region& region,
-                  std::vector<int>& region_of, int id) {
+                  std::vector<int>& region_of, int id, std::vector<int>& mark) {
   const std::size_t limit = region.triangles.size();
   std::vector<int> pocket;
-  std::vector<int> visited_marks;
+  const int failed = -(3 * id + 1), searching = -(3 * id + 2);  // marks of this region's searches
   for (std::size_t i = 0; i < region.triangles.size() && i < limit; ++i) {
     for (int k = 0; k < 3; ++k) {
       const int o = adjacency.opposite[3 * region.triangles[i] + k];
-      if (o < 0 || region_of[TriangleAdjacency::face(o)] == id) continue;
+      if (o < 0 || region_of[TriangleAdjacency::face(o)] == id || mark[TriangleAdjacency::face(o)] == failed) continue;
       // Breadth-first over faces outside the region, giving up once the pocket is too large.
       pocket.assign(1, TriangleAdjacency::face(o));
-      std::unordered_set<int> seen(pocket.begin(), pocket.end());
+      mark[pocket.front()] = searching;
       bool enclosed = true;
       for (std::size_t q = 0; q < pocket.size() && enclosed; ++q) {
         for (int j = 0; j < 3; ++j) {
@@ -233,15 +237,16 @@ void fill_pockets(const TriangleMesh& mesh, const TriangleAdjacency& adjacency, 
             break;
           }
           const int g = TriangleAdjacency::face(p);
-          if (region_of[g] == id || seen.count(g)) continue;
-          seen.insert(g);
-          pocket.push_back(g);
-          if (pocket.size() > limit) {
+          if (region_of[g] == id || mark[g] == searching) continue;
+          if (mark[g] == failed || pocket.size() >= limit) {
             enclosed = false;
             break;
           }
+          mark[g] = searching;
+          pocket.push_back(g);
         }
       }
+      for (int g : pocket) mark[g] = enclosed ? 0 : failed;
       if (!enclosed) continue;
       for (int g : pocket) {
         region_of[g] = id;
@@ -340,10 +345,11 @@ std::vector<VesselEnd> flat_caps(const TriangleMesh& mesh, const TriangleAdjacen
   std::vector<std::vector<int>> rims(regions.size());
   std::vector<bool> candidate(regions.size(), false);
   std::vector<VesselEnd> ends(regions.size());
+  std::vector<int> pocket_mark(mesh.triangles.size(), 0);
   for (int r = 0; r < static_cast<int>(regions.size()); ++r) {
     Region& region = regions[r];
     if (region.touches_open_boundary || region.area > options.max_area_fraction * total_area) continue;
-    if (region.triangles.size() >= 4) fill_pockets(mesh, adjacency, region, region_of, r);
+    if (region.triangles.size() >= 4) fill_pockets(mesh, adjacency, region, region_of, r, pocket_mark);
     rims[r] = single_rim(mesh, adjacency, region, region_of, r);
     // A cross-section has at least six rim edges; fewer is a CAD facet, not a vessel end.
     candidate[r] = rims[r].size() >= 6 && flat_disc_defect(mesh, region, normals, rims[r], options).empty() &&
