@@ -64,13 +64,13 @@ std::array<Vec3, 3> corners(const TriangleMesh& mesh, std::size_t t) {
 
 // Where `mesh` is sampled for a spacing: every vertex, every edge at `edge_segments` equal steps
 // (an even number, once longer than the spacing) and every triangle on a barycentric grid of
-// `triangle_segments` steps per edge (plus its centroid). Vertices and edge points are shared by the triangles around them, so they are
-// measured once: on a mesh finer than the spacing, only its vertices are.
+// `triangle_segments` steps per edge (plus its centroid). Vertices and edge points are shared by the triangles around
+// them, so they are measured once: on a mesh finer than the spacing, only its vertices are.
 struct SamplePlan {
-  std::vector<int> vertices;                // referenced by a triangle, each once
-  std::vector<std::array<int, 2>> edges;    // each once, lower index first
-  std::vector<int> edge_segments;           // per edge
-  std::vector<int> triangle_segments;       // per triangle: the most of its edges' (1: no inner sample)
+  std::vector<int> vertices;              // referenced by a triangle, each once
+  std::vector<std::array<int, 2>> edges;  // each once, lower index first
+  std::vector<int> edge_segments;         // per edge
+  std::vector<int> triangle_segments;     // per triangle: the most of its edges' (1: no inner sample)
   std::uint64_t samples = 0;
 };
 
@@ -159,25 +159,25 @@ double max_distance(const TriangleMesh& mesh, const SamplePlan& plan, const Tree
     return std::sqrt(CGAL::squared_distance(q, nearest_to_vertex[v]));
   });
   best = std::max(best, max_over(plan.edges.size(), [&](std::size_t e) {
-    const int m = plan.edge_segments[e];
-    const Vec3& a = mesh.points[static_cast<std::size_t>(plan.edges[e][0])];
-    const Vec3 step = (mesh.points[static_cast<std::size_t>(plan.edges[e][1])] - a) / m;
-    const Point& hint = nearest_to_vertex[static_cast<std::size_t>(plan.edges[e][0])];
-    double far = 0.0;
-    for (int k = 1; k < m; ++k) far = std::max(far, distance(a + k * step, hint));
-    return far;
-  }));
+                    const int m = plan.edge_segments[e];
+                    const Vec3& a = mesh.points[static_cast<std::size_t>(plan.edges[e][0])];
+                    const Vec3 step = (mesh.points[static_cast<std::size_t>(plan.edges[e][1])] - a) / m;
+                    const Point& hint = nearest_to_vertex[static_cast<std::size_t>(plan.edges[e][0])];
+                    double far = 0.0;
+                    for (int k = 1; k < m; ++k) far = std::max(far, distance(a + k * step, hint));
+                    return far;
+                  }));
   best = std::max(best, max_over(mesh.triangles.size(), [&](std::size_t t) {
-    const int m = plan.triangle_segments[t];
-    if (m <= 1) return 0.0;
-    const auto [a, b, c] = corners(mesh, t);
-    const Point& hint = nearest_to_vertex[static_cast<std::size_t>(mesh.triangles[t][0])];
-    const Vec3 u = (b - a) / m, v = (c - a) / m;
-    double far = distance((a + b + c) / 3.0, hint);
-    for (int i = 1; i < m; ++i)
-      for (int j = 1; i + j < m; ++j) far = std::max(far, distance(a + i * u + j * v, hint));
-    return far;
-  }));
+                    const int m = plan.triangle_segments[t];
+                    if (m <= 1) return 0.0;
+                    const auto [a, b, c] = corners(mesh, t);
+                    const Point& hint = nearest_to_vertex[static_cast<std::size_t>(mesh.triangles[t][0])];
+                    const Vec3 u = (b - a) / m, v = (c - a) / m;
+                    double far = distance((a + b + c) / 3.0, hint);
+                    for (int i = 1; i < m; ++i)
+                      for (int j = 1; i + j < m; ++j) far = std::max(far, distance(a + i * u + j * v, hint));
+                    return far;
+                  }));
   return best;
 }
 
