@@ -5,6 +5,7 @@
 #include "tubemesh/io/write_mesh.h"
 
 #include <algorithm>
+#include <charconv>
 #include <cstdint>
 #include <cstring>
 #include <fstream>
@@ -261,6 +262,42 @@ void write_surface(const std::filesystem::path& path, const TriangleMesh& mesh) 
                 path.string() + ": cannot write surfaces with extension '" + ext + "' (writable: .stl .obj .vtp)");
 }
 
+/// Numbers as text into a stream, fast: std::to_chars (for a double, the shortest text that reads
+/// back to the same value), in blocks. A mesh of 400k hexes has millions of numbers, and the
+/// stream's formatted output took most of a second for them.
+class NumberWriter {
+ public:
+  explicit NumberWriter(std::ostream& out) : out_(out) {}
+  NumberWriter(const NumberWriter&) = delete;
+  NumberWriter& operator=(const NumberWriter&) = delete;
+  ~NumberWriter() { flush(); }
+
+  template <typename Number>
+  NumberWriter& number(Number value) {
+    reserve();
+    const auto [end, error] = std::to_chars(buffer_ + used_, buffer_ + sizeof buffer_, value);
+    used_ = static_cast<std::size_t>(end - buffer_);
+    return *this;
+  }
+  NumberWriter& text(char c) {
+    reserve();
+    buffer_[used_++] = c;
+    return *this;
+  }
+  void flush() {
+    out_.write(buffer_, static_cast<std::streamsize>(used_));
+    used_ = 0;
+  }
+
+ private:
+  void reserve() {
+    if (used_ + 32 > sizeof buffer_) flush();  // 32: more than any number's text
+  }
+  std::ostream& out_;
+  char buffer_[1 << 16];
+  std::size_t used_ = 0;
+};
+
 void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary) {
   const std::vector<int> branch = int_field(hexes.attributes, "BranchId", hexes.hexes.size());
   const std::vector<int> patch = int_field(boundary.attributes, "PatchId", boundary.quads.size());
@@ -300,26 +337,31 @@ void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const Qu
   const std::size_t n = hexes.points.size();
   const int node_entity = hexes_of_branch.empty() ? 1 : branch_tag.begin()->second;
   out << "$Nodes\n1 " << n << " 1 " << n << "\n3 " << node_entity << " 0 " << n << '\n';
-  for (std::size_t i = 1; i <= n; ++i) out << i << '\n';
-  for (const Vec3& p : hexes.points) out << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
+  {
+    NumberWriter numbers(out);
+    for (std::size_t i = 1; i <= n; ++i) numbers.number(i).text('\n');
+    for (const Vec3& p : hexes.points) numbers.number(p.x()).text(' ').number(p.y()).text(' ').number(p.z()).text('\n');
+  }
   out << "$EndNodes\n$Elements\n"
       << quads_of_patch.size() + hexes_of_branch.size() << ' ' << boundary.quads.size() + hexes.hexes.size() << " 1 "
       << boundary.quads.size() + hexes.hexes.size() << '\n';
   std::size_t element = 1;
   for (const auto& [id, quads] : quads_of_patch) {
     out << "2 " << patch_tag[id] << " 3 " << quads.size() << '\n';  // 3: 4-node quadrangle
+    NumberWriter numbers(out);
     for (std::size_t q : quads) {
-      out << element++;
-      for (int v : boundary.quads[q]) out << ' ' << v + 1;
-      out << '\n';
+      numbers.number(element++);
+      for (int v : boundary.quads[q]) numbers.text(' ').number(v + 1);
+      numbers.text('\n');
     }
   }
   for (const auto& [id, cells] : hexes_of_branch) {
     out << "3 " << branch_tag[id] << " 5 " << cells.size() << '\n';  // 5: 8-node hexahedron, VTK order
+    NumberWriter numbers(out);
     for (std::size_t c : cells) {
-      out << element++;
-      for (int v : hexes.hexes[c]) out << ' ' << v + 1;
-      out << '\n';
+      numbers.number(element++);
+      for (int v : hexes.hexes[c]) numbers.text(' ').number(v + 1);
+      numbers.text('\n');
     }
   }
   out << "$EndElements\n";

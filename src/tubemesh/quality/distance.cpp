@@ -64,13 +64,15 @@ std::array<Vec3, 3> corners(const TriangleMesh& mesh, std::size_t t) {
 
 // Where `mesh` is sampled for a spacing: every vertex, every edge at `edge_segments` equal steps
 // (an even number, once longer than the spacing) and every triangle on a barycentric grid of
-// `triangle_segments` steps per edge (plus its centroid). Vertices and edge points are shared by the triangles around
-// them, so they are measured once: on a mesh finer than the spacing, only its vertices are.
+// `triangle_segments` steps per edge (plus its centroid). Vertices and edge points are shared by
+// the triangles around them, so they are measured once: on a mesh finer than the spacing, only
+// its vertices are.
 struct SamplePlan {
   std::vector<int> vertices;              // referenced by a triangle, each once
-  std::vector<std::array<int, 2>> edges;  // each once, lower index first
+  std::vector<int> vertex_triangle;       // per vertex of the mesh: a triangle around it
+  std::vector<std::array<int, 3>> edges;  // each once: lower index, higher, a triangle of it
   std::vector<int> edge_segments;         // per edge
-  std::vector<int> triangle_segments;     // per triangle: the most of its edges' (1: no inner sample)
+  std::vector<int> triangle_segments;     // per triangle: by its longest edge (1: no inner sample)
   std::uint64_t samples = 0;
 };
 
@@ -85,23 +87,24 @@ std::uint64_t inner_samples(int n) {
   return n <= 1 ? 0 : (m - 1) * (m - 2) / 2 + 1;
 }
 
-// The samples of `mesh` at `spacing`, or at a coarser one when that would give more than
-// `max_samples` (the vertices are always measured).
 SamplePlan sample_plan(const TriangleMesh& mesh, double spacing, std::size_t max_samples) {
   SamplePlan plan;
-  std::vector<char> referenced(mesh.points.size(), 0);
-  std::vector<std::array<int, 2>> edges;
-  edges.reserve(3 * mesh.triangles.size());
-  for (const auto& t : mesh.triangles)
+  plan.vertex_triangle.assign(mesh.points.size(), -1);
+  plan.edges.reserve(3 * mesh.triangles.size());
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const auto& tri = mesh.triangles[t];
     for (int k = 0; k < 3; ++k) {
-      referenced[static_cast<std::size_t>(t[k])] = 1;
-      edges.push_back({std::min(t[k], t[(k + 1) % 3]), std::max(t[k], t[(k + 1) % 3])});
+      plan.vertex_triangle[static_cast<std::size_t>(tri[k])] = static_cast<int>(t);
+      plan.edges.push_back(
+          {std::min(tri[k], tri[(k + 1) % 3]), std::max(tri[k], tri[(k + 1) % 3]), static_cast<int>(t)});
     }
-  for (std::size_t v = 0; v < referenced.size(); ++v)
-    if (referenced[v]) plan.vertices.push_back(static_cast<int>(v));
-  std::sort(edges.begin(), edges.end());
-  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-  plan.edges = std::move(edges);
+  }
+  for (std::size_t v = 0; v < plan.vertex_triangle.size(); ++v)
+    if (plan.vertex_triangle[v] >= 0) plan.vertices.push_back(static_cast<int>(v));
+  std::sort(plan.edges.begin(), plan.edges.end());
+  plan.edges.erase(std::unique(plan.edges.begin(), plan.edges.end(),
+                               [](const auto& x, const auto& y) { return x[0] == y[0] && x[1] == y[1]; }),
+                   plan.edges.end());
   std::vector<double> length(plan.edges.size());
   for (std::size_t e = 0; e < plan.edges.size(); ++e)
     length[e] = (mesh.points[static_cast<std::size_t>(plan.edges[e][0])] -
@@ -134,51 +137,9 @@ SamplePlan sample_plan(const TriangleMesh& mesh, double spacing, std::size_t max
   return plan;
 }
 
-// Max over the samples of `mesh` of the distance to the surface held by `tree`. A vertex's
-// nearest point is the hint for the samples of its edges and triangles (a hint only speeds the
-// search up; the answer is exact either way).
-double max_distance(const TriangleMesh& mesh, const SamplePlan& plan, const Tree& tree) {
-  std::vector<Point> nearest_to_vertex(mesh.points.size());
-  const auto max_over = [](std::size_t count, const auto& measure) {
-    return tbb::parallel_reduce(
-        tbb::blocked_range<std::size_t>(0, count, 64), 0.0,
-        [&](const tbb::blocked_range<std::size_t>& range, double best) {
-          for (std::size_t i = range.begin(); i != range.end(); ++i) best = std::max(best, measure(i));
-          return best;
-        },
-        [](double x, double y) { return std::max(x, y); });
-  };
-  const auto distance = [&](const Vec3& p, const Point& hint) {
-    const Point q = to_point(p);
-    return std::sqrt(CGAL::squared_distance(q, tree.closest_point(q, hint)));
-  };
-  double best = max_over(plan.vertices.size(), [&](std::size_t i) {
-    const auto v = static_cast<std::size_t>(plan.vertices[i]);
-    const Point q = to_point(mesh.points[v]);
-    nearest_to_vertex[v] = tree.closest_point(q);
-    return std::sqrt(CGAL::squared_distance(q, nearest_to_vertex[v]));
-  });
-  best = std::max(best, max_over(plan.edges.size(), [&](std::size_t e) {
-                    const int m = plan.edge_segments[e];
-                    const Vec3& a = mesh.points[static_cast<std::size_t>(plan.edges[e][0])];
-                    const Vec3 step = (mesh.points[static_cast<std::size_t>(plan.edges[e][1])] - a) / m;
-                    const Point& hint = nearest_to_vertex[static_cast<std::size_t>(plan.edges[e][0])];
-                    double far = 0.0;
-                    for (int k = 1; k < m; ++k) far = std::max(far, distance(a + k * step, hint));
-                    return far;
-                  }));
-  best = std::max(best, max_over(mesh.triangles.size(), [&](std::size_t t) {
-                    const int m = plan.triangle_segments[t];
-                    if (m <= 1) return 0.0;
-                    const auto [a, b, c] = corners(mesh, t);
-                    const Point& hint = nearest_to_vertex[static_cast<std::size_t>(mesh.triangles[t][0])];
-                    const Vec3 u = (b - a) / m, v = (c - a) / m;
-                    double far = distance((a + b + c) / 3.0, hint);
-                    for (int i = 1; i < m; ++i)
-                      for (int j = 1; i + j < m; ++j) far = std::max(far, distance(a + i * u + j * v, hint));
-                    return far;
-                  }));
-  return best;
+// The largest of `values`, 0 for none.
+double max_of(const std::vector<double>& values) {
+  return values.empty() ? 0.0 : *std::max_element(values.begin(), values.end());
 }
 
 // The triangles of `mesh` with an AABB tree over them, ready for concurrent queries.
@@ -234,16 +195,49 @@ DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh&
 
   DistanceResult result;
   {
-    const SurfaceIndex to_reference(reference);
-    result.forward = max_distance(mesh, sample_plan(mesh, spacing, options.max_samples), to_reference.tree());
+    const SurfaceLocator to_reference(reference);
+    result.forward = max_of(to_reference.distances(sample_surface(mesh, spacing, options.max_samples).points));
   }
   {
-    const SurfaceIndex to_mesh(mesh);
-    result.backward = max_distance(reference, sample_plan(reference, spacing, options.max_samples), to_mesh.tree());
+    const SurfaceLocator to_mesh(mesh);
+    result.backward = max_of(to_mesh.distances(sample_surface(reference, spacing, options.max_samples).points));
   }
   result.hausdorff = std::max(result.forward, result.backward);
   result.relative = result.hausdorff / diagonal;
   return result;
+}
+
+SurfaceSamples sample_surface(const TriangleMesh& mesh, double spacing, std::size_t max_samples, bool with_vertices) {
+  if (!(spacing > 0.0) || !std::isfinite(spacing))
+    throw InvalidInputError("quality",
+                            "sample_surface: the spacing must be positive and finite, not " + std::to_string(spacing));
+  const SamplePlan plan = sample_plan(mesh, spacing, max_samples);
+  SurfaceSamples samples;
+  samples.points.reserve(plan.samples);
+  samples.triangle.reserve(plan.samples);
+  const auto add = [&](const Vec3& p, int triangle) {
+    samples.points.push_back(p);
+    samples.triangle.push_back(triangle);
+  };
+  if (with_vertices)
+    for (int v : plan.vertices)
+      add(mesh.points[static_cast<std::size_t>(v)], plan.vertex_triangle[static_cast<std::size_t>(v)]);
+  for (std::size_t e = 0; e < plan.edges.size(); ++e) {
+    const int m = plan.edge_segments[e];
+    const Vec3& a = mesh.points[static_cast<std::size_t>(plan.edges[e][0])];
+    const Vec3 step = (mesh.points[static_cast<std::size_t>(plan.edges[e][1])] - a) / m;
+    for (int k = 1; k < m; ++k) add(a + k * step, plan.edges[e][2]);
+  }
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const int m = plan.triangle_segments[t];
+    if (m <= 1) continue;
+    const auto [a, b, c] = corners(mesh, t);
+    const Vec3 u = (b - a) / m, v = (c - a) / m;
+    add((a + b + c) / 3.0, static_cast<int>(t));
+    for (int i = 1; i < m; ++i)
+      for (int j = 1; i + j < m; ++j) add(a + i * u + j * v, static_cast<int>(t));
+  }
+  return samples;
 }
 
 struct SurfaceLocator::Index : SurfaceIndex {
@@ -285,11 +279,21 @@ std::vector<SurfacePoint> SurfaceLocator::nearest(const std::vector<Vec3>& point
 
 std::vector<double> SurfaceLocator::distances(const std::vector<Vec3>& points) const {
   std::vector<double> distance(points.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 256),
-                    [&](const tbb::blocked_range<std::size_t>& range) {
-                      for (std::size_t i = range.begin(); i != range.end(); ++i)
-                        distance[i] = std::sqrt(index_->tree().squared_distance(to_point(points[i])));
-                    });
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, points.size(), 256), [&](const tbb::blocked_range<std::size_t>& range) {
+        // Neighbours in the list are often neighbours in space (the samples of one
+        // edge): the last answer is the hint when it is closer than the tree's own
+        // (a hint only prunes the search; the answer is exact either way).
+        Point last;
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+          const Point query = to_point(points[i]);
+          Point hint = index_->tree().best_hint(query).first;
+          if (i != range.begin() && CGAL::squared_distance(query, last) < CGAL::squared_distance(query, hint))
+            hint = last;
+          last = index_->tree().closest_point(query, hint);
+          distance[i] = std::sqrt(CGAL::squared_distance(query, last));
+        }
+      });
   return distance;
 }
 

@@ -41,6 +41,22 @@ struct DistanceResult {
 [[nodiscard]] DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh& reference,
                                                  const DistanceOptions& options = {});
 
+/// \brief Points spread over a triangle surface, each with a triangle it lies on.
+struct SurfaceSamples {
+  std::vector<Vec3> points;
+  std::vector<int> triangle;  ///< per point; for a vertex or an edge's point, one of the triangles around it
+};
+
+/// \brief The samples `symmetric_hausdorff` measures: every point of `mesh` lies within `spacing`
+/// of one. Every vertex once; every edge longer than the spacing at equal steps (its midpoint among
+/// them); every triangle longer than it on a barycentric grid, with its centroid. When that gives
+/// more than `max_samples`, the spacing is coarsened until it fits (the vertices always stay).
+/// `with_vertices` false leaves the vertices out, for a caller that measures them itself.
+/// \throw InvalidInputError("quality", ...) for a spacing that is not positive and finite
+[[nodiscard]] SurfaceSamples sample_surface(const TriangleMesh& mesh, double spacing,
+                                            std::size_t max_samples = DistanceOptions{}.max_samples,
+                                            bool with_vertices = true);
+
 /// \brief A point on a triangle surface and the triangle it lies in.
 struct SurfacePoint {
   Vec3 point = Vec3::Zero();

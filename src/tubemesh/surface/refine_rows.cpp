@@ -160,7 +160,7 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
     result.density = denser.density;
   }
   if (estimating.levels != options.levels) result.fit = fit_surface(result.quad, trimmed, options);
-  result.distance = symmetric_hausdorff(triangulated(result.fit.sampled), trimmed);
+  result.distance = result.fit.distance;
   return result;
 }
 

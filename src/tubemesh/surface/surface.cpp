@@ -252,6 +252,7 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
   }
   result.control.quads = target.quads;
   for (const Point& p : control) result.control.points.push_back(p.x);
+
   if (options.approximation_rounds > 0) {
     const Approximation approximation =
         approximate_input(target, *refiner, trimmed_input, input, result.control.points, options);
@@ -292,36 +293,48 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
   result.sampled.attributes.cell_data.push_back(
       {"BranchId", std::vector<std::int32_t>(result.sampled_branch.begin(), result.sampled_branch.end())});
   result.fit_seconds = clock.seconds();
-  // Each control quad's error: the largest distance to the input of its sampled points and of
-  // the centroids of their quads' triangles (where the flat quads of surface.vtp cut the chords of
-  // a curved input), and the other way, of the input's points nearest to it (a sharp edge of the
-  // input that the smooth surface rounds off is seen only from that side).
+  // Each control quad's error, and the symmetric Hausdorff distance of the sampled surface to the
+  // input, from one set of samples each way (those of symmetric_hausdorff): the sampled points
+  // (and, where the sampled surface is coarser than the spacing, points between them) to the
+  // input, and the input's samples to the sampled surface (a sharp edge of the input that the
+  // smooth surface rounds off is seen only from that side).
   const TriangleMesh sampled_triangles = triangulated(result.sampled);
-  std::vector<Vec3> measured = result.sampled.points;
-  for (const auto& t : sampled_triangles.triangles) {
-    Vec3 centroid = Vec3::Zero();
-    for (int v : t) centroid += result.sampled.points[static_cast<std::size_t>(v)] / 3.0;
-    measured.push_back(centroid);
-  }
-  const std::vector<double> distance = input.distances(measured);
-  const std::size_t first_centroid = result.sampled.points.size();
+  const double spacing = DistanceOptions{}.relative_spacing * result.diagonal;
+  const std::vector<double> distance = input.distances(result.sampled.points);
+  const SurfaceSamples between = sample_surface(sampled_triangles, spacing, DistanceOptions{}.max_samples, false);
+  const std::vector<double> distance_between = input.distances(between.points);
   const std::vector<double> jacobian = scaled_jacobians(result.sampled);
   result.quad_error.assign(target.quads.size(), 0.0);
   result.quad_min_jacobian.assign(target.quads.size(), 1.0);
   for (std::size_t f = 0; f < result.sampled.quads.size(); ++f) {
     double& error = result.quad_error[static_cast<std::size_t>(parent[f])];
     for (int v : result.sampled.quads[f]) error = std::max(error, distance[static_cast<std::size_t>(v)]);
-    error = std::max({error, distance[first_centroid + 2 * f], distance[first_centroid + 2 * f + 1]});
     double& jacobian_min = result.quad_min_jacobian[static_cast<std::size_t>(parent[f])];
     jacobian_min = std::min(jacobian_min, jacobian[f]);
   }
-  const SurfaceLocator sampled(sampled_triangles);
-  const std::vector<SurfacePoint> nearest = sampled.nearest(trimmed_input.points);
-  for (std::size_t i = 0; i < nearest.size(); ++i) {
-    double& error =
-        result.quad_error[static_cast<std::size_t>(parent[static_cast<std::size_t>(nearest[i].triangle / 2)])];
-    error = std::max(error, (nearest[i].point - trimmed_input.points[i]).norm());
+  const auto quad_of_triangle = [&](int triangle) {
+    return static_cast<std::size_t>(parent[static_cast<std::size_t>(triangle / 2)]);
+  };
+  for (std::size_t i = 0; i < between.points.size(); ++i) {
+    double& error = result.quad_error[quad_of_triangle(between.triangle[i])];
+    error = std::max(error, distance_between[i]);
   }
+  result.distance.forward = 0.0;
+  for (double d : distance) result.distance.forward = std::max(result.distance.forward, d);
+  for (double d : distance_between) result.distance.forward = std::max(result.distance.forward, d);
+  const SurfaceLocator sampled(sampled_triangles);
+  const SurfaceSamples input_samples = sample_surface(trimmed_input, spacing);
+  const std::vector<SurfacePoint> nearest = sampled.nearest(input_samples.points);
+  result.distance.backward = 0.0;
+  for (std::size_t i = 0; i < nearest.size(); ++i) {
+    const double d = (nearest[i].point - input_samples.points[i]).norm();
+    double& error = result.quad_error[quad_of_triangle(nearest[i].triangle)];
+    error = std::max(error, d);
+    result.distance.backward = std::max(result.distance.backward, d);
+  }
+  result.distance.hausdorff = std::max(result.distance.forward, result.distance.backward);
+  result.distance.relative = result.distance.hausdorff / result.diagonal;
+
   return result;
 }
 

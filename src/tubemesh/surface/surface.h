@@ -37,9 +37,11 @@ struct SurfaceResult {
   double max_fit_error = 0.0;        ///< largest |limit point - quad point| of the interpolation, absolute
   int approximation_rounds = 0;      ///< least-squares rounds taken after it
   double max_sample_distance = 0.0;  ///< largest distance of the least-squares samples to the input, absolute
-  /// Per control quad, absolute: the largest distance to the input of its sampled points and of
-  /// the centroids of their triangles, and of the input's points nearest to it to the sampled surface.
+  /// Per control quad, absolute: the largest distance to the input of its samples, and of the
+  /// input's samples nearest to it to the sampled surface (the samples of symmetric_hausdorff).
   std::vector<double> quad_error;
+  /// The symmetric Hausdorff distance between `sampled` and the input, from the same samples.
+  DistanceResult distance;
   /// Per control quad, the smallest scaled Jacobian of its sampled quads (at most 0: folded).
   std::vector<double> quad_min_jacobian;
   double fit_seconds = 0.0;  ///< the fit and the sampling, without the distance measurements
