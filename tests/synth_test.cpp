@@ -33,7 +33,8 @@ const Example& cached_example(const std::string& name, const ExampleOptions& o) 
   static std::map<std::string, Example> cache;
   const std::string key = name + "/" + std::to_string(o.capped) + "/" + std::to_string(o.seed) + "/" +
                           std::to_string(o.branches) + "/" + std::to_string(o.tortuosity) + "/" +
-                          std::to_string(o.density);
+                          std::to_string(o.density) + "/" + std::to_string(o.max_furcation) + "/" +
+                          std::to_string(o.loops) + "/" + std::to_string(o.aneurysms);
   auto it = cache.find(key);
   if (it == cache.end()) it = cache.emplace(key, synth::make_example(name, o)).first;
   return it->second;
@@ -133,8 +134,10 @@ struct Case {
 
 std::string case_label(const ::testing::TestParamInfo<Case>& info) {
   std::string label = info.param.name + (info.param.options.capped ? "_capped" : "_open");
+  const ExampleOptions& o = info.param.options;
   if (info.param.name == "random")
-    label += "_b" + std::to_string(info.param.options.branches) + "_s" + std::to_string(info.param.options.seed);
+    label += "_b" + std::to_string(o.branches) + "_s" + std::to_string(o.seed) + "_f" +
+             std::to_string(o.max_furcation) + "_l" + std::to_string(o.loops) + "_a" + std::to_string(o.aneurysms);
   return label;
 }
 
@@ -153,6 +156,18 @@ std::vector<Case> all_cases() {
     ExampleOptions o;
     o.branches = branches;
     o.seed = seed;
+    o.capped = capped;
+    cases.push_back({"random", o});
+  }
+  // With 5-way junctions, loops and aneurysms of both kinds.
+  for (auto [branches, seed, furcation, loops, aneurysms, capped] :
+       {std::tuple{12, 1u, 5, 1, 1, false}, {14, 2u, 4, 1, 2, true}, {21, 4u, 5, 2, 2, false}}) {
+    ExampleOptions o;
+    o.branches = branches;
+    o.seed = seed;
+    o.max_furcation = furcation;
+    o.loops = loops;
+    o.aneurysms = aneurysms;
     o.capped = capped;
     cases.push_back({"random", o});
   }
@@ -574,6 +589,179 @@ TEST(SynthRandom, SixtyBranchesStayModerate) {
   EXPECT_LT(cached_example("random", o).surface.triangles.size(), 60000u);
 }
 
+// Junction valence (branches meeting there) -> junctions of that valence.
+std::map<std::size_t, int> junction_valences(const CenterlineGraph& g) {
+  std::map<std::size_t, int> valences;
+  const auto neighbours = node_neighbours(g);
+  for (std::size_t i = 0; i < g.nodes.size(); ++i)
+    if (g.nodes[i].type == NodeType::junction) ++valences[neighbours[i].size()];
+  return valences;
+}
+
+// Genus of the surface with its open ends closed: V - E + F = 2 - 2 g.
+int genus(const TriangleMesh& open) {
+  const TriangleMesh mesh = closed_by_fans(open);
+  std::set<std::pair<int, int>> edges;
+  for (const auto& t : mesh.triangles)
+    for (int k = 0; k < 3; ++k) edges.insert(std::minmax(t[static_cast<std::size_t>(k)], t[(k + 1) % 3]));
+  const auto euler = static_cast<long>(mesh.points.size()) - static_cast<long>(edges.size()) +
+                     static_cast<long>(mesh.triangles.size());
+  return static_cast<int>((2 - euler) / 2);
+}
+
+ExampleOptions featured(int branches, unsigned seed, int max_furcation, int loops, int aneurysms) {
+  ExampleOptions o;
+  o.branches = branches;
+  o.seed = seed;
+  o.max_furcation = max_furcation;
+  o.loops = loops;
+  o.aneurysms = aneurysms;
+  return o;
+}
+
+TEST(SynthRandom, MaxFurcationIsTheLargestJunction) {
+  for (int furcation : {3, 4, 5}) {
+    for (unsigned seed = 1; seed <= 6; ++seed) {
+      SCOPED_TRACE("max_furcation " + std::to_string(furcation) + ", seed " + std::to_string(seed));
+      const CenterlineGraph g = synth::example_centerline("random", featured(16, seed, furcation, 0, 0));
+      EXPECT_EQ(branch_count(g), 16);
+      EXPECT_EQ(loop_count(g), 0);
+      EXPECT_EQ(node_count(g, NodeType::blind_end), 0);
+      const auto valences = junction_valences(g);
+      // A split into k children is a junction of valence k + 1.
+      EXPECT_EQ(valences.rbegin()->first, static_cast<std::size_t>(furcation + 1));
+      EXPECT_EQ(valences.begin()->first, 3u);
+      EXPECT_LT(random_tree_facts(g).worst_murray_error, 1e-9) << "Murray's law at every junction";
+    }
+  }
+}
+
+TEST(SynthRandom, LoopsAreCyclesOfTheCenterlineAndHandlesOfTheSurface) {
+  for (int loops : {1, 2, 4}) {
+    for (unsigned seed = 1; seed <= 5; ++seed) {
+      SCOPED_TRACE(std::to_string(loops) + " loops, seed " + std::to_string(seed));
+      const CenterlineGraph g = synth::example_centerline("random", featured(17, seed, 3, loops, 0));
+      EXPECT_EQ(branch_count(g), 17);
+      EXPECT_EQ(loop_count(g), loops);
+      EXPECT_EQ(node_count(g, NodeType::blind_end), 0);
+      // The joined tips leave no node behind.
+      for (const auto& neighbours : node_neighbours(g)) EXPECT_FALSE(neighbours.empty());
+    }
+  }
+  const Example& one = cached_example("random", featured(12, 1, 3, 1, 0));
+  EXPECT_EQ(loop_count(one.centerline), 1);
+  EXPECT_EQ(genus(one.surface), 1);
+  const Example& two = cached_example("random", featured(21, 4, 5, 2, 2));
+  EXPECT_EQ(loop_count(two.centerline), 2);
+  EXPECT_EQ(genus(two.surface), 2);
+}
+
+TEST(SynthRandom, AneurysmsAreSphericalDomesAtTheEndOfAStub) {
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const CenterlineGraph g = synth::example_centerline("random", featured(13, seed, 3, 0, 3));
+    EXPECT_EQ(branch_count(g), 13);
+    EXPECT_EQ(node_count(g, NodeType::blind_end), 3);
+    EXPECT_EQ(loop_count(g), 0);
+  }
+  // On the surface: most points near a dome centre lie on the sphere of the blind end's radius.
+  for (const ExampleOptions& o : {featured(12, 1, 5, 1, 1), featured(21, 4, 5, 2, 2)}) {
+    const Example& e = cached_example("random", o);
+    ASSERT_EQ(e.blind_ends, o.aneurysms);
+    for (const auto& node : e.centerline.nodes) {
+      if (node.type != NodeType::blind_end) continue;
+      int near = 0, on_sphere = 0;
+      for (const Vec3& p : e.surface.points) {
+        const double d = (p - node.position).norm();
+        if (d > 1.25 * node.radius) continue;
+        ++near;
+        if (std::abs(d - node.radius) < 0.03 * node.radius) ++on_sphere;
+      }
+      EXPECT_GT(near, 100) << "dome at " << format_position(node.position);
+      EXPECT_GT(on_sphere, 0.7 * near) << "dome at " << format_position(node.position);
+    }
+  }
+}
+
+TEST(SynthRandom, FeaturesKeepTheirDistance) {
+  // Nodes of branches that share no key node, stubs aside, as for the plain trees; the dome
+  // centres from every node not on a branch at the stub's junction.
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const CenterlineGraph g = synth::example_centerline("random", featured(30, seed, 5, 2, 2));
+    const int count = branch_count(g);
+    std::vector<std::vector<int>> nodes(static_cast<std::size_t>(count));
+    std::vector<std::set<int>> keys(static_cast<std::size_t>(count));
+    for (std::size_t k = 0; k < g.edges.size(); ++k)
+      for (int v : g.edges[k]) {
+        nodes[static_cast<std::size_t>(g.edge_branch[k])].push_back(v);
+        if (g.nodes[static_cast<std::size_t>(v)].type != NodeType::regular)
+          keys[static_cast<std::size_t>(g.edge_branch[k])].insert(v);
+      }
+    auto is_stub = [&](int b) {
+      for (int v : keys[static_cast<std::size_t>(b)])
+        if (g.nodes[static_cast<std::size_t>(v)].type == NodeType::blind_end) return true;
+      return false;
+    };
+    auto share = [&](int i, int j) {
+      for (int v : keys[static_cast<std::size_t>(i)])
+        if (keys[static_cast<std::size_t>(j)].count(v) > 0) return true;
+      return false;
+    };
+    double tubes = std::numeric_limits<double>::infinity(), domes = tubes;
+    for (int i = 0; i < count; ++i)
+      for (int j = 0; j < count; ++j) {
+        if (i == j || share(i, j)) continue;
+        for (int a : nodes[static_cast<std::size_t>(i)])
+          for (int b : nodes[static_cast<std::size_t>(j)]) {
+            const auto& na = g.nodes[static_cast<std::size_t>(a)];
+            const auto& nb = g.nodes[static_cast<std::size_t>(b)];
+            const double ratio = (na.position - nb.position).norm() / (na.radius + nb.radius);
+            if (!is_stub(i) && !is_stub(j)) tubes = std::min(tubes, ratio);
+            if (is_stub(i) && na.type == NodeType::blind_end && !is_stub(j)) domes = std::min(domes, ratio);
+          }
+      }
+    EXPECT_GT(tubes, 1.5 * 0.95) << "seed " << seed;
+    EXPECT_GT(domes, 1.5 * 0.95) << "seed " << seed;
+    EXPECT_TRUE(std::isfinite(domes)) << "no dome checked";
+  }
+}
+
+TEST(SynthRandom, SeededFeaturesAreFixedBySeedAndVary) {
+  ExampleOptions o;
+  o.branches = 28;
+  o.seed = 2;
+  // Pinned: the command line's `random --seed 2 --branches 28` must stay this tree everywhere.
+  const ExampleOptions a = synth::with_seeded_features(o);
+  EXPECT_EQ(a.max_furcation, 3);
+  EXPECT_EQ(a.loops, 0);
+  EXPECT_EQ(a.aneurysms, 1);
+  EXPECT_EQ(a.branches, 28);
+  EXPECT_EQ(a.tortuosity, o.tortuosity);
+  std::set<int> furcations, loops, aneurysms;
+  for (unsigned seed = 1; seed <= 60; ++seed) {
+    o.seed = seed;
+    o.branches = 5;  // room for one feature only
+    const ExampleOptions small = synth::with_seeded_features(o);
+    EXPECT_LE(small.loops + small.aneurysms, 1);
+    o.branches = 40;
+    const ExampleOptions b = synth::with_seeded_features(o);
+    furcations.insert(b.max_furcation);
+    loops.insert(b.loops);
+    aneurysms.insert(b.aneurysms);
+  }
+  EXPECT_EQ(furcations, (std::set<int>{3, 4, 5}));
+  EXPECT_EQ(loops, (std::set<int>{0, 1, 2}));
+  EXPECT_EQ(aneurysms, (std::set<int>{0, 1, 2}));
+  // The same options give the same surface, point for point.
+  const ExampleOptions f = featured(12, 1, 5, 1, 1);
+  const Example first = synth::make_example("random", f);
+  const Example& again = cached_example("random", f);
+  EXPECT_EQ(first.surface.points, again.surface.points);
+  EXPECT_EQ(first.surface.triangles, again.surface.triangles);
+  const CenterlineGraph other = synth::example_centerline("random", featured(12, 2, 5, 1, 1));
+  EXPECT_NE(other.nodes.back().position, first.centerline.nodes.back().position);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Options and errors.
 
@@ -606,6 +794,25 @@ TEST(SynthOptions, UnknownNameAndImpossibleOptionsThrow) {
   o.tortuosity = 0.3;
   o.density = 0.0;
   EXPECT_THROW((void)synth::make_example("cylinder", o), InvalidInputError);
+  auto refused = [](const ExampleOptions& options, const std::string& expected) {
+    try {
+      (void)synth::example_centerline("random", options);
+      ADD_FAILURE() << "no exception, expected " << expected;
+    } catch (const InvalidInputError& error) {
+      EXPECT_EQ(error.stage(), "example");
+      EXPECT_NE(std::string(error.what()).find(expected), std::string::npos) << error.what();
+    }
+  };
+  refused(featured(12, 1, 2, 0, 0), "max_furcation (children at a junction) 2 outside 3 to 5");
+  refused(featured(12, 1, 6, 0, 0), "max_furcation (children at a junction) 6 outside 3 to 5");
+  refused(featured(40, 1, 3, 5, 0), "loops 5 outside 0 to 4");
+  refused(featured(40, 1, 3, -1, 0), "loops -1 outside 0 to 4");
+  refused(featured(40, 1, 3, 0, 5), "aneurysms 5 outside 0 to 4");
+  refused(featured(8, 1, 3, 1, 1), "1 loop(s) and 1 aneurysm(s) need at least 9 branches, not 8");
+  refused(featured(1, 1, 3, 0, 1), "need at least 5 branches, not 1");
+  EXPECT_EQ(branch_count(synth::example_centerline("random", featured(9, 1, 3, 1, 1))), 9);
+  EXPECT_EQ(branch_count(synth::example_centerline("random", featured(5, 1, 3, 0, 1))), 5);
+  EXPECT_EQ(branch_count(synth::example_centerline("random", featured(5, 1, 3, 1, 0))), 5);
 }
 
 TEST(SynthOptions, DensityScalesTriangleCount) {

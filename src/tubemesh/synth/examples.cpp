@@ -191,7 +191,8 @@ const std::map<std::string, Entry>& registry() {
         [](const ExampleOptions&) { return closed_stub(); }}},
       {"capped", {"the y with flat end caps", [](const ExampleOptions&) { return y_bifurcation(); }, true}},
       {"random",
-       {"random tree: --seed, --branches, --tortuosity; Murray radii, no self-contact",
+       {"random tree: --seed, --branches, --tortuosity, --max-furcation, --loops, --aneurysms; Murray radii, no "
+        "self-contact",
         [](const ExampleOptions& o) { return detail::random_tree(o); }}},
   };
   return entries;
@@ -224,6 +225,10 @@ Example make_example(const std::string& name, const ExampleOptions& options) {
   ExampleOptions effective = options;
   effective.capped = options.capped || entry.force_capped;
   return detail::build_example(entry.build(effective), effective);
+}
+
+CenterlineGraph example_centerline(const std::string& name, const ExampleOptions& options) {
+  return detail::true_centerline(find_entry(name).build(options));
 }
 
 }  // namespace tubemesh::synth
