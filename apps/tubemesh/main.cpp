@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 
 #include "tubemesh/core/error.h"
 #include "tubemesh/io/read_cells.h"
@@ -35,6 +36,10 @@ struct ExampleArgs {
   std::string output;
   bool list = false;
   synth::ExampleOptions options;
+  // Unset: chosen from the seed (synth::with_seeded_features).
+  std::optional<int> max_furcation;
+  std::optional<int> loops;
+  std::optional<int> aneurysms;
 };
 
 int run_mesh(const std::filesystem::path& input, const std::filesystem::path& output, PipelineOptions options,
@@ -75,7 +80,15 @@ int run_example(const ExampleArgs& args, Progress& progress) {
   }
   if (args.name.empty()) throw InvalidInputError("usage", "example: a NAME is required (see: tubemesh example --list)");
   if (args.output.empty()) throw InvalidInputError("usage", "example: -o FILE is required (.stl, .obj or .vtp)");
-  write_example(args.name, args.output, args.options, progress);
+  synth::ExampleOptions options = synth::with_seeded_features(args.options);
+  if (args.max_furcation) options.max_furcation = *args.max_furcation;
+  if (args.loops) options.loops = *args.loops;
+  if (args.aneurysms) options.aneurysms = *args.aneurysms;
+  if (args.name == "random")
+    progress.note("random tree: seed " + std::to_string(options.seed) + ", " + std::to_string(options.branches) +
+                  " branches, at most " + std::to_string(options.max_furcation) + " children per junction, " +
+                  std::to_string(options.loops) + " loop(s), " + std::to_string(options.aneurysms) + " aneurysm(s)");
+  write_example(args.name, args.output, options, progress);
   return 0;
 }
 
@@ -194,6 +207,19 @@ int main(int argc, char** argv) {
   example_cmd->add_option("--tortuosity", example.options.tortuosity, "0 straight .. 1 very tortuous (random tree)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
+  example_cmd
+      ->add_option("--max-furcation", example.max_furcation,
+                   "most children at one junction (random tree; default: 3, 4 or 5 chosen from the seed)")
+      ->check(CLI::Range(3, 5));
+  example_cmd
+      ->add_option("--loops", example.loops,
+                   "branches joining two tips, each closing a loop (random tree; default: 0 to 2 chosen from the seed)")
+      ->check(CLI::Range(0, 4));
+  example_cmd
+      ->add_option("--aneurysms", example.aneurysms,
+                   "saccular aneurysms at a bifurcation or on a branch side (random tree; default: 0 to 2 chosen "
+                   "from the seed); loops + aneurysms at most (branches - 1) / 4")
+      ->check(CLI::Range(0, 4));
   example_cmd->add_option("--density", example.options.density, "triangle density factor")
       ->capture_default_str()
       ->check(CLI::Range(0.1, 10.0));
