@@ -16,8 +16,13 @@ else()
   message(STATUS "CHOLMOD not found: the Au et al. 2008 comparison (tubemesh_au2008) is not built")
 endif()
 
+# The whole pipeline in child processes, for the two programs below.
+add_library(tubemesh_bench_child STATIC child_process.cpp)
+target_link_libraries(tubemesh_bench_child PUBLIC tubemesh)
+
 # Our Tables 1 and 2: the whole pipeline on every real model and the synthetic examples, a
 # Markdown table on stdout (run: make tables).
 add_executable(tubemesh_tables tables.cpp)
-target_link_libraries(tubemesh_tables PRIVATE tubemesh)
+target_link_libraries(tubemesh_tables PRIVATE tubemesh_bench_child)
 target_compile_definitions(tubemesh_tables PRIVATE TUBEMESH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data/real")
+

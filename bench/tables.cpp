@@ -4,8 +4,6 @@
 // examples, one model at a time
 // in a child process (so a failure is a row, not the end, and the peak memory is the model's own).
 // Writes a Markdown table to stdout.  Run: make tables   (or build/bench/tubemesh_tables [DIR])
-#include <sys/resource.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -17,9 +15,8 @@
 #include <utility>
 #include <vector>
 
-#include "tubemesh/core/error.h"
+#include "child_process.h"
 #include "tubemesh/io/write_mesh.h"
-#include "tubemesh/pipeline/pipeline.h"
 #include "tubemesh/synth/examples.h"
 
 namespace {
@@ -42,48 +39,6 @@ std::vector<std::pair<std::string, std::string>> real_files(const fs::path& dir)
   return files;
 }
 
-struct Run {
-  int exit_code = 0;
-  double peak_mb = 0.0;
-  nlohmann::json report;
-  std::string error;
-};
-
-/// The pipeline on `input` in a child process; its exit code as the command line's.
-Run run_child(const fs::path& input, const fs::path& output) {
-  const fs::path error_file = output.string() + ".error";
-  const pid_t child = fork();
-  if (child == 0) {
-    int code = 0;
-    std::string what;
-    try {
-      Progress quiet(true);
-      run_pipeline(input, output, PipelineOptions{}, quiet);
-    } catch (const IoError& e) {
-      code = 2, what = e.what();
-    } catch (const InvalidInputError& e) {
-      code = 2, what = e.what();
-    } catch (const NotMeshableError& e) {
-      code = 3, what = e.what();
-    } catch (const std::exception& e) {
-      code = 1, what = e.what();
-    }
-    std::ofstream(error_file) << what;
-    std::_Exit(code);
-  }
-  Run run;
-  int status = 0;
-  rusage usage{};
-  wait4(child, &status, 0, &usage);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  run.peak_mb = static_cast<double>(usage.ru_maxrss) / 1024.0;
-  std::ifstream error_in(error_file);
-  std::getline(error_in, run.error);
-  std::ifstream report_in(output / "report.json");
-  if (report_in) run.report = nlohmann::json::parse(report_in, nullptr, false);
-  return run;
-}
-
 std::string number(const nlohmann::json& value, const char* format) {
   if (!value.is_number()) return "–";
   char text[32];
@@ -95,7 +50,7 @@ std::string percent(const nlohmann::json& value) {
   return value.is_number() ? number(100.0 * value.get<double>(), "%.2f") : "–";
 }
 
-void print_row(const std::string& name, const Run& run) {
+void print_row(const std::string& name, const bench::ChildRun& run) {
   const nlohmann::json& r = run.report;
   if (run.exit_code != 0 || !r.is_object() || !r.contains("hex")) {
     std::string error = run.error;
@@ -125,14 +80,14 @@ int main(int argc, char** argv) {
   const fs::path work = fs::temp_directory_path() / ("tubemesh_tables_" + std::to_string(getpid()));
   fs::create_directories(work);
   std::printf(
-      "| model | input triangles | quads | hexes | max rel. distance % | scaled Jacobian min / median / max | "
+      "| model | input triangles | quads | hexes | max rel. distance %% | scaled Jacobian min / median / max | "
       "above 0.5 | repair s | centerline s | decomposition s | parameterization s | quad s | surface s | hex s | "
       "total s | peak MB |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::fflush(stdout);
   if (fs::exists(real / "MANIFEST.tsv"))
     for (const auto& [file, expect] : real_files(real)) {
       const bool refuse = expect.rfind("refuse", 0) == 0;
-      print_row(refuse ? file + " (to refuse)" : file, run_child(real / file, work / file));
+      print_row(refuse ? file + " (to refuse)" : file, bench::run_pipeline_child(real / file, work / file));
       std::fflush(stdout);
     }
   else
@@ -141,7 +96,7 @@ int main(int argc, char** argv) {
     if (name == "random") continue;
     const fs::path input = work / (name + ".stl");
     write_stl(input, synth::make_example(name).surface);
-    print_row("synthetic " + name, run_child(input, work / name));
+    print_row("synthetic " + name, bench::run_pipeline_child(input, work / name));
     std::fflush(stdout);
   }
   for (const unsigned seed : {1u, 2u, 3u}) {
@@ -152,7 +107,7 @@ int main(int argc, char** argv) {
         "random seed " + std::to_string(seed) + ", " + std::to_string(options.branches) + " branches";
     const fs::path input = work / ("random" + std::to_string(seed) + ".stl");
     write_stl(input, synth::make_example("random", options).surface);
-    print_row("synthetic " + name, run_child(input, work / ("random" + std::to_string(seed))));
+    print_row("synthetic " + name, bench::run_pipeline_child(input, work / ("random" + std::to_string(seed))));
     std::fflush(stdout);
   }
   std::error_code ignored;
