@@ -3,7 +3,7 @@ BUILD ?= build
 JOBS ?= 2
 CMAKE_FLAGS ?=
 
-.PHONY: setup build demo test tables format check-format fuzz clean
+.PHONY: setup build demo test tables sweep format check-format fuzz clean
 
 setup:
 	scripts/setup.sh
@@ -21,6 +21,13 @@ test: build
 # Our Tables 1 and 2 (every real model and the synthetic examples, default options): build/tables.md.
 tables: build
 	$(BUILD)/bench/tubemesh_tables | tee $(BUILD)/tables.md
+
+# The robustness sweep (issue 8): 200 random trees with 3- to 5-way splits, loops and aneurysms through
+# the whole pipeline: build/sweep.md; the failures' folders and a table of every tree (sweep.tsv) in
+# /tmp/sweep-fail.  A part, or in parallel: make sweep SWEEP_FLAGS="--first 1 --count 20 --jobs 2".
+SWEEP_FLAGS ?=
+sweep: build
+	$(BUILD)/bench/tubemesh_sweep $(SWEEP_FLAGS) | tee $(BUILD)/sweep.md
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.h')

@@ -26,3 +26,7 @@ add_executable(tubemesh_tables tables.cpp)
 target_link_libraries(tubemesh_tables PRIVATE tubemesh_bench_child)
 target_compile_definitions(tubemesh_tables PRIVATE TUBEMESH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data/real")
 
+# The robustness sweep: 200 random trees with n-furcations, loops and aneurysms through the whole
+# pipeline, a Markdown summary on stdout (run: make sweep).
+add_executable(tubemesh_sweep sweep.cpp sweep_report.cpp)
+target_link_libraries(tubemesh_sweep PRIVATE tubemesh_bench_child)
