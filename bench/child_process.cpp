@@ -88,12 +88,12 @@ ChildRun finish_child(int status, double peak_mb, double seconds, const fs::path
   return run;
 }
 
-ChildRun run_pipeline_child(const fs::path& input, const fs::path& output) {
+ChildRun run_pipeline_child(const fs::path& input, const fs::path& output, const PipelineOptions& options) {
   const Stopwatch clock;
   const pid_t child = start_child(
       [&] {
         Progress quiet(true);
-        run_pipeline(input, output, PipelineOptions{}, quiet);
+        run_pipeline(input, output, options, quiet);
       },
       output);
   int status = 0;

@@ -10,6 +10,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "tubemesh/pipeline/pipeline.h"
+
 namespace tubemesh::bench {
 
 /// \brief What a finished child left.
@@ -35,7 +37,9 @@ pid_t wait_any_child(int& status, double& peak_mb);
 /// \brief Reads what the child that wrote to `output` left, given its wait status.
 ChildRun finish_child(int status, double peak_mb, double seconds, const std::filesystem::path& output);
 
-/// \brief The whole pipeline, default options, on `input` into the folder `output`, in a child.
-ChildRun run_pipeline_child(const std::filesystem::path& input, const std::filesystem::path& output);
+/// \brief The whole pipeline on `input` into the folder `output`, in a child (default options
+/// unless given).
+ChildRun run_pipeline_child(const std::filesystem::path& input, const std::filesystem::path& output,
+                            const PipelineOptions& options = {});
 
 }  // namespace tubemesh::bench

@@ -1,14 +1,16 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Our Tables 1 and 2: the whole pipeline, default options, on every file of ../shared/data/real
 // (when present; those to refuse show their exit code and message) and on the built-in synthetic
-// examples, one model at a time
-// in a child process (so a failure is a row, not the end, and the peak memory is the model's own).
-// Writes a Markdown table to stdout.  Run: make tables   (or build/bench/tubemesh_tables [DIR])
+// examples, one model at a time in a child process (so a failure is a row, not the end, and the
+// peak memory is the model's own); then how the time grows with the hexes on gmsh_cerebral.
+// Writes Markdown tables to stdout.  Run: make tables   (or build/bench/tubemesh_tables [DIR]
+// [--scaling], the latter for the scaling table alone)
 #include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -73,12 +75,77 @@ void print_row(const std::string& name, const bench::ChildRun& run) {
   std::printf(" %.0f |\n", run.peak_mb);
 }
 
+/// How the time grows with the hexes: gmsh_cerebral at three densities, two solid subdivision
+/// steps (the middle one about the paper's 474k hexes), seconds per stage, and each stage's
+/// growth against the hexes' from the coarsest.
+void print_scaling(const fs::path& real, const fs::path& work) {
+  const fs::path input = real / "gmsh_cerebral.stl";
+  if (!fs::exists(input)) return;
+  struct Point {
+    double density;
+    nlohmann::json report;
+  };
+  std::vector<Point> points;
+  for (const double density : {0.7, 1.0, 1.4}) {
+    PipelineOptions options;
+    options.parameterization.circumferential = 10;
+    options.parameterization.density = density;
+    options.hex.levels = 2;
+    char name[64];
+    std::snprintf(name, sizeof name, "scaling_%.2f", density);
+    const bench::ChildRun run = bench::run_pipeline_child(input, work / name, options);
+    if (run.exit_code != 0 || !run.report.contains("hex")) {
+      std::printf("\nScaling: density %.2f failed (exit %d): %s\n", density, run.exit_code, run.error.c_str());
+      return;
+    }
+    points.push_back({density, run.report});
+  }
+  const char* stages[] = {"repair", "centerline", "decomposition", "parameterization",
+                          "quad",   "surface",    "hex",           "total"};
+  std::printf(
+      "\nScaling: gmsh_cerebral.stl, --circumferential 10 --levels 2, three densities; seconds per stage, and "
+      "in brackets each one's growth over the first row's against the hexes' (below 1: slower than linear)\n\n"
+      "| density | quads | hexes | hexes x |");
+  for (const char* stage : stages) std::printf(" %s s |", stage);
+  std::printf("\n|---|---|---|---|");
+  for (std::size_t i = 0; i < std::size(stages); ++i) std::printf("---|");
+  std::printf("\n");
+  const double first_hexes = points.front().report["hex"]["count"].get<double>();
+  for (const Point& point : points) {
+    const auto& t = point.report["timings_s"];
+    const double hexes = point.report["hex"]["count"].get<double>();
+    const double growth = hexes / first_hexes;
+    std::printf("| %.2f | %s | %.0f | %.2f |", point.density,
+                number(point.report["surface"]["control_quads"], "%.0f").c_str(), hexes, growth);
+    for (const char* stage : stages) {
+      const double seconds = t[stage].get<double>();
+      const double first = points.front().report["timings_s"][stage].get<double>();
+      std::printf(" %.2f (%.2f) |", seconds, first > 0.0 ? seconds / first / growth : 0.0);
+    }
+    std::printf("\n");
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  const fs::path real = argc > 1 ? fs::path(argv[1]) : fs::path(TUBEMESH_SHARED_DATA);
+  // tubemesh_tables [DATA_DIR] [--scaling]: --scaling prints only the scaling table.
+  bool scaling_only = false;
+  fs::path real = TUBEMESH_SHARED_DATA;
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--scaling")
+      scaling_only = true;
+    else
+      real = argv[i];
+  }
   const fs::path work = fs::temp_directory_path() / ("tubemesh_tables_" + std::to_string(getpid()));
   fs::create_directories(work);
+  if (scaling_only) {
+    print_scaling(real, work);
+    std::error_code ignored;
+    fs::remove_all(work, ignored);
+    return 0;
+  }
   std::printf(
       "| model | input triangles | quads | hexes | max rel. distance %% | scaled Jacobian min / median / max | "
       "above 0.5 | repair s | centerline s | decomposition s | parameterization s | quad s | surface s | hex s | "
@@ -110,6 +177,7 @@ int main(int argc, char** argv) {
     print_row("synthetic " + name, bench::run_pipeline_child(input, work / ("random" + std::to_string(seed))));
     std::fflush(stdout);
   }
+  print_scaling(real, work);
   std::error_code ignored;
   fs::remove_all(work, ignored);
   return 0;
