@@ -37,6 +37,32 @@ double edge_length(const std::vector<Vec3>& points, const std::vector<std::array
   return count > 0 ? sum / count : 0.0;
 }
 
+/// Each corner of a hex in VTK order and its three neighbours, ordered so that the determinant
+/// of the edges to them is positive in a valid hex.
+constexpr std::array<std::array<int, 4>, 8> kCorners{
+    {{0, 1, 3, 4}, {1, 2, 0, 5}, {2, 3, 1, 6}, {3, 0, 2, 7}, {4, 7, 5, 0}, {5, 4, 6, 1}, {6, 5, 7, 2}, {7, 6, 4, 3}}};
+
+/// Untangling aims every corner's scaled Jacobian at least this high.
+constexpr double kUntangleMargin = 0.05;
+
+/// How tangled the hexes around a point are: the sum over their corners of how far each
+/// corner's scaled Jacobian falls short of kUntangleMargin (0: none does). Unlike the worst
+/// scaled Jacobian, every corner counts, so a move that mends one corner of an inverted hex
+/// and harms none is seen as a gain (Knupp's untangling objective, in scaled form).
+double tangle(const std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
+              const std::vector<int>& around) {
+  double sum = 0.0;
+  for (int h : around)
+    for (const auto& [c, a, b, d] : kCorners) {
+      const Vec3& o = points[hexes[h][c]];
+      const Vec3 e1 = points[hexes[h][a]] - o, e2 = points[hexes[h][b]] - o, e3 = points[hexes[h][d]] - o;
+      const double lengths = e1.norm() * e2.norm() * e3.norm();
+      const double scaled = lengths > 0.0 ? e1.dot(e2.cross(e3)) / lengths : -1.0;
+      sum += std::max(0.0, kUntangleMargin - scaled);
+    }
+  return sum;
+}
+
 // A move must raise the worst scaled Jacobian around the point by this much: small steps add up
 // (a least gain of 0.01 left gmsh_cerebral's worst at 0.04, against 0.12), but none that small
 // is worth another sweep.
@@ -63,10 +89,58 @@ int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int
   for (std::size_t h = 0; h < hexes.size(); ++h)
     for (int v : hexes[h])
       if (slot[v] >= 0) around[slot[v]].push_back(static_cast<int>(h));
-  // A point is tried again only when a hex around it changed since its last try.
-  std::vector<bool> dirty(candidates.size(), true);
   std::vector<bool> moved_at(points.size(), false);
   int moved_points = 0;
+  const auto mark_moved = [&](int v) {
+    if (!moved_at[v]) ++moved_points;
+    moved_at[v] = true;
+  };
+  // First untangle: where a hex is inverted (or nearly), the worst scaled Jacobian around a
+  // point rarely rises by moving that point alone, but the corners' shortfall falls (pattern
+  // search on tangle(): steps along the axes, halved when none gains).
+  for (int round = 0; round < rounds; ++round) {
+    int moved = 0;
+    for (std::size_t c = 0; c < candidates.size(); ++c) {
+      const int v = candidates[c];
+      if (std::none_of(around[c].begin(), around[c].end(), [&](int h) { return sj[h] < kUntangleMargin; })) continue;
+      double now = tangle(points, hexes, around[c]);
+      if (now == 0.0) continue;
+      // A move may not invert a hex that is not (trading one fold for another gains nothing).
+      const auto inverted = [&] {
+        int count = 0;
+        for (int h : around[c]) count += quality(points, hexes[h]) <= 0.0;
+        return count;
+      };
+      int folds = inverted();
+      const Vec3 start = points[v];
+      for (double step = 0.3 * edge_length(points, hexes, around[c], v);
+           step > 1e-3 * edge_length(points, hexes, around[c], v) && now > 0.0;) {
+        Vec3 best = points[v];
+        const Vec3 from = points[v];
+        for (int axis = 0; axis < 3; ++axis)
+          for (double sign : {-1.0, 1.0}) {
+            points[v] = from + sign * step * Vec3::Unit(axis);
+            const double t = tangle(points, hexes, around[c]);
+            if (t < now - 1e-12) {
+              const int f = inverted();
+              if (f > folds) continue;
+              now = t;
+              folds = f;
+              best = points[v];
+            }
+          }
+        points[v] = best;
+        if (best == from) step *= 0.5;
+      }
+      if (points[v] == start) continue;
+      ++moved;
+      mark_moved(v);
+      for (int h : around[c]) sj[h] = quality(points, hexes[h]);
+    }
+    if (moved == 0) break;
+  }
+  // A point is tried again only when a hex around it changed since its last try.
+  std::vector<bool> dirty(candidates.size(), true);
   for (int round = 0; round < rounds; ++round) {
     int moved = 0;
     for (std::size_t c = 0; c < candidates.size(); ++c) {
@@ -105,8 +179,7 @@ int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int
       points[v] = best;
       if (best == start) continue;
       ++moved;
-      if (!moved_at[v]) ++moved_points;
-      moved_at[v] = true;
+      mark_moved(v);
       for (int h : around[c]) {
         sj[h] = quality(points, hexes[h]);
         for (int w : hexes[h])

@@ -9,10 +9,12 @@
 namespace tubemesh {
 
 /// \brief Moves points inside the volume (label kInteriorPoint) that are corners of a hex whose
-/// scaled Jacobian is under `below` to the best of a few tries (toward the mean of their
-/// neighbours along the hexes' edges, or a step along an axis) by the worst scaled Jacobian
-/// around them, if that is better (Gauss-Seidel, at most `rounds` sweeps).  The
-/// boundary is never moved, so the fit stays as it is.
+/// scaled Jacobian is under `below`.  First, around inverted or nearly inverted hexes, each such
+/// point moves by a pattern search that lowers the corners' total shortfall below a scaled
+/// Jacobian of 0.05 without inverting another hex (untangling).  Then each goes to the best of a
+/// few tries (toward the mean of its neighbours along the hexes' edges, or a step along an axis)
+/// by the worst scaled Jacobian around it, if that is better.  Gauss-Seidel, at most `rounds`
+/// sweeps each.  The boundary is never moved, so the fit stays as it is.
 /// \return the points moved
 int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
                      const std::vector<int>& point_label, double below, int rounds);
