@@ -529,6 +529,37 @@ TEST(QualityDistance, SamplesFaceInteriorsNotOnlyVertices) {
   EXPECT_NEAR(r.hausdorff, 0.1, 1e-12);
 }
 
+TEST(QualityDistance, SurfaceSamplesCoverTheSurfaceOnceEach) {
+  TriangleMesh square;
+  square.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0), Vec3(5, 5, 5)};  // last unused
+  square.triangles = {{0, 1, 2}, {0, 2, 3}};
+  const double spacing = 0.1;
+  const SurfaceSamples samples = sample_surface(square, spacing);
+  ASSERT_EQ(samples.points.size(), samples.triangle.size());
+  // Every point of the square lies within one spacing of a sample.
+  for (int i = 0; i <= 20; ++i)
+    for (int j = 0; j <= 20; ++j) {
+      const Vec3 p(i / 20.0, j / 20.0, 0.0);
+      double nearest = 1e9;
+      for (const Vec3& s : samples.points) nearest = std::min(nearest, (s - p).norm());
+      EXPECT_LE(nearest, spacing) << "at " << p.transpose();
+    }
+  // No sample twice (a shared edge or vertex is measured once), the unused point never, and
+  // every sample on the triangle it names.
+  for (std::size_t a = 0; a < samples.points.size(); ++a) {
+    EXPECT_LT(samples.points[a].z(), 1e-12);
+    EXPECT_TRUE(samples.triangle[a] == 0 || samples.triangle[a] == 1);
+    const Vec3& p = samples.points[a];
+    const bool on_first = p.x() >= p.y() - 1e-12;  // triangle 0 is below the diagonal
+    if (std::abs(p.x() - p.y()) > 1e-12) EXPECT_EQ(samples.triangle[a], on_first ? 0 : 1) << p.transpose();
+    for (std::size_t b = a + 1; b < samples.points.size(); ++b)
+      EXPECT_GT((samples.points[a] - samples.points[b]).norm(), 1e-9) << a << " and " << b;
+  }
+  // Without the vertices: four fewer.
+  EXPECT_EQ(sample_surface(square, spacing, 2'000'000, false).points.size(), samples.points.size() - 4);
+  EXPECT_THROW((void)sample_surface(square, 0.0), InvalidInputError);
+}
+
 TEST(QualityDistance, DegenerateReferenceTrianglesAreHarmless) {
   TriangleMesh flat;
   flat.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0), Vec3(0, 1, 0), Vec3(0.5, 0, 0)};

@@ -81,10 +81,16 @@ int segments_for(double length, double spacing) {
   return segments >= kMaxSubdivisions ? kMaxSubdivisions : std::max(1, static_cast<int>(segments));
 }
 
-// Inner grid points of a triangle of n segments per edge, plus its centroid when n > 1.
+// Whether a triangle of n segments per edge gets its centroid as an extra sample: when it is
+// larger than the spacing and the centroid is not already a grid point (n a multiple of 3).
+bool extra_centroid(int n) {
+  return n > 1 && n % 3 != 0;
+}
+
+// Inner grid points of a triangle of n segments per edge, and its extra centroid.
 std::uint64_t inner_samples(int n) {
   const auto m = static_cast<std::uint64_t>(n);
-  return n <= 1 ? 0 : (m - 1) * (m - 2) / 2 + 1;
+  return (n <= 1 ? 0 : (m - 1) * (m - 2) / 2) + (extra_centroid(n) ? 1 : 0);
 }
 
 SamplePlan sample_plan(const TriangleMesh& mesh, double spacing, std::size_t max_samples) {
@@ -233,7 +239,7 @@ SurfaceSamples sample_surface(const TriangleMesh& mesh, double spacing, std::siz
     if (m <= 1) continue;
     const auto [a, b, c] = corners(mesh, t);
     const Vec3 u = (b - a) / m, v = (c - a) / m;
-    add((a + b + c) / 3.0, static_cast<int>(t));
+    if (extra_centroid(m)) add((a + b + c) / 3.0, static_cast<int>(t));
     for (int i = 1; i < m; ++i)
       for (int j = 1; i + j < m; ++j) add(a + i * u + j * v, static_cast<int>(t));
   }

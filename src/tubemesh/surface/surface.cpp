@@ -252,7 +252,6 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
   }
   result.control.quads = target.quads;
   for (const Point& p : control) result.control.points.push_back(p.x);
-
   if (options.approximation_rounds > 0) {
     const Approximation approximation =
         approximate_input(target, *refiner, trimmed_input, input, result.control.points, options);
@@ -334,7 +333,6 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
   }
   result.distance.hausdorff = std::max(result.distance.forward, result.distance.backward);
   result.distance.relative = result.distance.hausdorff / result.diagonal;
-
   return result;
 }
 
