@@ -19,6 +19,16 @@ struct ProblemDeleter {
   void operator()(glp_prob* p) const { glp_delete_prob(p); }
 };
 
+/// Branch and bound explores at most this many nodes (a 60-branch tree needs a few).
+constexpr int kNodeLimit = 20000;
+
+void stop_after_nodes(glp_tree* tree, void* /*info*/) {
+  if (glp_ios_reason(tree) != GLP_ISELECT) return;
+  int active = 0, current = 0, total = 0;
+  glp_ios_tree_size(tree, &active, &current, &total);
+  if (total > kNodeLimit) glp_ios_terminate(tree);
+}
+
 /// One row of the constraint matrix.
 struct Row {
   std::vector<std::pair<int, double>> terms;  // (column, coefficient), columns from 1
@@ -96,12 +106,19 @@ std::optional<std::vector<int>> solve(const IntervalProblem& problem, int skip) 
   glp_init_iocp(&parameters);
   parameters.presolve = GLP_ON;
   parameters.msg_lev = GLP_MSG_OFF;
-  parameters.tm_lim = 10000;  // ms; tens of variables solve in milliseconds
+  // Without cuts, trees of 26 or more branches ran into the time limit, and the counts then
+  // depended on the machine's load.  Gomory and MIR cuts close the gap of 60-branch trees in
+  // tens of milliseconds; the node limit makes any stop deterministic, the time limit is a last
+  // guard.
+  parameters.gmi_cuts = GLP_ON;
+  parameters.mir_cuts = GLP_ON;
+  parameters.cb_func = stop_after_nodes;
+  parameters.tm_lim = 10000;  // ms
   parameters.mip_gap = 1e-3;  // a count off by one in a thousand deviations is as good
   const int code = glp_intopt(lp.get(), &parameters);
   if (code == GLP_ENOPFS || code == GLP_ENODFS) return std::nullopt;
-  // Stopped at the gap or the time limit, the best integer solution found is kept.
-  const bool stopped_early = code == GLP_EMIPGAP || code == GLP_ETMLIM;
+  // Stopped at the gap, the node or the time limit, the best integer solution found is kept.
+  const bool stopped_early = code == GLP_EMIPGAP || code == GLP_ETMLIM || code == GLP_ESTOP;
   const int status = code == 0 || stopped_early ? glp_mip_status(lp.get()) : GLP_UNDEF;
   if (status == GLP_NOFEAS) return std::nullopt;
   if (status != GLP_OPT && status != GLP_FEAS)
