@@ -30,21 +30,11 @@ int run_job(const std::function<void()>& job, std::string& stage, std::string& w
   try {
     job();
     return 0;
-  } catch (const IoError& e) {
-    stage = e.stage(), what = e.what();
-    return 2;
-  } catch (const InvalidInputError& e) {
-    stage = e.stage(), what = e.what();
-    return 2;
-  } catch (const NotMeshableError& e) {
-    stage = e.stage(), what = e.what();
-    return 3;
-  } catch (const Error& e) {
-    stage = e.stage(), what = e.what();
-    return 1;
-  } catch (const std::exception& e) {
-    what = std::string("internal: ") + e.what();
-    return 1;
+  } catch (...) {
+    Failure failure = current_failure();
+    stage = std::move(failure.stage);
+    what = std::move(failure.message);
+    return failure.exit_code;
   }
 }
 

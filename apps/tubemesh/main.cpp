@@ -256,20 +256,9 @@ int main(int argc, char** argv) {
     if (example_cmd->parsed()) return run_example(example, progress);
     if (demo_cmd->parsed()) return run_demo(demo_output, progress);
     if (quality_cmd->parsed()) return run_quality(quality_file);
-  } catch (const IoError& e) {
-    return fail(2, e.what());
-  } catch (const InvalidInputError& e) {
-    return fail(2, e.what());
-  } catch (const NotMeshableError& e) {
-    return fail(3, e.what());
-  } catch (const Error& e) {
-    return fail(1, e.what());
-  } catch (const std::bad_alloc&) {
-    return fail(1, "out of memory");
-  } catch (const std::exception& e) {
-    return fail(1, std::string("internal: ") + e.what());
   } catch (...) {
-    return fail(1, "internal: unknown exception");
+    const Failure failure = current_failure();
+    return fail(failure.exit_code, failure.message);
   }
   return fail(2, "usage: no command (see: tubemesh --help)");
 }

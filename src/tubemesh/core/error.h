@@ -46,6 +46,18 @@ class InternalError : public Error {
   using Error::Error;
 };
 
+/// \brief What the command line reports for an exception: its exit code (0 none, 1 internal or
+/// solver, 2 unreadable or invalid input, 3 not meshable), the stage ("" when not ours) and the
+/// one line it prints after "error: ".
+struct Failure {
+  int exit_code = 1;
+  std::string stage;
+  std::string message;
+};
+
+/// \brief The Failure of the exception being handled; call it inside a `catch (...)` block.
+[[nodiscard]] Failure current_failure();
+
 /// \brief Throws InternalError naming the stage when `condition` is false; stays on in release.
 inline void ensure(bool condition, const char* stage, const std::string& what) {
   if (!condition) throw InternalError(stage, what);
