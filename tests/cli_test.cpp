@@ -4,8 +4,10 @@
 #include <vtkCell.h>
 #include <vtkCellData.h>
 #include <vtkDataArray.h>
+#include <vtkIdList.h>
 #include <vtkMeshQuality.h>
 #include <vtkNew.h>
+#include <vtkPointData.h>
 #include <vtkPolyData.h>
 #include <vtkUnstructuredGrid.h>
 #include <vtkXMLPolyDataReader.h>
@@ -264,6 +266,60 @@ TEST(Cli, QuadWritesTheInitialQuadMeshAndItsReport) {
   double range[2];
   branch->GetRange(range);
   EXPECT_EQ(range[1], 2.0);
+}
+
+/// A written true centerline's loops, blind ends and largest node degree.
+struct CenterlineShape {
+  int loops = 0, blind_ends = 0, most_degree = 0;
+};
+
+CenterlineShape centerline_shape(const std::filesystem::path& file) {
+  vtkNew<vtkXMLPolyDataReader> reader;
+  reader->SetFileName(file.c_str());
+  reader->Update();
+  vtkPolyData* data = reader->GetOutput();
+  vtkDataArray* type = data->GetPointData()->GetArray("NodeType");
+  CenterlineShape shape;
+  if (type == nullptr) return shape;
+  std::vector<int> degree(data->GetNumberOfPoints(), 0);
+  vtkIdType edges = 0;
+  for (vtkIdType c = 0; c < data->GetNumberOfCells(); ++c) {
+    vtkIdList* ids = data->GetCell(c)->GetPointIds();
+    for (vtkIdType k = 0; k + 1 < ids->GetNumberOfIds(); ++k, ++edges) {
+      ++degree[ids->GetId(k)];
+      ++degree[ids->GetId(k + 1)];
+    }
+  }
+  shape.loops = static_cast<int>(edges - data->GetNumberOfPoints() + 1);  // one connected tree
+  for (vtkIdType p = 0; p < data->GetNumberOfPoints(); ++p) shape.blind_ends += type->GetTuple1(p) == 3.0;
+  shape.most_degree = *std::max_element(degree.begin(), degree.end());
+  return shape;
+}
+
+TEST(Cli, RandomTreeFeaturesAreTheFlagsGiven) {
+  const auto dir = fresh_temp_dir("cli_random_features");
+  const std::string tree = "example random --seed 2 --branches 16 -q ";
+  auto r = run_cli(tree + "--max-furcation 5 --loops 1 --aneurysms 1 -o " + quoted(dir / "featured.stl"));
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  const CenterlineShape featured = centerline_shape(dir / "featured.centerline.vtp");
+  EXPECT_EQ(featured.loops, 1);
+  EXPECT_EQ(featured.blind_ends, 1);
+  EXPECT_EQ(featured.most_degree, 6);  // seed 2 has a 5-way split when it may
+  r = run_cli(tree + "--max-furcation 3 --loops 0 --aneurysms 0 -o " + quoted(dir / "plain.stl"));
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  const CenterlineShape plain = centerline_shape(dir / "plain.centerline.vtp");
+  EXPECT_EQ(plain.loops, 0);
+  EXPECT_EQ(plain.blind_ends, 0);
+  EXPECT_LE(plain.most_degree, 4);
+  // Out of range, or more features than the branches hold: usage errors, one line, no file.
+  for (const std::string flags :
+       {"--max-furcation 6", "--loops 5", "--aneurysms -1", "--branches 12 --loops 2 --aneurysms 1"}) {
+    SCOPED_TRACE(flags);
+    const auto bad = run_cli("example random -q " + flags + " -o " + quoted(dir / "bad.stl"));
+    EXPECT_EQ(bad.exit_code, 2);
+    EXPECT_EQ(lines_of(bad.stderr_text).size(), 1u) << bad.stderr_text;
+    EXPECT_FALSE(std::filesystem::exists(dir / "bad.stl"));
+  }
 }
 
 TEST(Cli, QuadCountsOutOfRangeAreBadUsage) {

@@ -141,6 +141,17 @@ std::string case_label(const ::testing::TestParamInfo<Case>& info) {
   return label;
 }
 
+/// A random tree's options with its features given (not chosen from the seed).
+ExampleOptions featured(int branches, unsigned seed, int max_furcation, int loops, int aneurysms) {
+  ExampleOptions o;
+  o.branches = branches;
+  o.seed = seed;
+  o.max_furcation = max_furcation;
+  o.loops = loops;
+  o.aneurysms = aneurysms;
+  return o;
+}
+
 std::vector<Case> all_cases() {
   std::vector<Case> cases;
   for (const std::string& name : synth::example_names()) {
@@ -162,12 +173,7 @@ std::vector<Case> all_cases() {
   // With 5-way junctions, loops and aneurysms of both kinds.
   for (auto [branches, seed, furcation, loops, aneurysms, capped] :
        {std::tuple{12, 1u, 5, 1, 1, false}, {14, 2u, 4, 1, 2, true}, {21, 4u, 5, 2, 2, false}}) {
-    ExampleOptions o;
-    o.branches = branches;
-    o.seed = seed;
-    o.max_furcation = furcation;
-    o.loops = loops;
-    o.aneurysms = aneurysms;
+    ExampleOptions o = featured(branches, seed, furcation, loops, aneurysms);
     o.capped = capped;
     cases.push_back({"random", o});
   }
@@ -607,16 +613,6 @@ int genus(const TriangleMesh& open) {
   const auto euler = static_cast<long>(mesh.points.size()) - static_cast<long>(edges.size()) +
                      static_cast<long>(mesh.triangles.size());
   return static_cast<int>((2 - euler) / 2);
-}
-
-ExampleOptions featured(int branches, unsigned seed, int max_furcation, int loops, int aneurysms) {
-  ExampleOptions o;
-  o.branches = branches;
-  o.seed = seed;
-  o.max_furcation = max_furcation;
-  o.loops = loops;
-  o.aneurysms = aneurysms;
-  return o;
 }
 
 TEST(SynthRandom, MaxFurcationIsTheLargestJunction) {
