@@ -64,9 +64,9 @@ double tangle(const std::vector<Vec3>& points, const std::vector<std::array<int,
 }
 
 // The pattern search moves one point at most this many times per round: a run of tiny gains
-// that never halves the step would otherwise go on (the real models take at most 68; a random
-// tree took 261).
-constexpr int kMostSearchSteps = 100;
+// that never halves the step would otherwise go on.  The real models take at most 68 steps, a
+// random tree 261; a cap of 100 left random trees with twice the inverted hexes.
+constexpr int kMostSearchSteps = 1000;
 
 // A move must raise the worst scaled Jacobian around the point by this much: small steps add up
 // (a least gain of 0.01 left gmsh_cerebral's worst at 0.04, against 0.12), but none that small
@@ -118,9 +118,10 @@ int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int
       };
       int folds = inverted();
       const Vec3 start = points[v];
-      const double length = edge_length(points, hexes, around[c], v);
+      // The step ends below a thousandth of the edges at the point where it is now.
       int steps = 0;
-      for (double step = 0.3 * length; step > 1e-3 * length && now > 0.0 && steps < kMostSearchSteps; ++steps) {
+      for (double step = 0.3 * edge_length(points, hexes, around[c], v);
+           step > 1e-3 * edge_length(points, hexes, around[c], v) && now > 0.0 && steps < kMostSearchSteps; ++steps) {
         Vec3 best = points[v];
         const Vec3 from = points[v];
         for (int axis = 0; axis < 3; ++axis)
