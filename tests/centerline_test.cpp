@@ -86,6 +86,33 @@ TEST(Centerline, RandomTreesHaveTheirTrueTopology) {
   }
 }
 
+TEST(Centerline, SideAneurysmsTheSkeletonContractsStillGetTheirBlindEnd) {
+  // Trees of the robustness sweep (seed S, 5 + 23 (S - 1) mod 56 branches, features from the
+  // seed) whose side aneurysm the flow contracts into its vessel's axis: no twig reaches the sac.
+  for (const auto [seed, branches] : {std::pair{94u, 16}, std::pair{143u, 23}}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    synth::ExampleOptions options;
+    options.seed = seed;
+    options.branches = branches;
+    const synth::Example example = synth::make_example("random", synth::with_seeded_features(options));
+    const CenterlineResult c = extract_centerline(repaired(example));
+    EXPECT_EQ(c.raw_skeleton_ends, example.vessel_ends);  // the skeleton has no twig into the sac
+    EXPECT_EQ(node_count(c.graph, NodeType::blind_end), node_count(example.centerline, NodeType::blind_end));
+    EXPECT_EQ(branch_count(c.graph), branch_count(example.centerline));
+    // The blind end lies inside its sac: nearer the true one than the sac's radius.
+    for (const CenterlineNode& found : c.graph.nodes) {
+      if (found.type != NodeType::blind_end) continue;
+      double nearest = std::numeric_limits<double>::infinity(), radius = 0.0;
+      for (const CenterlineNode& truth : example.centerline.nodes)
+        if (truth.type == NodeType::blind_end && (truth.position - found.position).norm() < nearest) {
+          nearest = (truth.position - found.position).norm();
+          radius = truth.radius;
+        }
+      EXPECT_LT(nearest, 0.5 * radius);
+    }
+  }
+}
+
 TEST(Centerline, RealModelsHaveOneEndPerVesselEnd) {
   TUBEMESH_REQUIRE_REAL_DATA();
   struct Model {

@@ -370,6 +370,82 @@ double clearance(const RepairResult& surface, const Vec3& p) {
   return std::sqrt(nearest);
 }
 
+// Points tried for a missed dome's centre; no candidate node that close to a vessel end's centre
+// (in the end's radii), where the cut's rim reaches out of the axis the few nodes there give.
+constexpr int kDomeSamples = 16;
+constexpr double kDomeClearOfEnd = 3.0;
+
+/// Gives a twig to every dome the skeleton has none for: a sac on a vessel's side or over a
+/// junction that the flow contracted into the vessel's own axis, its vertices mapped to the
+/// vessel's nodes (half the random trees' side aneurysms).  A node of two neighbours whose
+/// vertices reach `options.dome_protrusion` vessel radii from the vessel's axis, or the farthest
+/// of a run of such nodes, gets a new leaf, and the run's vertices beyond twice the radius take
+/// it as their node.  The leaf goes where the dome is widest between the node and those vertices'
+/// centroid (which lies near the dome's far wall); extend_into_dome() then keeps it or drops it.
+void add_missing_domes(WorkGraph& graph, const RepairResult& surface, const CenterlineOptions& options) {
+  const int count = static_cast<int>(graph.nodes.size());
+  std::vector<double> reach(count, 0.0);  // in vessel radii; 0 when not a candidate
+  std::vector<Vessel> vessel(count);
+  for (int v = 0; v < count; ++v) {
+    if (!graph.nodes[v].alive || graph.degree(v) != 2 || graph.nodes[v].vertices.empty()) continue;
+    if (std::any_of(surface.ends.begin(), surface.ends.end(), [&](const VesselEnd& end) {
+          return (graph.nodes[v].position - end.centre).norm() < kDomeClearOfEnd * end.radius;
+        }))
+      continue;
+    vessel[v] = vessel_at(graph, surface, v, {});
+    if (vessel[v].axis.isZero() || !(vessel[v].radius > 0.0)) continue;
+    for (int s : graph.nodes[v].vertices) {
+      const Vec3 offset = surface.mesh.points[s] - graph.nodes[v].position;
+      reach[v] = std::max(reach[v], (offset - offset.dot(vessel[v].axis) * vessel[v].axis).norm() / vessel[v].radius);
+    }
+    if (reach[v] < options.dome_protrusion) reach[v] = 0.0;
+  }
+  std::vector<bool> done(count, false);
+  for (int seed = 0; seed < count; ++seed) {
+    if (reach[seed] == 0.0 || done[seed]) continue;
+    // The run of candidate nodes joined along the graph, and the one reaching farthest.
+    std::vector<int> run{seed};
+    done[seed] = true;
+    for (std::size_t i = 0; i < run.size(); ++i)
+      for (int n : graph.neighbours[run[i]])
+        if (n < count && reach[n] > 0.0 && !done[n]) {
+          done[n] = true;
+          run.push_back(n);
+        }
+    const int stop = *std::max_element(run.begin(), run.end(), [&](int a, int b) { return reach[a] < reach[b]; });
+    const Vessel& at = vessel[stop];
+    std::vector<int> dome;
+    Vec3 centroid = Vec3::Zero();
+    for (int n : run) {
+      std::vector<int> kept;
+      for (int s : graph.nodes[n].vertices) {
+        const Vec3 offset = surface.mesh.points[s] - graph.nodes[stop].position;
+        if ((offset - offset.dot(at.axis) * at.axis).norm() > 2.0 * at.radius) {
+          dome.push_back(s);
+          centroid += surface.mesh.points[s];
+        } else {
+          kept.push_back(s);
+        }
+      }
+      graph.nodes[n].vertices = std::move(kept);
+    }
+    // The leaf goes where the dome is widest on the way from the vessel's axis to those
+    // vertices' centroid, which lies near the dome's far wall.
+    centroid /= static_cast<double>(dome.size());
+    const Vec3& from = graph.nodes[stop].position;
+    Vec3 centre = centroid;
+    double widest = 0.0;
+    for (int i = 0; i <= kDomeSamples; ++i) {
+      const Vec3 p = from + (0.3 + 0.7 * i / kDomeSamples) * (centroid - from);
+      const double c = clearance(surface, p);
+      if (c > widest) widest = c, centre = p;
+    }
+    const int leaf = graph.add(centre);
+    graph.nodes[leaf].vertices = std::move(dome);
+    graph.connect(stop, leaf);
+  }
+}
+
 /// Carries a blind end on to the centre of its dome: the skeleton stops short of it, where the
 /// flow lost its speed.  Walks on along the twig's last direction while the clearance to the surface
 /// still grows, stops at its maximum (the last point within 3 % of it, so a stub's hemispherical
@@ -672,6 +748,7 @@ CenterlineResult extract_centerline(const RepairResult& surface, const Centerlin
   WorkGraph graph = raw_skeleton(surface, result.raw_skeleton_ends);
   attach_vessel_ends(graph, surface);
   prune_twigs(graph, surface, options);
+  add_missing_domes(graph, surface, options);
   const int pruned_nodes = static_cast<int>(graph.nodes.size());  // extensions add leaves: not these again
   for (int v = 0; v < pruned_nodes; ++v)
     if (graph.nodes[v].alive && graph.degree(v) == 1 && graph.nodes[v].vessel_end < 0)
