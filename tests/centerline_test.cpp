@@ -89,7 +89,7 @@ TEST(Centerline, RandomTreesHaveTheirTrueTopology) {
 TEST(Centerline, SideAneurysmsTheSkeletonContractsStillGetTheirBlindEnd) {
   // Trees of the robustness sweep (seed S, 5 + 23 (S - 1) mod 56 branches, features from the
   // seed) whose side aneurysm the flow contracts into its vessel's axis: no twig reaches the sac.
-  for (const auto [seed, branches] : {std::pair{94u, 16}, std::pair{143u, 23}}) {
+  for (const auto& [seed, branches] : {std::pair{94u, 16}, std::pair{143u, 23}}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
     synth::ExampleOptions options;
     options.seed = seed;
