@@ -371,9 +371,10 @@ double clearance(const RepairResult& surface, const Vec3& p) {
 }
 
 // Points tried for a missed dome's centre; no candidate node that close to a vessel end's centre
-// (in the end's radii), where the cut's rim reaches out of the axis the few nodes there give.
+// (in the end's radii), where the cut's rim reaches out of the axis the few nodes there give
+// (at 3, a random tree's thin end branch, 3.1 end radii long, got a false dome).
 constexpr int kDomeSamples = 16;
-constexpr double kDomeClearOfEnd = 3.0;
+constexpr double kDomeClearOfEnd = 4.0;
 
 /// Gives a twig to every dome the skeleton has none for: a sac on a vessel's side or over a
 /// junction that the flow contracted into the vessel's own axis, its vertices mapped to the
