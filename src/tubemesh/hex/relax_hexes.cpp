@@ -64,8 +64,9 @@ double tangle(const std::vector<Vec3>& points, const std::vector<std::array<int,
 }
 
 // The pattern search moves one point at most this many times per round: a run of tiny gains
-// that never halves the step would otherwise go on.  The real models take at most 68 steps, a
-// random tree 261; a cap of 100 left random trees with twice the inverted hexes.
+// that never halves the step would otherwise go on.  gmsh_aorta2 and the coronary phantom take
+// at most 60 and 68 steps, a random tree 261; a cap of 100 left random trees with twice the
+// inverted hexes.
 constexpr int kMostSearchSteps = 1000;
 
 // A move must raise the worst scaled Jacobian around the point by this much: small steps add up
