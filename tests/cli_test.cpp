@@ -20,6 +20,7 @@
 #include <sstream>
 
 #include "test_support.h"
+#include "tubemesh/core/centerline_graph.h"
 #include "tubemesh/io/write_mesh.h"
 
 namespace tubemesh {
@@ -273,6 +274,7 @@ struct CenterlineShape {
   int loops = 0, blind_ends = 0, most_degree = 0;
 };
 
+/// The file's nodes (with their NodeType) and edges as a graph, measured with the library's counts.
 CenterlineShape centerline_shape(const std::filesystem::path& file) {
   vtkNew<vtkXMLPolyDataReader> reader;
   reader->SetFileName(file.c_str());
@@ -281,17 +283,21 @@ CenterlineShape centerline_shape(const std::filesystem::path& file) {
   vtkDataArray* type = data->GetPointData()->GetArray("NodeType");
   CenterlineShape shape;
   if (type == nullptr) return shape;
-  std::vector<int> degree(data->GetNumberOfPoints(), 0);
-  vtkIdType edges = 0;
+  CenterlineGraph graph;
+  for (vtkIdType p = 0; p < data->GetNumberOfPoints(); ++p)
+    graph.nodes.push_back({Vec3::Zero(), 0.0, static_cast<NodeType>(static_cast<int>(type->GetTuple1(p)))});
+  std::vector<int> degree(graph.nodes.size(), 0);
   for (vtkIdType c = 0; c < data->GetNumberOfCells(); ++c) {
     vtkIdList* ids = data->GetCell(c)->GetPointIds();
-    for (vtkIdType k = 0; k + 1 < ids->GetNumberOfIds(); ++k, ++edges) {
-      ++degree[ids->GetId(k)];
-      ++degree[ids->GetId(k + 1)];
+    for (vtkIdType k = 0; k + 1 < ids->GetNumberOfIds(); ++k) {
+      const int a = static_cast<int>(ids->GetId(k)), b = static_cast<int>(ids->GetId(k + 1));
+      graph.edges.push_back({a, b});
+      ++degree[a];
+      ++degree[b];
     }
   }
-  shape.loops = static_cast<int>(edges - data->GetNumberOfPoints() + 1);  // one connected tree
-  for (vtkIdType p = 0; p < data->GetNumberOfPoints(); ++p) shape.blind_ends += type->GetTuple1(p) == 3.0;
+  shape.loops = loop_count(graph);
+  shape.blind_ends = node_count(graph, NodeType::blind_end);
   shape.most_degree = *std::max_element(degree.begin(), degree.end());
   return shape;
 }

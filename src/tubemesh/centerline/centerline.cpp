@@ -270,6 +270,9 @@ std::optional<Line> principal_line(const std::vector<Vec3>& points) {
 struct Vessel {
   double radius = 0.0;
   Vec3 axis = Vec3::Zero();  // unit, or zero when the nodes give no direction
+
+  /// The distance from the axis (through the node it was found at) of a point `offset` from that node.
+  [[nodiscard]] double off_axis(const Vec3& offset) const { return (offset - offset.dot(axis) * axis).norm(); }
 };
 
 Vessel vessel_at(const WorkGraph& graph, const RepairResult& surface, int stop, const std::vector<int>& twig) {
@@ -312,10 +315,7 @@ double protrusion(const WorkGraph& graph, const RepairResult& surface, int stop,
   const Vec3& origin = graph.nodes[stop].position;
   double reach = 0.0;
   for (int n : twig)
-    for (int s : graph.nodes[n].vertices) {
-      const Vec3 offset = surface.mesh.points[s] - origin;
-      reach = std::max(reach, (offset - offset.dot(vessel.axis) * vessel.axis).norm());
-    }
+    for (int s : graph.nodes[n].vertices) reach = std::max(reach, vessel.off_axis(surface.mesh.points[s] - origin));
   return reach / std::max(vessel.radius, 1e-300);
 }
 
@@ -395,10 +395,9 @@ void add_missing_domes(WorkGraph& graph, const RepairResult& surface, const Cent
       continue;
     vessel[v] = vessel_at(graph, surface, v, {});
     if (vessel[v].axis.isZero() || !(vessel[v].radius > 0.0)) continue;
-    for (int s : graph.nodes[v].vertices) {
-      const Vec3 offset = surface.mesh.points[s] - graph.nodes[v].position;
-      reach[v] = std::max(reach[v], (offset - offset.dot(vessel[v].axis) * vessel[v].axis).norm() / vessel[v].radius);
-    }
+    for (int s : graph.nodes[v].vertices)
+      reach[v] =
+          std::max(reach[v], vessel[v].off_axis(surface.mesh.points[s] - graph.nodes[v].position) / vessel[v].radius);
     if (reach[v] < options.dome_protrusion) reach[v] = 0.0;
   }
   std::vector<bool> done(count, false);
@@ -420,8 +419,7 @@ void add_missing_domes(WorkGraph& graph, const RepairResult& surface, const Cent
     for (int n : run) {
       std::vector<int> kept;
       for (int s : graph.nodes[n].vertices) {
-        const Vec3 offset = surface.mesh.points[s] - graph.nodes[stop].position;
-        if ((offset - offset.dot(at.axis) * at.axis).norm() > 2.0 * at.radius) {
+        if (at.off_axis(surface.mesh.points[s] - graph.nodes[stop].position) > 2.0 * at.radius) {
           dome.push_back(s);
           centroid += surface.mesh.points[s];
         } else {
