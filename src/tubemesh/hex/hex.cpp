@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <utility>
@@ -136,6 +137,13 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   double measuring_seconds = 0.0;
   std::optional<DistanceResult> measured;  // the last level's, when the levels are automatic
   const double input_volume = enclosed_volume(decomposition.mesh);
+  // The wall slides on the trimmed input while untangling (relax_hexes.h); the index is built
+  // only if some hex needs it.
+  std::optional<SurfaceLocator> wall_locator;
+  const std::function<Vec3(const Vec3&)> onto_wall = [&](const Vec3& p) {
+    if (!wall_locator) wall_locator.emplace(decomposition.mesh);
+    return wall_locator->nearest({p}).front().point;
+  };
   for (int level = 1; level <= wanted; ++level) {
     if (next_count > options.max_hexes) {
       if (options.levels == 0 && level > 1) {
@@ -151,7 +159,8 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     mesh = subdivide(cells);
     // Relaxed at every level, so the next one starts from the better cells (gmsh_aorta2's worst
     // 0.05 -> 0.07, the coronary phantom's 0.09 -> 0.11, against relaxing the last level only).
-    result.relaxed_points += relax_poor_hexes(mesh.points, mesh.hexes, mesh.point_label, kRelaxBelow, kRelaxRounds);
+    result.relaxed_points += relax_poor_hexes(mesh.points, mesh.hexes, mesh.point_label, kRelaxBelow, kRelaxRounds,
+                                              onto_wall);
     result.levels = level;
     next_count = 8 * mesh.hexes.size();
     if (options.levels > 0) continue;

@@ -77,7 +77,8 @@ constexpr double kLeastGain = 1e-4;
 }  // namespace
 
 int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
-                     const std::vector<int>& point_label, double below, int rounds) {
+                     const std::vector<int>& point_label, double below, int rounds,
+                     const std::function<Vec3(const Vec3&)>& onto_wall) {
   std::vector<double> sj(hexes.size());
   tbb::parallel_for(std::size_t{0}, hexes.size(), [&](std::size_t h) { sj[h] = quality(points, hexes[h]); });
   // The points to move, and the hexes around each.
@@ -91,6 +92,19 @@ int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int
         candidates.push_back(v);
       }
   }
+  // The wall's points of poor hexes may slide along the wall: at a crotch, a wall hex folds where
+  // the wall turns within a cell, and no inner point alone can unfold it (12 of the sweep's
+  // failed trees: 115 inverted hexes -> 2; sv_mel's worst, by its slanted end, 0.08 -> 0.17).
+  const std::size_t inner_candidates = candidates.size();  // the wall's come after
+  if (onto_wall)
+    for (std::size_t h = 0; h < hexes.size(); ++h) {
+      if (sj[h] >= below) continue;
+      for (int v : hexes[h])
+        if (point_label[v] == 0 && slot[v] < 0) {
+          slot[v] = static_cast<int>(candidates.size());
+          candidates.push_back(v);
+        }
+    }
   std::vector<std::vector<int>> around(candidates.size());
   for (std::size_t h = 0; h < hexes.size(); ++h)
     for (int v : hexes[h])
@@ -128,6 +142,7 @@ int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int
         for (int axis = 0; axis < 3; ++axis)
           for (double sign : {-1.0, 1.0}) {
             points[v] = from + sign * step * Vec3::Unit(axis);
+            if (c >= inner_candidates) points[v] = onto_wall(points[v]);
             const double t = tangle(points, hexes, around[c]);
             if (t < now - 1e-12) {
               const int f = inverted();
@@ -172,12 +187,12 @@ int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int
       const double step = 0.25 * (mean - start).norm() + 0.05 * edge_length(points, hexes, around[c], v);
       Vec3 best = start;
       auto offer = [&](const Vec3& position) {
-        points[v] = position;
+        points[v] = c >= inner_candidates ? onto_wall(position) : position;
         double w = 1.0;
         for (int h : around[c]) w = std::min(w, quality(points, hexes[h]));
         if (w > worst + kLeastGain) {
           worst = w;
-          best = position;
+          best = points[v];
         }
       };
       for (double t : {0.25, 0.5, 0.75, 1.0}) offer(start + t * (mean - start));
