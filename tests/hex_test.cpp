@@ -199,6 +199,21 @@ TEST(Hex, EverySyntheticExampleMeetsTheIssuesFigures) {
   }
 }
 
+TEST(Hex, CrowdedJunctionsUnfoldWhenTheWallSlides) {
+  // Trees of the robustness sweep (seed S, 5 + 23 (S - 1) mod 56 branches, features from the
+  // seed) with 5-way splits, whose wall hexes at a crotch stayed inverted (3 and 13) while only
+  // the inner points moved.
+  for (const auto& [seed, branches] : {std::pair{99u, 19}, std::pair{157u, 9}}) {
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    synth::ExampleOptions options;
+    options.seed = seed;
+    options.branches = branches;
+    const synth::Example example = synth::make_example("random", synth::with_seeded_features(options));
+    const HexRun run = meshed(testing::soup_of(example.surface));
+    expect_meets_the_issue(run.hex, run.input.ends.size(), ("random seed " + std::to_string(seed)).c_str());
+  }
+}
+
 TEST(Hex, MoreLevelsComeCloserToTheLimitSurface) {
   const PolygonSoup y = testing::soup_of(synth::make_example("y").surface);
   HexOptions one, two;
