@@ -137,8 +137,8 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   double measuring_seconds = 0.0;
   std::optional<DistanceResult> measured;  // the last level's, when the levels are automatic
   const double input_volume = enclosed_volume(decomposition.mesh);
-  // The wall slides on the trimmed input while untangling (relax_hexes.h); the index is built
-  // only if some hex needs it.
+  // The wall's points of poor hexes slide on the trimmed input (relax_hexes.h); its index is
+  // built only when one needs it.
   std::optional<SurfaceLocator> wall_locator;
   const std::function<Vec3(const Vec3&)> onto_wall = [&](const Vec3& p) {
     if (!wall_locator) wall_locator.emplace(decomposition.mesh);
@@ -159,8 +159,8 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     mesh = subdivide(cells);
     // Relaxed at every level, so the next one starts from the better cells (gmsh_aorta2's worst
     // 0.05 -> 0.07, the coronary phantom's 0.09 -> 0.11, against relaxing the last level only).
-    result.relaxed_points += relax_poor_hexes(mesh.points, mesh.hexes, mesh.point_label, kRelaxBelow, kRelaxRounds,
-                                              onto_wall);
+    result.relaxed_points +=
+        relax_poor_hexes(mesh.points, mesh.hexes, mesh.point_label, kRelaxBelow, kRelaxRounds, onto_wall);
     result.levels = level;
     next_count = 8 * mesh.hexes.size();
     if (options.levels > 0) continue;

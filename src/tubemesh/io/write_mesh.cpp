@@ -61,12 +61,7 @@ class VtkXmlFile {
   template <typename T>
   void add(std::string& section, const std::string& name, const char* type, int components,
            const std::vector<T>& values) {
-    section += "        <DataArray type=\"" + std::string(type) + "\"" +
-               (name.empty() ? "" : " Name=\"" + name + "\"") + " NumberOfComponents=\"" + std::to_string(components) +
-               "\" format=\"appended\" offset=\"" + std::to_string(offset_) + "\"/>\n";
-    const std::uint64_t bytes = values.size() * sizeof(T);
-    arrays_.push_back({reinterpret_cast<const char*>(values.data()), bytes});
-    offset_ += sizeof bytes + bytes;
+    add_bytes(section, name, type, components, reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
   }
   void add_fields(std::string& section, const std::vector<Field>& fields) {
     for (const Field& field : fields) {
@@ -79,12 +74,8 @@ class VtkXmlFile {
   /// Eigen's fixed-size vectors are three packed doubles, so the points are written as they lie.
   void add_points(std::string& section, const std::vector<Vec3>& points) {
     static_assert(sizeof(Vec3) == 3 * sizeof(double));
-    section += "        <DataArray type=\"Float64\" Name=\"Points\" NumberOfComponents=\"3\" "
-               "format=\"appended\" offset=\"" +
-               std::to_string(offset_) + "\"/>\n";
-    const std::uint64_t bytes = points.size() * sizeof(Vec3);
-    arrays_.push_back({reinterpret_cast<const char*>(points.data()), bytes});
-    offset_ += sizeof bytes + bytes;
+    add_bytes(section, "Points", "Float64", 3, reinterpret_cast<const char*>(points.data()),
+              points.size() * sizeof(Vec3));
   }
   void write(const std::filesystem::path& path, const std::string& type, const std::string& piece_attributes,
              const std::string& body) {
@@ -103,6 +94,15 @@ class VtkXmlFile {
   }
 
  private:
+  void add_bytes(std::string& section, const std::string& name, const char* type, int components, const char* data,
+                 std::uint64_t bytes) {
+    section += "        <DataArray type=\"" + std::string(type) + "\"" +
+               (name.empty() ? "" : " Name=\"" + name + "\"") + " NumberOfComponents=\"" + std::to_string(components) +
+               "\" format=\"appended\" offset=\"" + std::to_string(offset_) + "\"/>\n";
+    arrays_.push_back({data, bytes});
+    offset_ += sizeof bytes + bytes;
+  }
+
   std::vector<std::pair<const char*, std::uint64_t>> arrays_;
   std::uint64_t offset_ = 0;
 };
