@@ -188,12 +188,15 @@ int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int
       Vec3 best = start;
       auto offer = [&](const Vec3& position) {
         points[v] = c >= inner_candidates ? onto_wall(position) : position;
+        // A try must raise every hex around above the worst now: the first that stays under
+        // ends it (most tries fail, and the scaled Jacobian is most of the relaxation's time).
         double w = 1.0;
-        for (int h : around[c]) w = std::min(w, quality(points, hexes[h]));
-        if (w > worst + kLeastGain) {
-          worst = w;
-          best = points[v];
+        for (int h : around[c]) {
+          w = std::min(w, quality(points, hexes[h]));
+          if (w <= worst + kLeastGain) return;
         }
+        worst = w;
+        best = points[v];
       };
       for (double t : {0.25, 0.5, 0.75, 1.0}) offer(start + t * (mean - start));
       if (best == start)
