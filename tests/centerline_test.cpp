@@ -86,6 +86,24 @@ TEST(Centerline, RandomTreesHaveTheirTrueTopology) {
   }
 }
 
+TEST(Centerline, BifurcationAneurysmsTheSkeletonContractsIntoTheJunctionGetTheirBlindEnd) {
+  // Sweep seed 76 (50 branches): the flow contracts the sac over a bifurcation into the
+  // junction's node, so no twig reaches it and the node's vertices reach out into the sac.
+  synth::ExampleOptions options;
+  options.seed = 76;
+  options.branches = 50;
+  const synth::Example example = synth::make_example("random", synth::with_seeded_features(options));
+  ASSERT_EQ(node_count(example.centerline, NodeType::blind_end), 1);
+  const CenterlineResult c = extract_centerline(repaired(example));
+  EXPECT_EQ(c.raw_skeleton_ends, example.vessel_ends);  // the skeleton has no twig into the sac
+  ASSERT_EQ(node_count(c.graph, NodeType::blind_end), 1);
+  const auto is_blind = [](const CenterlineNode& n) { return n.type == NodeType::blind_end; };
+  const CenterlineNode& found = *std::find_if(c.graph.nodes.begin(), c.graph.nodes.end(), is_blind);
+  const CenterlineNode& truth =
+      *std::find_if(example.centerline.nodes.begin(), example.centerline.nodes.end(), is_blind);
+  EXPECT_LT((found.position - truth.position).norm(), 0.5 * truth.radius);  // inside the sac
+}
+
 TEST(Centerline, SideAneurysmsTheSkeletonContractsStillGetTheirBlindEnd) {
   // Trees of the robustness sweep (seed S, 5 + 23 (S - 1) mod 56 branches, features from the
   // seed) whose side aneurysm the flow contracts into its vessel's axis: no twig reaches the sac.

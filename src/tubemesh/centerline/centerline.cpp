@@ -376,9 +376,77 @@ double clearance(const RepairResult& surface, const Vec3& p) {
 constexpr int kDomeSamples = 16;
 constexpr double kDomeClearOfEnd = 4.0;
 
-/// Gives a twig to every dome the skeleton has none for: a sac on a vessel's side or over a
-/// junction that the flow contracted into the vessel's own axis, its vertices mapped to the
-/// vessel's nodes (half the random trees' side aneurysms).  A node of two neighbours whose
+/// Unit direction from junction `v` along the branch through its neighbour `n`: to the first
+/// node at least `length` away, or the branch's last node before another junction or an end.
+Vec3 branch_direction(const WorkGraph& graph, int v, int n, double length) {
+  int previous = v, at = n;
+  while ((graph.nodes[at].position - graph.nodes[v].position).norm() < length && graph.degree(at) == 2) {
+    const int next =
+        *graph.neighbours[at].begin() == previous ? *graph.neighbours[at].rbegin() : *graph.neighbours[at].begin();
+    previous = at;
+    at = next;
+  }
+  return (graph.nodes[at].position - graph.nodes[v].position).normalized();
+}
+
+/// The distance of a point `offset` from a junction to the nearest of the rays from it along
+/// `directions` (to the junction itself when it lies behind all of them).
+double off_rays(const std::vector<Vec3>& directions, const Vec3& offset) {
+  double nearest = offset.norm();
+  for (const Vec3& d : directions)
+    if (const double t = offset.dot(d); t > 0.0) nearest = std::min(nearest, (offset - t * d).norm());
+  return nearest;
+}
+
+/// A new leaf of `stop` for a dome's vertices, where the dome is widest on the way from the stop
+/// to their centroid (which lies near the dome's far wall).
+void add_dome_leaf(WorkGraph& graph, const RepairResult& surface, int stop, std::vector<int> dome) {
+  Vec3 centroid = Vec3::Zero();
+  for (int s : dome) centroid += surface.mesh.points[s];
+  centroid /= static_cast<double>(dome.size());
+  const Vec3 from = graph.nodes[stop].position;
+  Vec3 centre = centroid;
+  double widest = 0.0;
+  for (int i = 0; i <= kDomeSamples; ++i) {
+    const Vec3 p = from + (0.3 + 0.7 * i / kDomeSamples) * (centroid - from);
+    const double c = clearance(surface, p);
+    if (c > widest) widest = c, centre = p;
+  }
+  const int leaf = graph.add(centre);
+  graph.nodes[leaf].vertices = std::move(dome);
+  graph.connect(stop, leaf);
+}
+
+/// Gives a twig to a sac over a junction that the flow contracted into the junction's node (one
+/// tree of the 200 of the sweep, seed 76: its fitted surface folded there): the node's vertices
+/// reach `options.dome_protrusion` radii of the vessels around it from the rays along its
+/// branches, where a bare junction's stay within 1.8 (every real model; no other tree of the
+/// sweep reaches 2.4).  Those beyond twice the radius take the new leaf as their node;
+/// extend_into_dome() then keeps it or drops it.
+void add_missing_junction_domes(WorkGraph& graph, const RepairResult& surface, const CenterlineOptions& options) {
+  const int count = static_cast<int>(graph.nodes.size());
+  for (int v = 0; v < count; ++v) {
+    if (!graph.nodes[v].alive || graph.degree(v) < 3 || graph.nodes[v].vertices.empty()) continue;
+    const double radius = vessel_at(graph, surface, v, {}).radius;
+    if (!(radius > 0.0)) continue;
+    std::vector<Vec3> directions;
+    for (int n : graph.neighbours[v]) directions.push_back(branch_direction(graph, v, n, 2.0 * radius));
+    double reach = 0.0;
+    std::vector<int> dome, kept;
+    for (int s : graph.nodes[v].vertices) {
+      const double off = off_rays(directions, surface.mesh.points[s] - graph.nodes[v].position);
+      reach = std::max(reach, off / radius);
+      (off > 2.0 * radius ? dome : kept).push_back(s);
+    }
+    if (reach < options.dome_protrusion || dome.empty()) continue;
+    graph.nodes[v].vertices = std::move(kept);
+    add_dome_leaf(graph, surface, v, std::move(dome));
+  }
+}
+
+/// Gives a twig to every dome on a vessel's side the skeleton has none for: a sac that the flow
+/// contracted into the vessel's own axis, its vertices mapped to the vessel's nodes (half the
+/// random trees' side aneurysms).  A node of two neighbours whose
 /// vertices reach `options.dome_protrusion` vessel radii from the vessel's axis, or the farthest
 /// of a run of such nodes, gets a new leaf, and the run's vertices beyond twice the radius take
 /// it as their node.  The leaf goes where the dome is widest between the node and those vertices'
@@ -415,33 +483,13 @@ void add_missing_domes(WorkGraph& graph, const RepairResult& surface, const Cent
     const int stop = *std::max_element(run.begin(), run.end(), [&](int a, int b) { return reach[a] < reach[b]; });
     const Vessel& at = vessel[stop];
     std::vector<int> dome;
-    Vec3 centroid = Vec3::Zero();
     for (int n : run) {
       std::vector<int> kept;
-      for (int s : graph.nodes[n].vertices) {
-        if (at.off_axis(surface.mesh.points[s] - graph.nodes[stop].position) > 2.0 * at.radius) {
-          dome.push_back(s);
-          centroid += surface.mesh.points[s];
-        } else {
-          kept.push_back(s);
-        }
-      }
+      for (int s : graph.nodes[n].vertices)
+        (at.off_axis(surface.mesh.points[s] - graph.nodes[stop].position) > 2.0 * at.radius ? dome : kept).push_back(s);
       graph.nodes[n].vertices = std::move(kept);
     }
-    // The leaf goes where the dome is widest on the way from the vessel's axis to those
-    // vertices' centroid, which lies near the dome's far wall.
-    centroid /= static_cast<double>(dome.size());
-    const Vec3& from = graph.nodes[stop].position;
-    Vec3 centre = centroid;
-    double widest = 0.0;
-    for (int i = 0; i <= kDomeSamples; ++i) {
-      const Vec3 p = from + (0.3 + 0.7 * i / kDomeSamples) * (centroid - from);
-      const double c = clearance(surface, p);
-      if (c > widest) widest = c, centre = p;
-    }
-    const int leaf = graph.add(centre);
-    graph.nodes[leaf].vertices = std::move(dome);
-    graph.connect(stop, leaf);
+    add_dome_leaf(graph, surface, stop, std::move(dome));
   }
 }
 
@@ -747,6 +795,7 @@ CenterlineResult extract_centerline(const RepairResult& surface, const Centerlin
   WorkGraph graph = raw_skeleton(surface, result.raw_skeleton_ends);
   attach_vessel_ends(graph, surface);
   prune_twigs(graph, surface, options);
+  add_missing_junction_domes(graph, surface, options);
   add_missing_domes(graph, surface, options);
   const int pruned_nodes = static_cast<int>(graph.nodes.size());  // extensions add leaves: not these again
   for (int v = 0; v < pruned_nodes; ++v)
