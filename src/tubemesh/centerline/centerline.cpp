@@ -446,11 +446,10 @@ void add_missing_junction_domes(WorkGraph& graph, const RepairResult& surface, c
 
 /// Gives a twig to every dome on a vessel's side the skeleton has none for: a sac that the flow
 /// contracted into the vessel's own axis, its vertices mapped to the vessel's nodes (half the
-/// random trees' side aneurysms).  A node of two neighbours whose
-/// vertices reach `options.dome_protrusion` vessel radii from the vessel's axis, or the farthest
-/// of a run of such nodes, gets a new leaf, and the run's vertices beyond twice the radius take
-/// it as their node.  The leaf goes where the dome is widest between the node and those vertices'
-/// centroid (which lies near the dome's far wall); extend_into_dome() then keeps it or drops it.
+/// random trees' side aneurysms).  A node of two neighbours whose vertices reach
+/// `options.dome_protrusion` vessel radii from the vessel's axis, or the farthest of a run of such
+/// nodes, gets a new leaf (add_dome_leaf), and the run's vertices beyond twice the radius take it
+/// as their node; extend_into_dome() then keeps it or drops it.
 void add_missing_domes(WorkGraph& graph, const RepairResult& surface, const CenterlineOptions& options) {
   const int count = static_cast<int>(graph.nodes.size());
   std::vector<double> reach(count, 0.0);  // in vessel radii; 0 when not a candidate
