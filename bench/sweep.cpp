@@ -34,15 +34,6 @@ struct Args {
   bool keep_all = false;  // the folders of the successes too
 };
 
-/// The sweep's tree for a seed: branches spread over 5..60 (23 is prime to 56, so every 56
-/// consecutive seeds take each count once), the features of the command line's `random`.
-synth::ExampleOptions sweep_tree(unsigned seed) {
-  synth::ExampleOptions options;
-  options.seed = seed;
-  options.branches = 5 + static_cast<int>((seed - 1) * 23 % 56);
-  return synth::with_seeded_features(options);
-}
-
 // The child: the tree, its true centerline, the pipeline; its progress lines go to log.txt.
 void mesh_tree(const synth::ExampleOptions& options, const fs::path& dir) {
   if (std::freopen((dir / "log.txt").c_str(), "w", stderr) == nullptr) std::_Exit(1);
@@ -102,7 +93,7 @@ int main(int argc, char** argv) {
   std::vector<bench::TreeRun> trees(static_cast<std::size_t>(args.count));
   std::vector<CenterlineGraph> truths(trees.size());
   for (std::size_t i = 0; i < trees.size(); ++i) {
-    trees[i].options = sweep_tree(args.first + static_cast<unsigned>(i));
+    trees[i].options = synth::sweep_tree(args.first + static_cast<unsigned>(i));
     try {
       truths[i] = synth::example_centerline("random", trees[i].options);
       trees[i].features = bench::tree_features(truths[i]);

@@ -89,10 +89,7 @@ TEST(Centerline, RandomTreesHaveTheirTrueTopology) {
 TEST(Centerline, BifurcationAneurysmsTheSkeletonContractsIntoTheJunctionGetTheirBlindEnd) {
   // Sweep seed 76 (50 branches): the flow contracts the sac over a bifurcation into the
   // junction's node, so no twig reaches it and the node's vertices reach out into the sac.
-  synth::ExampleOptions options;
-  options.seed = 76;
-  options.branches = 50;
-  const synth::Example example = synth::make_example("random", synth::with_seeded_features(options));
+  const synth::Example example = synth::make_example("random", synth::sweep_tree(76));
   ASSERT_EQ(node_count(example.centerline, NodeType::blind_end), 1);
   const CenterlineResult c = extract_centerline(repaired(example));
   EXPECT_EQ(c.raw_skeleton_ends, example.vessel_ends);  // the skeleton has no twig into the sac
@@ -105,14 +102,11 @@ TEST(Centerline, BifurcationAneurysmsTheSkeletonContractsIntoTheJunctionGetTheir
 }
 
 TEST(Centerline, SideAneurysmsTheSkeletonContractsStillGetTheirBlindEnd) {
-  // Trees of the robustness sweep (seed S, 5 + 23 (S - 1) mod 56 branches, features from the
-  // seed) whose side aneurysm the flow contracts into its vessel's axis: no twig reaches the sac.
-  for (const auto& [seed, branches] : {std::pair{94u, 16}, std::pair{143u, 23}}) {
+  // Trees of the robustness sweep (16 and 23 branches) whose side aneurysm the flow contracts into
+  // its vessel's axis: no twig reaches the sac.
+  for (const unsigned seed : {94u, 143u}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
-    synth::ExampleOptions options;
-    options.seed = seed;
-    options.branches = branches;
-    const synth::Example example = synth::make_example("random", synth::with_seeded_features(options));
+    const synth::Example example = synth::make_example("random", synth::sweep_tree(seed));
     const CenterlineResult c = extract_centerline(repaired(example));
     EXPECT_EQ(c.raw_skeleton_ends, example.vessel_ends);  // the skeleton has no twig into the sac
     EXPECT_EQ(node_count(c.graph, NodeType::blind_end), node_count(example.centerline, NodeType::blind_end));

@@ -200,15 +200,11 @@ TEST(Hex, EverySyntheticExampleMeetsTheIssuesFigures) {
 }
 
 TEST(Hex, CrowdedJunctionsUnfoldWhenTheWallSlides) {
-  // Trees of the robustness sweep (seed S, 5 + 23 (S - 1) mod 56 branches, features from the
-  // seed) with 5-way splits, whose wall hexes at a crotch stayed inverted (3 and 13) while only
-  // the inner points moved.
-  for (const auto& [seed, branches] : {std::pair{99u, 19}, std::pair{157u, 9}}) {
+  // Trees of the robustness sweep (19 and 9 branches) with 5-way splits, whose wall hexes at a
+  // crotch stayed inverted (3 and 13) while only the inner points moved.
+  for (const unsigned seed : {99u, 157u}) {
     SCOPED_TRACE("seed " + std::to_string(seed));
-    synth::ExampleOptions options;
-    options.seed = seed;
-    options.branches = branches;
-    const synth::Example example = synth::make_example("random", synth::with_seeded_features(options));
+    const synth::Example example = synth::make_example("random", synth::sweep_tree(seed));
     const HexRun run = meshed(testing::soup_of(example.surface));
     expect_meets_the_issue(run.hex, run.input.ends.size(), ("random seed " + std::to_string(seed)).c_str());
   }

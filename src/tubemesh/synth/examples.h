@@ -54,6 +54,11 @@ struct Example {
 /// aneurysms each 0 (60 %), 1 (30 %) or 2 (10 %).  The same seed gives the same choice everywhere.
 [[nodiscard]] ExampleOptions with_seeded_features(ExampleOptions options);
 
+/// \brief The robustness sweep's tree for `seed` (bench/sweep.cpp, and the tests that keep its
+/// failures mended): 5 + 23 (seed - 1) mod 56 branches, spread over 5..60 (23 is prime to 56, so
+/// every 56 consecutive seeds take each count once), and the features of with_seeded_features.
+[[nodiscard]] ExampleOptions sweep_tree(unsigned seed);
+
 /// \brief Generates the named example.
 /// \throw InvalidInputError ("example") for an unknown name or invalid options
 /// \throw NotMeshableError ("example") when a random tree cannot be grown without collisions

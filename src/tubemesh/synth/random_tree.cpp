@@ -610,6 +610,13 @@ TubeTree random_tree(const ExampleOptions& options) {
 
 }  // namespace detail
 
+ExampleOptions sweep_tree(unsigned seed) {
+  ExampleOptions options;
+  options.seed = seed;
+  options.branches = 5 + static_cast<int>((seed - 1) * 23 % 56);
+  return with_seeded_features(options);
+}
+
 ExampleOptions with_seeded_features(ExampleOptions options) {
   // Its own stream, so the features do not shift the shape's draws.
   Random random(options.seed * 2654435761u + 1013904223u);
