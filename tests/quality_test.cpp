@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // Quality stage: scaled Jacobians checked cell by cell against the installed vtkMeshQuality,
 // exact values on known shapes, Hausdorff distances on shapes with known answers, summaries.
+#include <CGAL/Exact_predicates_exact_constructions_kernel.h>
 #include <gtest/gtest.h>
 #include <vtkCellData.h>
 #include <vtkCellType.h>
@@ -595,6 +596,51 @@ TEST(QualityDistance, TheLocatorFindsTheNearestPointAndTriangleWithOrWithoutHint
   EXPECT_THROW((void)locator.nearest(points, &too_few), InvalidInputError);
   const std::vector<SurfacePoint> out_of_range(3, SurfacePoint{Vec3::Zero(), 2});
   EXPECT_THROW((void)locator.nearest(points, &out_of_range), InvalidInputError);
+}
+
+TEST(QualityDistance, TheLocatorsDistanceToATriangleIsExactInEveryRegionAndOnDegenerateOnes) {
+  // Points all around single triangles (beyond each corner, each edge, above the face), and
+  // triangles that are slivers, needles, segments and points; the judge is CGAL's exact kernel.
+  using Exact = CGAL::Exact_predicates_exact_constructions_kernel;
+  const auto exact = [](const Vec3& p) { return Exact::Point_3(p.x(), p.y(), p.z()); };
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  const auto any = [&] { return Vec3(unit(random), unit(random), unit(random)); };
+  for (int t = 0; t < 300; ++t) {
+    TriangleMesh triangle;
+    const Vec3 a = any(), b = any();
+    switch (t % 5) {
+      case 0:
+        triangle.points = {a, b, any()};
+        break;
+      case 1:
+        triangle.points = {a, b, a + 0.5 * (b - a) + 1e-9 * any()};
+        break;  // a sliver
+      case 2:
+        triangle.points = {a, b, a + 2.0 * (b - a)};
+        break;  // collinear
+      case 3:
+        triangle.points = {a, a, b};
+        break;  // two corners coincide
+      default:
+        triangle.points = {a, a, a};
+        break;  // a point
+    }
+    triangle.triangles = {{0, 1, 2}};
+    const SurfaceLocator locator(triangle);
+    std::vector<Vec3> points;
+    for (int k = 0; k < 40; ++k) points.push_back(2.0 * any());
+    const std::vector<double> distance = locator.distances(points);
+    const std::vector<SurfacePoint> nearest = locator.nearest(points);
+    const Exact::Triangle_3 judge(exact(triangle.points[0]), exact(triangle.points[1]), exact(triangle.points[2]));
+    for (std::size_t k = 0; k < points.size(); ++k) {
+      const double truth = std::sqrt(CGAL::to_double(CGAL::squared_distance(exact(points[k]), judge)));
+      EXPECT_NEAR(distance[k], truth, 1e-12) << "triangle " << t << ", point " << k;
+      EXPECT_NEAR((nearest[k].point - points[k]).norm(), truth, 1e-12) << "triangle " << t << ", point " << k;
+      EXPECT_LT(CGAL::to_double(CGAL::squared_distance(exact(nearest[k].point), judge)), 1e-24)
+          << "the nearest point lies off the triangle: triangle " << t << ", point " << k;
+    }
+  }
 }
 
 TEST(QualityDistance, RejectsEmptyAndInvalidMeshes) {

@@ -23,15 +23,74 @@ namespace {
 using Kernel = CGAL::Simple_cartesian<double>;
 using Point = Kernel::Point_3;
 using Triangle = Kernel::Triangle_3;
-using Primitive = CGAL::AABB_triangle_primitive<Kernel, std::vector<Triangle>::const_iterator>;
-using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
-
-// Finer than this many segments per triangle edge is never useful (and keeps counts in range).
-constexpr int kMaxSubdivisions = 1 << 15;
 
 Point to_point(const Vec3& p) {
   return {p.x(), p.y(), p.z()};
 }
+using Primitive = CGAL::AABB_triangle_primitive<Kernel, std::vector<Triangle>::const_iterator>;
+
+// The point of segment [a, b] nearest to q (a when the segment is a point).
+Vec3 nearest_on_segment(const Vec3& a, const Vec3& b, const Vec3& q) {
+  const Vec3 ab = b - a;
+  const double length2 = ab.squaredNorm();
+  return length2 > 0.0 ? Vec3(a + std::clamp((q - a).dot(ab) / length2, 0.0, 1.0) * ab) : a;
+}
+
+// The point of triangle abc nearest to q, by the region test of Ericson (Real-Time Collision
+// Detection, 5.1.5): a few dot products, where CGAL's generic projection builds planes and
+// orientation tests (it was the largest cost of every closest-point query, and it misses the
+// nearest point of a flat triangle). On a flat or nearly flat triangle the region test's
+// weights are rounding noise: there the nearest of its edges' points and its (on-triangle)
+// face point is taken.
+Vec3 nearest_on_triangle(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& q) {
+  const Vec3 ab = b - a, ac = c - a, ap = q - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0.0 && d2 <= 0.0) return a;
+  const Vec3 bp = q - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0.0 && d4 <= d3) return b;
+  const Vec3 cp = q - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0.0 && d5 <= d6) return c;
+  const double vc = d1 * d4 - d3 * d2, vb = d5 * d2 - d1 * d6, va = d3 * d6 - d5 * d4;
+  const double area2 = va + vb + vc;  // |ab x ac|^2, up to rounding
+  if (area2 > 1e-10 * ab.squaredNorm() * ac.squaredNorm()) {
+    if (vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0) return a + (d1 / (d1 - d3)) * ab;
+    if (vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0) return a + (d2 / (d2 - d6)) * ac;
+    if (va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0) return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+    return a + (vb / area2) * ab + (vc / area2) * ac;
+  }
+  Vec3 nearest = nearest_on_segment(a, b, q);
+  for (const Vec3& candidate : {nearest_on_segment(b, c, q), nearest_on_segment(c, a, q)})
+    if ((candidate - q).squaredNorm() < (nearest - q).squaredNorm()) nearest = candidate;
+  if (va > 0.0 && vb > 0.0 && vc > 0.0) {
+    const Vec3 face = a + (vb / area2) * ab + (vc / area2) * ac;
+    if ((face - q).squaredNorm() < (nearest - q).squaredNorm()) nearest = face;
+  }
+  return nearest;
+}
+
+Vec3 to_vec(const Point& p) {
+  return {p.x(), p.y(), p.z()};
+}
+
+// CGAL's AABB traits with the closest-point functor above (the tree's search calls it through
+// its traits type, so hiding the base's `closest_point_object` is enough).
+struct NearestPointTraits : CGAL::AABB_traits<Kernel, Primitive> {
+  class Closest_point {
+   public:
+    Point operator()(const Point& p, const Primitive& primitive, const Point& bound) const {
+      const Triangle& t = primitive.datum();
+      const Point nearest = to_point(nearest_on_triangle(to_vec(t[0]), to_vec(t[1]), to_vec(t[2]), to_vec(p)));
+      return CGAL::compare_distance_to_point(p, nearest, bound) == CGAL::LARGER ? bound : nearest;
+    }
+  };
+  [[nodiscard]] Closest_point closest_point_object() const { return {}; }
+};
+using Tree = CGAL::AABB_tree<NearestPointTraits>;
+
+// Finer than this many segments per triangle edge is never useful (and keeps counts in range).
+constexpr int kMaxSubdivisions = 1 << 15;
 
 void check_surface(const TriangleMesh& mesh, const char* role) {
   if (mesh.points.empty() || mesh.triangles.empty()) {
