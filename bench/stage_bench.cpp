@@ -3,6 +3,7 @@
 // trees.  Run: build/bench/tubemesh_bench [--benchmark_filter=centerline|decomposition|quad|surface|hex]
 #include <benchmark/benchmark.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include <sys/resource.h>
@@ -12,6 +13,7 @@
 #include "tubemesh/hex/hex.h"
 #include "tubemesh/io/read_surface.h"
 #include "tubemesh/quad/quad.h"
+#include "tubemesh/quality/distance.h"
 #include "tubemesh/surface/refine_rows.h"
 #include "tubemesh/surface/surface.h"
 #include "tubemesh/synth/examples.h"
@@ -104,6 +106,21 @@ void hex_real(benchmark::State& state, const char* file, double density) {
   state.counters["peak_rss_mb"] = static_cast<double>(usage.ru_maxrss) / 1024.0;
 }
 
+/// Closest-point queries against the repaired cerebral tree (most of the surface and hex stages'
+/// time): its own samples at the Hausdorff spacing, each moved off the wall by up to 0.2 % of the
+/// diagonal, as a fitted surface's samples are.
+void distance_queries_real(benchmark::State& state, const char* file) {
+  if (!std::filesystem::exists(real(file))) return state.SkipWithError("real data absent");
+  const RepairResult surface = repair_surface(read_polygon_soup(real(file)));
+  const double diagonal = bounding_box(surface.mesh.points).diagonal();
+  std::vector<Vec3> points = sample_surface(surface.mesh, DistanceOptions{}.relative_spacing * diagonal).points;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    points[i] += 0.002 * diagonal * std::sin(20.0 * points[i].x() / diagonal) * Vec3(0.6, 0.48, 0.64);
+  const SurfaceLocator locator(surface.mesh);
+  for (auto _ : state) benchmark::DoNotOptimize(locator.distances(points));
+  state.counters["queries"] = static_cast<double>(points.size());
+}
+
 void centerline_random_tree(benchmark::State& state) {
   synth::ExampleOptions options;
   options.branches = static_cast<int>(state.range(0));
@@ -125,6 +142,7 @@ BENCHMARK_CAPTURE(decomposition_real, Cerebral, "gmsh_cerebral.stl")->Unit(bench
 BENCHMARK_CAPTURE(parameterization_and_quad_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(surface_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(hex_real, CerebralAtPaperSize, "gmsh_cerebral.stl", 0.3)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(distance_queries_real, Cerebral, "gmsh_cerebral.stl")->Unit(benchmark::kMillisecond);
 BENCHMARK(centerline_random_tree)->Arg(10)->Arg(40)->Unit(benchmark::kMillisecond);
 
 }  // namespace

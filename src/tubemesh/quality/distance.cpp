@@ -74,20 +74,57 @@ Vec3 to_vec(const Point& p) {
   return {p.x(), p.y(), p.z()};
 }
 
-// CGAL's AABB traits with the closest-point functor above (the tree's search calls it through
-// its traits type, so hiding the base's `closest_point_object` is enough).
-struct NearestPointTraits : CGAL::AABB_traits<Kernel, Primitive> {
-  class Closest_point {
-   public:
-    Point operator()(const Point& p, const Primitive& primitive, const Point& bound) const {
-      const Triangle& t = primitive.datum();
-      const Point nearest = to_point(nearest_on_triangle(to_vec(t[0]), to_vec(t[1]), to_vec(t[2]), to_vec(p)));
-      return CGAL::compare_distance_to_point(p, nearest, bound) == CGAL::LARGER ? bound : nearest;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
+using Node = CGAL::AABB_node<CGAL::AABB_traits<Kernel, Primitive>>;
+
+double squared_distance_to_box(const Point& p, const CGAL::Bbox_3& box) {
+  double distance2 = 0.0;
+  for (int axis = 0; axis < 3; ++axis) {
+    const double outside = std::max({box.min(axis) - p[axis], p[axis] - box.max(axis), 0.0});
+    distance2 += outside * outside;
+  }
+  return distance2;
+}
+
+// The nearest point of the tree's triangles to a query, searched nearest box first, for the
+// tree's `traversal_with_priority`. CGAL 5.5's own closest-point search visits the two children
+// of a node in a fixed order and tests every box against a sphere it constructs anew; descending
+// into the nearer box first shrinks the search radius sooner, so far fewer boxes are opened.
+class NearestFirstSearch {
+ public:
+  using Priority = double;  // higher first: the negated squared distance to the box
+
+  NearestFirstSearch(const Point& query, const Point& hint, std::vector<Triangle>::const_iterator hint_triangle)
+      : nearest_(hint), triangle_(hint_triangle), distance2_(CGAL::squared_distance(query, hint)) {}
+
+  [[nodiscard]] bool go_further() const { return true; }
+  void intersection(const Point& query, const Primitive& primitive) {
+    const Triangle& t = primitive.datum();
+    const Vec3 q = to_vec(query);
+    const Vec3 candidate = nearest_on_triangle(to_vec(t[0]), to_vec(t[1]), to_vec(t[2]), q);
+    const double distance2 = (candidate - q).squaredNorm();
+    if (distance2 < distance2_) {
+      distance2_ = distance2;
+      nearest_ = to_point(candidate);
+      triangle_ = primitive.id();
     }
-  };
-  [[nodiscard]] Closest_point closest_point_object() const { return {}; }
+  }
+  [[nodiscard]] bool do_intersect(const Point& query, const Node& node) const {
+    return squared_distance_to_box(query, node.bbox()) < distance2_;
+  }
+  [[nodiscard]] std::pair<bool, Priority> do_intersect_with_priority(const Point& query, const Node& node) const {
+    const double distance2 = squared_distance_to_box(query, node.bbox());
+    return {distance2 < distance2_, -distance2};
+  }
+
+  [[nodiscard]] const Point& nearest() const { return nearest_; }
+  [[nodiscard]] std::vector<Triangle>::const_iterator triangle() const { return triangle_; }
+
+ private:
+  Point nearest_;
+  std::vector<Triangle>::const_iterator triangle_;
+  double distance2_;
 };
-using Tree = CGAL::AABB_tree<NearestPointTraits>;
 
 // Finer than this many segments per triangle edge is never useful (and keeps counts in range).
 constexpr int kMaxSubdivisions = 1 << 15;
@@ -219,11 +256,30 @@ class SurfaceIndex {
     tree_.insert(triangles_.cbegin(), triangles_.cend());
     tree_.build();
     tree_.accelerate_distance_queries();
+    std::vector<double> edge2;
+    edge2.reserve(triangles_.size());
+    for (const Triangle& t : triangles_) edge2.push_back(CGAL::squared_distance(t[0], t[1]));
+    std::nth_element(edge2.begin(), edge2.begin() + static_cast<std::ptrdiff_t>(edge2.size() / 2), edge2.end());
+    hint_reach2_ = 0.25 * edge2[edge2.size() / 2];
   }
   SurfaceIndex(const SurfaceIndex&) = delete;
   SurfaceIndex& operator=(const SurfaceIndex&) = delete;
 
   [[nodiscard]] const Tree& tree() const { return tree_; }
+  /// The nearest point to `query`, searched from a point of the surface and its triangle.
+  [[nodiscard]] SurfacePoint nearest(const Point& query, const Point& hint,
+                                     std::vector<Triangle>::const_iterator hint_triangle) const {
+    NearestFirstSearch search(query, hint, hint_triangle);
+    tree_.traversal_with_priority(query, search);
+    return {to_vec(search.nearest()), triangle_index(search.triangle())};
+  }
+  /// The nearest point to `query`, searched from the kd-tree's hint.
+  [[nodiscard]] SurfacePoint nearest(const Point& query) const {
+    const auto [hint, triangle] = tree_.best_hint(query);
+    return nearest(query, hint, triangle);
+  }
+  /// Squared half median edge: a query this close to the last one takes its answer as the hint.
+  [[nodiscard]] double hint_reach2() const { return hint_reach2_; }
   [[nodiscard]] int triangle_index(std::vector<Triangle>::const_iterator primitive) const {
     return static_cast<int>(primitive - triangles_.cbegin());
   }
@@ -235,6 +291,7 @@ class SurfaceIndex {
  private:
   std::vector<Triangle> triangles_;  // the tree points into this vector
   Tree tree_;
+  double hint_reach2_ = 0.0;
 };
 
 }  // namespace
@@ -328,17 +385,18 @@ std::vector<SurfacePoint> SurfaceLocator::nearest(const std::vector<Vec3>& point
                                                std::to_string((*near)[i].triangle) + " of " +
                                                std::to_string(index_->triangle_count()));
   std::vector<SurfacePoint> found(points.size());
-  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 256),
-                    [&](const tbb::blocked_range<std::size_t>& range) {
-                      for (std::size_t i = range.begin(); i != range.end(); ++i) {
-                        const Point query = to_point(points[i]);
-                        const auto [point, primitive] =
-                            near ? index_->tree().closest_point_and_primitive(
-                                       query, {to_point((*near)[i].point), index_->primitive((*near)[i].triangle)})
-                                 : index_->tree().closest_point_and_primitive(query);
-                        found[i] = {Vec3(point.x(), point.y(), point.z()), index_->triangle_index(primitive)};
-                      }
-                    });
+  tbb::parallel_for(
+      tbb::blocked_range<std::size_t>(0, points.size(), 256), [&](const tbb::blocked_range<std::size_t>& range) {
+        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+          const Point query = to_point(points[i]);
+          // Without hints, the last answer is one when close by (as in `distances`).
+          const bool near_last =
+              !near && i != range.begin() && (points[i] - points[i - 1]).squaredNorm() < index_->hint_reach2();
+          const SurfacePoint* hint = near ? &(*near)[i] : near_last ? &found[i - 1] : nullptr;
+          found[i] = hint ? index_->nearest(query, to_point(hint->point), index_->primitive(hint->triangle))
+                          : index_->nearest(query);
+        }
+      });
   return found;
 }
 
@@ -346,17 +404,18 @@ std::vector<double> SurfaceLocator::distances(const std::vector<Vec3>& points) c
   std::vector<double> distance(points.size());
   tbb::parallel_for(
       tbb::blocked_range<std::size_t>(0, points.size(), 256), [&](const tbb::blocked_range<std::size_t>& range) {
-        // Neighbours in the list are often neighbours in space (the samples of one
-        // edge): the last answer is the hint when it is closer than the tree's own
-        // (a hint only prunes the search; the answer is exact either way).
-        Point last;
+        // Neighbours in the list are often neighbours in space (the samples of one edge or
+        // triangle): the last answer is the hint when the last point lies within half an edge of
+        // this one, the kd-tree's hint otherwise (a hint only prunes the search; the answer is
+        // exact either way).
+        SurfacePoint last;
         for (std::size_t i = range.begin(); i != range.end(); ++i) {
           const Point query = to_point(points[i]);
-          Point hint = index_->tree().best_hint(query).first;
-          if (i != range.begin() && CGAL::squared_distance(query, last) < CGAL::squared_distance(query, hint))
-            hint = last;
-          last = index_->tree().closest_point(query, hint);
-          distance[i] = std::sqrt(CGAL::squared_distance(query, last));
+          const bool near_last =
+              i != range.begin() && (points[i] - points[i - 1]).squaredNorm() < index_->hint_reach2();
+          last = near_last ? index_->nearest(query, to_point(last.point), index_->primitive(last.triangle))
+                           : index_->nearest(query);
+          distance[i] = (last.point - points[i]).norm();
         }
       });
   return distance;
