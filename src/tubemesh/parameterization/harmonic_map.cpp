@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
 #include <numbers>
 #include <queue>
 #include <set>
@@ -23,6 +22,44 @@ using Edge = std::pair<int, int>;  // (lower, higher) vertex
 Edge edge_of(int a, int b) {
   return {std::min(a, b), std::max(a, b)};
 }
+
+/// The triangles' edges, each once and sorted, with the corners that name each: sorted vectors
+/// where std::map's nodes cost most of a branch's map (iterating them in the same order keeps
+/// every sum, and so the result, as it was).
+struct EdgeTable {
+  std::vector<Edge> edges;                  // sorted, each once
+  std::vector<std::array<int, 3>> edge_of;  // per triangle corner k: its edge to corner k + 1
+  std::vector<int> first;                   // per edge, into `corners`; edges.size() + 1 of them
+  std::vector<int> corners;                 // 3 f + k, grouped by edge, ascending within one
+
+  explicit EdgeTable(const std::vector<std::array<int, 3>>& triangles) {
+    std::vector<std::pair<Edge, int>> keyed;
+    keyed.reserve(3 * triangles.size());
+    for (std::size_t f = 0; f < triangles.size(); ++f)
+      for (int k = 0; k < 3; ++k)
+        keyed.emplace_back(tubemesh::edge_of(triangles[f][k], triangles[f][(k + 1) % 3]), static_cast<int>(3 * f) + k);
+    std::sort(keyed.begin(), keyed.end());
+    edge_of.resize(triangles.size());
+    corners.reserve(keyed.size());
+    for (std::size_t i = 0; i < keyed.size(); ++i) {
+      if (i == 0 || keyed[i].first != keyed[i - 1].first) {
+        edges.push_back(keyed[i].first);
+        first.push_back(static_cast<int>(i));
+      }
+      const int corner = keyed[i].second;
+      edge_of[static_cast<std::size_t>(corner / 3)][static_cast<std::size_t>(corner % 3)] =
+          static_cast<int>(edges.size()) - 1;
+      corners.push_back(corner);
+    }
+    first.push_back(static_cast<int>(keyed.size()));
+  }
+  /// The index of edge (a, b), -1 when no triangle has it.
+  [[nodiscard]] int find(int a, int b) const {
+    const Edge e = tubemesh::edge_of(a, b);
+    const auto at = std::lower_bound(edges.begin(), edges.end(), e);
+    return at != edges.end() && *at == e ? static_cast<int>(at - edges.begin()) : -1;
+  }
+};
 
 /// Cotangent of the angle at `c` in triangle a-b-c, bounded so that slivers stay finite.
 double cotangent(const Vec3& a, const Vec3& b, const Vec3& c) {
@@ -79,19 +116,21 @@ std::vector<int> find_seam(const CylinderProblem& problem, const std::vector<std
 /// 1 at the corners of seam vertices in triangles on the seam's left (the side where v is near
 /// 1: the triangles holding the seam's half-edges, and the fans around each seam vertex up to
 /// the seam edges and the boundary), else 0.
-std::vector<std::array<double, 3>> seam_offsets(const CylinderProblem& problem, const std::vector<int>& seam) {
+std::vector<std::array<double, 3>> seam_offsets(const CylinderProblem& problem, const EdgeTable& table,
+                                                const std::vector<int>& seam) {
   const int faces = static_cast<int>(problem.triangles.size());
   std::vector<std::array<double, 3>> offset(faces, {0.0, 0.0, 0.0});
-  std::map<Edge, std::vector<int>> faces_of_edge;
-  std::map<std::pair<int, int>, int> face_of_halfedge;
-  std::vector<std::vector<int>> faces_of_vertex(problem.points.size());
-  for (int f = 0; f < faces; ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int a = problem.triangles[f][k], b = problem.triangles[f][(k + 1) % 3];
-      faces_of_edge[edge_of(a, b)].push_back(f);
-      face_of_halfedge[{a, b}] = f;
-      faces_of_vertex[a].push_back(f);
-    }
+  // The triangle holding half-edge a -> b (the last one, should there be two), -1 for none.
+  const auto face_of_halfedge = [&](int a, int b) {
+    const int e = table.find(a, b);
+    int face = -1;
+    if (e >= 0)
+      for (int i = table.first[e]; i < table.first[e + 1]; ++i) {
+        const int f = table.corners[i] / 3, k = table.corners[i] % 3;
+        if (problem.triangles[f][k] == a) face = f;
+      }
+    return face;
+  };
   std::set<Edge> seam_edges;
   for (std::size_t i = 0; i + 1 < seam.size(); ++i) seam_edges.insert(edge_of(seam[i], seam[i + 1]));
   for (std::size_t i = 0; i < seam.size(); ++i) {
@@ -99,8 +138,8 @@ std::vector<std::array<double, 3>> seam_offsets(const CylinderProblem& problem, 
     std::vector<int> stack;
     std::set<int> left;
     auto seed = [&](int a, int b) {
-      const auto found = face_of_halfedge.find({a, b});
-      if (found != face_of_halfedge.end() && left.insert(found->second).second) stack.push_back(found->second);
+      const int face = face_of_halfedge(a, b);
+      if (face >= 0 && left.insert(face).second) stack.push_back(face);
     };
     if (i + 1 < seam.size()) seed(s, seam[i + 1]);
     if (i > 0) seed(seam[i - 1], s);
@@ -109,8 +148,9 @@ std::vector<std::array<double, 3>> seam_offsets(const CylinderProblem& problem, 
       stack.pop_back();
       for (int w : problem.triangles[f]) {
         if (w == s || seam_edges.count(edge_of(s, w))) continue;
-        for (int g : faces_of_edge[edge_of(s, w)])
-          if (left.insert(g).second) stack.push_back(g);
+        const int e = table.find(s, w);
+        for (int c = table.first[e]; c < table.first[e + 1]; ++c)
+          if (left.insert(table.corners[c] / 3).second) stack.push_back(table.corners[c] / 3);
       }
     }
     for (int f : left)
@@ -129,8 +169,8 @@ struct Field {
 
 /// Solves sum_j w_ij (x_i - x_j - jump_ij) = 0 at every vertex not `fixed`, for every field, with
 /// one factorization of the matrix they share.
-void solve_laplace(const std::map<Edge, std::pair<double, double>>& edges, const std::vector<bool>& fixed,
-                   const std::vector<Field>& fields) {
+void solve_laplace(const std::vector<Edge>& edges, const std::vector<double>& weight, const std::vector<double>& jump,
+                   const std::vector<bool>& fixed, const std::vector<Field>& fields) {
   const int n = static_cast<int>(fixed.size());
   std::vector<int> unknown(n, -1);
   int unknowns = 0;
@@ -148,9 +188,9 @@ void solve_laplace(const std::map<Edge, std::pair<double, double>>& edges, const
       if (unknown[j] < 0) rhs(unknown[i], static_cast<Eigen::Index>(f)) += w * (*fields[f].x)[j];
     }
   };
-  for (const auto& [edge, value] : edges) {
-    add(edge.first, edge.second, value.first, value.second);
-    add(edge.second, edge.first, value.first, -value.second);
+  for (std::size_t e = 0; e < edges.size(); ++e) {
+    add(edges[e].first, edges[e].second, weight[e], jump[e]);
+    add(edges[e].second, edges[e].first, weight[e], -jump[e]);
   }
   Eigen::SparseMatrix<double> matrix(unknowns, unknowns);
   matrix.setFromTriplets(entries.begin(), entries.end());
@@ -166,25 +206,39 @@ void solve_laplace(const std::map<Edge, std::pair<double, double>>& edges, const
 
 }  // namespace
 
-std::map<std::pair<int, int>, double> positive_cotangent_weights(const std::vector<Vec3>& points,
-                                                                 const std::vector<std::array<int, 3>>& triangles,
-                                                                 int& clamped) {
-  std::map<Edge, double> weights;
-  for (const auto& t : triangles)
+namespace {
+
+/// `positive_cotangent_weights` over a table's edges: per edge, in its order.
+std::vector<double> cotangent_weights(const std::vector<Vec3>& points, const std::vector<std::array<int, 3>>& triangles,
+                                      const EdgeTable& table, int& clamped) {
+  std::vector<double> weights(table.edges.size(), 0.0);
+  for (std::size_t f = 0; f < triangles.size(); ++f)
     for (int k = 0; k < 3; ++k) {
-      const int a = t[k], b = t[(k + 1) % 3], c = t[(k + 2) % 3];
-      weights[edge_of(a, b)] += 0.5 * cotangent(points[a], points[b], points[c]);
+      const int a = triangles[f][k], b = triangles[f][(k + 1) % 3], c = triangles[f][(k + 2) % 3];
+      weights[static_cast<std::size_t>(table.edge_of[f][k])] += 0.5 * cotangent(points[a], points[b], points[c]);
     }
   double mean = 0.0;
-  for (const auto& [edge, weight] : weights) mean += std::abs(weight);
+  for (double weight : weights) mean += std::abs(weight);
   mean /= static_cast<double>(std::max<std::size_t>(weights.size(), 1));
   clamped = 0;
-  for (auto& [edge, weight] : weights)
+  for (double& weight : weights)
     if (weight < 1e-3 * mean) {
       weight = 1e-3 * mean;
       ++clamped;
     }
   return weights;
+}
+
+}  // namespace
+
+std::vector<std::pair<std::pair<int, int>, double>> positive_cotangent_weights(
+    const std::vector<Vec3>& points, const std::vector<std::array<int, 3>>& triangles, int& clamped) {
+  const EdgeTable table(triangles);
+  const std::vector<double> weights = cotangent_weights(points, triangles, table, clamped);
+  std::vector<std::pair<Edge, double>> result;
+  result.reserve(weights.size());
+  for (std::size_t e = 0; e < weights.size(); ++e) result.emplace_back(table.edges[e], weights[e]);
+  return result;
 }
 
 std::vector<std::array<double, 2>> harmonic_disk_map(const std::vector<Vec3>& points,
@@ -260,17 +314,17 @@ CylinderMap harmonic_cylinder_map(const CylinderProblem& problem, const SeamCost
     throw NotMeshableError(kStage, "no seam joins the two contours of a branch through its inside (from " +
                                        format_position(problem.points[problem.seam_start]) + " to " +
                                        format_position(problem.points[problem.seam_end]) + ")");
-  const auto offset = seam_offsets(problem, map.seam);
+  const EdgeTable table(problem.triangles);
+  const auto offset = seam_offsets(problem, table, map.seam);
 
   // Edge weights and the jump of v along each edge, from lower to higher vertex.
-  std::map<Edge, std::pair<double, double>> edges;  // -> (weight, jump)
-  for (const auto& [edge, weight] : positive_cotangent_weights(problem.points, problem.triangles, map.clamped_weights))
-    edges[edge].first = weight;
+  const std::vector<double> weight = cotangent_weights(problem.points, problem.triangles, table, map.clamped_weights);
+  std::vector<double> jump(table.edges.size(), 0.0);
   for (std::size_t f = 0; f < problem.triangles.size(); ++f) {
     const auto& t = problem.triangles[f];
     for (int k = 0; k < 3; ++k) {
       const int a = t[k], b = t[(k + 1) % 3];
-      edges[edge_of(a, b)].second =
+      jump[static_cast<std::size_t>(table.edge_of[f][k])] =
           a < b ? offset[f][(k + 1) % 3] - offset[f][k] : offset[f][k] - offset[f][(k + 1) % 3];
     }
   }
@@ -286,9 +340,9 @@ CylinderMap harmonic_cylinder_map(const CylinderProblem& problem, const SeamCost
     if (on_boundary[i] && !problem.natural_v) v[i] = problem.boundary_v[i];
   map.u = fixed_u;
   if (problem.natural_v)
-    solve_laplace(edges, fixed_v, {{&v, true}});
+    solve_laplace(table.edges, weight, jump, fixed_v, {{&v, true}});
   else
-    solve_laplace(edges, on_boundary, {{&v, true}, {&map.u, false}});
+    solve_laplace(table.edges, weight, jump, on_boundary, {{&v, true}, {&map.u, false}});
   map.v = v;
   map.corner_v.resize(problem.triangles.size());
   for (std::size_t f = 0; f < problem.triangles.size(); ++f) {

@@ -3,7 +3,7 @@
 
 #include <array>
 #include <functional>
-#include <map>
+#include <utility>
 #include <vector>
 
 #include "tubemesh/core/types.h"
@@ -39,9 +39,9 @@ struct CylinderMap {
 };
 
 /// \brief The cotangent weight of every edge (half the sum of the two opposite cotangents),
-/// negative ones raised to 1e-3 x the mean magnitude; `clamped` counts those.  Keys are (lower,
-/// higher) vertex.
-[[nodiscard]] std::map<std::pair<int, int>, double> positive_cotangent_weights(
+/// negative ones raised to 1e-3 x the mean magnitude; `clamped` counts those.  Edges are (lower,
+/// higher) vertex, sorted.
+[[nodiscard]] std::vector<std::pair<std::pair<int, int>, double>> positive_cotangent_weights(
     const std::vector<Vec3>& points, const std::vector<std::array<int, 3>>& triangles, int& clamped);
 
 /// \brief Harmonic map of a topological disk onto the unit disk: `boundary` (a vertex loop in
