@@ -5,6 +5,8 @@
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Simple_cartesian.h>
+#include <CGAL/Spatial_sort_traits_adapter_3.h>
+#include <CGAL/spatial_sort.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
@@ -12,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <numeric>
 #include <string>
 #include <vector>
 
@@ -294,6 +297,19 @@ class SurfaceIndex {
   double hint_reach2_ = 0.0;
 };
 
+// The indices of `points` in Hilbert order (CGAL's spatial sort): neighbours in the list are
+// neighbours in space.
+std::vector<std::size_t> spatial_order(const std::vector<Vec3>& points) {
+  std::vector<Point> as_points;
+  as_points.reserve(points.size());
+  for (const Vec3& p : points) as_points.push_back(to_point(p));
+  std::vector<std::size_t> order(points.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  using Traits = CGAL::Spatial_sort_traits_adapter_3<Kernel, CGAL::Pointer_property_map<Point>::type>;
+  CGAL::spatial_sort(order.begin(), order.end(), Traits(CGAL::make_property_map(as_points)));
+  return order;
+}
+
 }  // namespace
 
 DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh& reference,
@@ -385,40 +401,55 @@ std::vector<SurfacePoint> SurfaceLocator::nearest(const std::vector<Vec3>& point
                                                std::to_string((*near)[i].triangle) + " of " +
                                                std::to_string(index_->triangle_count()));
   std::vector<SurfacePoint> found(points.size());
-  tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, points.size(), 256), [&](const tbb::blocked_range<std::size_t>& range) {
-        for (std::size_t i = range.begin(); i != range.end(); ++i) {
-          const Point query = to_point(points[i]);
-          // Without hints, the last answer is one when close by (as in `distances`).
-          const bool near_last =
-              !near && i != range.begin() && (points[i] - points[i - 1]).squaredNorm() < index_->hint_reach2();
-          const SurfacePoint* hint = near ? &(*near)[i] : near_last ? &found[i - 1] : nullptr;
-          found[i] = hint ? index_->nearest(query, to_point(hint->point), index_->primitive(hint->triangle))
-                          : index_->nearest(query);
-        }
-      });
+  if (near) {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 256),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t i = range.begin(); i != range.end(); ++i)
+                          found[i] = index_->nearest(to_point(points[i]), to_point((*near)[i].point),
+                                                     index_->primitive((*near)[i].triangle));
+                      });
+  } else {
+    search_in_spatial_order(points, [&](std::size_t i, const SurfacePoint& nearest) { found[i] = nearest; });
+  }
   return found;
 }
 
 std::vector<double> SurfaceLocator::distances(const std::vector<Vec3>& points) const {
   std::vector<double> distance(points.size());
+  search_in_spatial_order(
+      points, [&](std::size_t i, const SurfacePoint& nearest) { distance[i] = (nearest.point - points[i]).norm(); });
+  return distance;
+}
+
+template <class Answer>
+void SurfaceLocator::search_in_spatial_order(const std::vector<Vec3>& points, const Answer& answer) const {
+  // Queries in Hilbert order unless mostly in order already, so that each one's neighbour in the
+  // list is its neighbour in space: the last answer is the hint when the last query lies within half an
+  // edge of this one, the kd-tree's hint otherwise (a hint only prunes the search; the answer
+  // is exact either way).
+  std::size_t coherent = 0;
+  for (std::size_t i = 1; i < points.size(); ++i)
+    coherent += (points[i] - points[i - 1]).squaredNorm() < index_->hint_reach2();
+  std::vector<std::size_t> order;
+  if (2 * coherent >= points.size()) {  // mostly in order already (a surface's samples): sorting costs more
+    order.resize(points.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+  } else {
+    order = spatial_order(points);
+  }
   tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, points.size(), 256), [&](const tbb::blocked_range<std::size_t>& range) {
-        // Neighbours in the list are often neighbours in space (the samples of one edge or
-        // triangle): the last answer is the hint when the last point lies within half an edge of
-        // this one, the kd-tree's hint otherwise (a hint only prunes the search; the answer is
-        // exact either way).
+      tbb::blocked_range<std::size_t>(0, order.size(), 256), [&](const tbb::blocked_range<std::size_t>& range) {
         SurfacePoint last;
-        for (std::size_t i = range.begin(); i != range.end(); ++i) {
+        for (std::size_t k = range.begin(); k != range.end(); ++k) {
+          const std::size_t i = order[k];
           const Point query = to_point(points[i]);
           const bool near_last =
-              i != range.begin() && (points[i] - points[i - 1]).squaredNorm() < index_->hint_reach2();
+              k != range.begin() && (points[i] - points[order[k - 1]]).squaredNorm() < index_->hint_reach2();
           last = near_last ? index_->nearest(query, to_point(last.point), index_->primitive(last.triangle))
                            : index_->nearest(query);
-          distance[i] = (last.point - points[i]).norm();
+          answer(i, last);
         }
       });
-  return distance;
 }
 
 std::vector<double> point_distances(const std::vector<Vec3>& points, const TriangleMesh& reference) {

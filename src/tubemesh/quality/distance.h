@@ -83,6 +83,10 @@ class SurfaceLocator {
   [[nodiscard]] std::vector<double> distances(const std::vector<Vec3>& points) const;
 
  private:
+  /// Calls answer(i, nearest point to points[i]) for every i, searching in parallel.
+  template <class Answer>
+  void search_in_spatial_order(const std::vector<Vec3>& points, const Answer& answer) const;
+
   struct Index;
   std::unique_ptr<Index> index_;
 };
