@@ -263,7 +263,7 @@ class SurfaceIndex {
     edge2.reserve(triangles_.size());
     for (const Triangle& t : triangles_) edge2.push_back(CGAL::squared_distance(t[0], t[1]));
     std::nth_element(edge2.begin(), edge2.begin() + static_cast<std::ptrdiff_t>(edge2.size() / 2), edge2.end());
-    hint_reach2_ = 0.25 * edge2[edge2.size() / 2];
+    hint_reach2_ = edge2[edge2.size() / 2];
   }
   SurfaceIndex(const SurfaceIndex&) = delete;
   SurfaceIndex& operator=(const SurfaceIndex&) = delete;
@@ -281,7 +281,7 @@ class SurfaceIndex {
     const auto [hint, triangle] = tree_.best_hint(query);
     return nearest(query, hint, triangle);
   }
-  /// Squared half median edge: a query this close to the last one takes its answer as the hint.
+  /// Squared median edge: a query this close to the last one takes its answer as the hint.
   [[nodiscard]] double hint_reach2() const { return hint_reach2_; }
   [[nodiscard]] int triangle_index(std::vector<Triangle>::const_iterator primitive) const {
     return static_cast<int>(primitive - triangles_.cbegin());
@@ -424,9 +424,10 @@ std::vector<double> SurfaceLocator::distances(const std::vector<Vec3>& points) c
 template <class Answer>
 void SurfaceLocator::search_in_spatial_order(const std::vector<Vec3>& points, const Answer& answer) const {
   // Queries in Hilbert order unless mostly in order already, so that each one's neighbour in the
-  // list is its neighbour in space: the last answer is the hint when the last query lies within half an
-  // edge of this one, the kd-tree's hint otherwise (a hint only prunes the search; the answer
-  // is exact either way).
+  // list is its neighbour in space: the last answer is the hint when the last query lies within a
+  // (median) edge of this one, the kd-tree's hint otherwise (a hint only prunes the search; the
+  // answer is exact either way). Measured on gmsh_cerebral: a reach of half an edge left most
+  // samples to the kd-tree; two edges did no better than one.
   std::size_t coherent = 0;
   for (std::size_t i = 1; i < points.size(); ++i)
     coherent += (points[i] - points[i - 1]).squaredNorm() < index_->hint_reach2();
