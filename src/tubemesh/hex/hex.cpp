@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tubemesh/hex/hex.h"
 
+#include <tbb/task_group.h>
+
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -106,7 +108,7 @@ QuadMesh compact_boundary(const HexResult& hex) {
 }
 
 HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResult& decomposition,
-                         const HexOptions& options) {
+                         const HexOptions& options, const WhileMeasuring& while_measuring) {
   if (options.levels < 0 || options.levels > 5)
     throw InvalidInputError(
         kStage, "the subdivision levels must be between 0 (automatic) and 5, not " + std::to_string(options.levels));
@@ -203,9 +205,21 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   result.ends = end_patches(result.boundary, result.boundary_patch, volume.end_patches);
   result.volume = boundary_volume(result.mesh.points, result.boundary.quads);
   result.input_volume = input_volume;
-  result.distance =
-      measured ? *measured
-               : wall_distance(result.mesh.points, result.boundary.quads, result.boundary_patch, decomposition.mesh);
+  if (measured) {
+    result.distance = *measured;
+    if (while_measuring) while_measuring(result);
+    return result;
+  }
+  tbb::task_group alongside;
+  if (while_measuring) alongside.run([&] { while_measuring(result); });
+  try {
+    result.distance =
+        wall_distance(result.mesh.points, result.boundary.quads, result.boundary_patch, decomposition.mesh);
+  } catch (...) {
+    alongside.wait();  // it reads `result`: done before it goes
+    throw;
+  }
+  alongside.wait();  // rethrows what while_measuring threw
   return result;
 }
 

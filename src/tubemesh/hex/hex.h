@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -58,17 +59,23 @@ struct HexResult {
   double subdivision_seconds = 0.0;  ///< building, subdividing and relaxing, without the measurements
 };
 
+/// \brief The boundary quads with only their own points (for boundary.vtp).
+[[nodiscard]] QuadMesh compact_boundary(const HexResult& hex);
+
+/// \brief Called with the finished mesh (everything but `distance`, still to be measured) while
+/// the wall's distance to the input is measured: a caller's writing of the mesh overlaps with
+/// the measurement instead of following it (TBB may run it on either thread).
+using WhileMeasuring = std::function<void(const HexResult&)>;
+
 /// \brief Paper section 4.6: the prism volume of the fitted control mesh (initial_volume.h),
 /// refined by Catmull-Clark solid subdivision (solid_subdivision.h) into an all-hex mesh whose
 /// wall converges to the fitted limit surface (except on a blind end's central grid, split into
 /// triangles, and at the vessel ends' rims, put on the ends' planes); then its quality, its
 /// distance to the input, its volume and its vessel-end patches.
 /// \throw InvalidInputError for options out of range or levels that would make more than
-/// max_hexes; NotMeshableError, InternalError as initial_volume and subdivide
-/// \brief The boundary quads with only their own points (for boundary.vtp).
-[[nodiscard]] QuadMesh compact_boundary(const HexResult& hex);
-
+/// max_hexes; NotMeshableError, InternalError as initial_volume and subdivide; whatever
+/// `while_measuring` throws
 [[nodiscard]] HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResult& decomposition,
-                                       const HexOptions& options = {});
+                                       const HexOptions& options = {}, const WhileMeasuring& while_measuring = {});
 
 }  // namespace tubemesh

@@ -229,12 +229,17 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
   }
 
   if (last >= Stage::hex) {
-    result.hex = timed("hex", progress, timings,
-                       [&] { return build_hex_mesh(*result.surface, *result.decomposition, options.hex); });
+    // The files are written while the wall's distance is measured (their time is the stage's).
+    const auto hex_vtu = staging.file("hex.vtu"), boundary_vtp = staging.file("boundary.vtp"),
+               hex_msh = staging.file("hex.msh");
+    result.hex = timed("hex", progress, timings, [&] {
+      return build_hex_mesh(*result.surface, *result.decomposition, options.hex, [&](const HexResult& hex) {
+        write_vtu(hex_vtu, hex.mesh);
+        write_vtp(boundary_vtp, compact_boundary(hex));
+        write_msh(hex_msh, hex.mesh, hex.boundary);
+      });
+    });
     const HexResult& hex = *result.hex;
-    write_vtu(staging.file("hex.vtu"), hex.mesh);
-    write_vtp(staging.file("boundary.vtp"), compact_boundary(hex));
-    write_msh(staging.file("hex.msh"), hex.mesh, hex.boundary);
     if (hex.quality.inverted > 0)
       progress.warning("hex: " + std::to_string(hex.quality.inverted) + " of " + std::to_string(hex.mesh.hexes.size()) +
                        " hexes are inverted (scaled Jacobian <= 0)");
