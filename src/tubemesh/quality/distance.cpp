@@ -258,7 +258,14 @@ class SurfaceIndex {
     }
     tree_.insert(triangles_.cbegin(), triangles_.cend());
     tree_.build();
-    tree_.accelerate_distance_queries();
+    // The hints' kd-tree on the triangles' centroids, not on CGAL's default of each one's first
+    // corner: those repeat (every vertex is the first corner of several triangles), which made
+    // the build of a triangulated quad mesh's tree take three times as long.
+    std::vector<Tree::Point_and_primitive_id> centroids;
+    centroids.reserve(triangles_.size());
+    for (auto t = triangles_.cbegin(); t != triangles_.cend(); ++t)
+      centroids.emplace_back(CGAL::centroid((*t)[0], (*t)[1], (*t)[2]), t);
+    tree_.accelerate_distance_queries(centroids.begin(), centroids.end());
     std::vector<double> edge2;
     edge2.reserve(triangles_.size());
     for (const Triangle& t : triangles_) edge2.push_back(CGAL::squared_distance(t[0], t[1]));
