@@ -658,6 +658,12 @@ TEST(QualityDistance, RejectsEmptyAndInvalidMeshes) {
   } catch (const Error& e) {
     EXPECT_EQ(e.stage(), "quality");
   }
+  // A reference indexed beforehand gives the same answer; a locator of another surface is refused.
+  const TriangleMesh outer = uv_sphere(1.1, 8, 16);
+  const SurfaceLocator outer_locator(outer);
+  EXPECT_EQ(symmetric_hausdorff(sphere, outer, outer_locator).hausdorff, symmetric_hausdorff(sphere, outer).hausdorff);
+  const SurfaceLocator finer_locator(uv_sphere(1.1, 12, 24));
+  EXPECT_THROW((void)symmetric_hausdorff(sphere, outer, finer_locator), InvalidInputError);
 }
 
 TEST(QualityDistance, TriangulatedSplitsAlongTheShorterDiagonal) {

@@ -95,8 +95,8 @@ QuadMesh compacted(const std::vector<Vec3>& points, const std::vector<std::array
 
 /// The wall's symmetric Hausdorff distance to the trimmed input.
 DistanceResult wall_distance(const std::vector<Vec3>& points, const std::vector<std::array<int, 4>>& quads,
-                             const std::vector<int>& patch, const TriangleMesh& input) {
-  return symmetric_hausdorff(triangulated(compacted(points, quads, patch, 0)), input);
+                             const std::vector<int>& patch, const TriangleMesh& input, const SurfaceLocator& locator) {
+  return symmetric_hausdorff(triangulated(compacted(points, quads, patch, 0)), input, locator);
 }
 
 }  // namespace
@@ -108,7 +108,8 @@ QuadMesh compact_boundary(const HexResult& hex) {
 }
 
 HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResult& decomposition,
-                         const HexOptions& options, const WhileMeasuring& while_measuring) {
+                         const HexOptions& options, const SurfaceLocator* trimmed_input,
+                         const WhileMeasuring& while_measuring) {
   if (options.levels < 0 || options.levels > 5)
     throw InvalidInputError(
         kStage, "the subdivision levels must be between 0 (automatic) and 5, not " + std::to_string(options.levels));
@@ -139,12 +140,12 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   double measuring_seconds = 0.0;
   std::optional<DistanceResult> measured;  // the last level's, when the levels are automatic
   const double input_volume = enclosed_volume(decomposition.mesh);
-  // The wall's points of poor hexes slide on the trimmed input (relax_hexes.h); its index is
-  // built only when one needs it.
-  std::optional<SurfaceLocator> wall_locator;
+  // The wall's points of poor hexes slide on the trimmed input (relax_hexes.h), which the
+  // distance is measured to.
+  std::optional<SurfaceLocator> own_locator;
+  if (!trimmed_input) trimmed_input = &own_locator.emplace(decomposition.mesh);
   const std::function<Vec3(const Vec3&)> onto_wall = [&](const Vec3& p) {
-    if (!wall_locator) wall_locator.emplace(decomposition.mesh);
-    return wall_locator->nearest({p}).front().point;
+    return trimmed_input->nearest({p}).front().point;
   };
   for (int level = 1; level <= wanted; ++level) {
     if (next_count > options.max_hexes) {
@@ -167,7 +168,7 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     next_count = 8 * mesh.hexes.size();
     if (options.levels > 0) continue;
     const auto measuring = std::chrono::steady_clock::now();
-    measured = wall_distance(mesh.points, mesh.boundary.quads, mesh.boundary_patch, decomposition.mesh);
+    measured = wall_distance(mesh.points, mesh.boundary.quads, mesh.boundary_patch, decomposition.mesh, *trimmed_input);
     result.level_distance.push_back(measured->relative);
     measuring_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - measuring).count();
     const double now = result.level_distance.back();
@@ -213,8 +214,8 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   tbb::task_group alongside;
   if (while_measuring) alongside.run([&] { while_measuring(result); });
   try {
-    result.distance =
-        wall_distance(result.mesh.points, result.boundary.quads, result.boundary_patch, decomposition.mesh);
+    result.distance = wall_distance(result.mesh.points, result.boundary.quads, result.boundary_patch,
+                                    decomposition.mesh, *trimmed_input);
   } catch (...) {
     alongside.wait();  // it reads `result`: done before it goes
     throw;

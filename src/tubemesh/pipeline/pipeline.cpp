@@ -1,9 +1,13 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tubemesh/pipeline/pipeline.h"
 
+#include <tbb/task_group.h>
+
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <optional>
 
 #include "tubemesh/core/error.h"
 #include "tubemesh/io/read_surface.h"
@@ -177,9 +181,21 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
                   std::to_string(result.decomposition->mesh.triangles.size()) + " triangles");
   }
 
+  // The trimmed input indexed once for the stages after the decomposition (quad's measurement,
+  // surface, hex); built alongside the parameterization, which leaves a thread idle while its
+  // largest branch finishes.
+  std::optional<SurfaceLocator> trimmed_input;
   if (last >= Stage::parameterization) {
-    result.parameterization = timed("parameterization", progress, timings,
-                                    [&] { return parameterize(*result.decomposition, options.parameterization); });
+    tbb::task_group indexing;
+    if (last >= Stage::quad) indexing.run([&] { trimmed_input.emplace(result.decomposition->mesh); });
+    try {
+      result.parameterization = timed("parameterization", progress, timings,
+                                      [&] { return parameterize(*result.decomposition, options.parameterization); });
+    } catch (...) {
+      indexing.wait();
+      throw;
+    }
+    indexing.wait();
     result.report["parameterization"] = parameterization_report(*result.parameterization);
   }
 
@@ -189,8 +205,9 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     write_vtp(staging.file("quad_initial.vtp"), result.quad->mesh);
     result.report["quad"] = quad_report(*result.quad);
     // Every quad point is meant to lie on the (trimmed) input: say how far the farthest is.
+    const std::vector<double> off_input = trimmed_input->distances(result.quad->mesh.points);
     result.report["quad"]["max_point_distance_relative"] =
-        max_point_distance(result.quad->mesh.points, result.decomposition->mesh) /
+        (off_input.empty() ? 0.0 : *std::max_element(off_input.begin(), off_input.end())) /
         bounding_box(result.repaired.mesh.points).diagonal();
     progress.note("quad: " + result.report["quad"].dump());
   }
@@ -198,7 +215,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
   if (last >= Stage::surface) {
     result.surface = timed("surface", progress, timings, [&] {
       return fit_refined_surface(*result.decomposition, *result.parameterization, *result.quad,
-                                 options.parameterization, options.surface);
+                                 options.parameterization, options.surface, &*trimmed_input);
     });
     write_vtp(staging.file("surface.vtp"), result.surface->fit.sampled);
     const RefinedSurface& surface = *result.surface;
@@ -233,11 +250,12 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     const auto hex_vtu = staging.file("hex.vtu"), boundary_vtp = staging.file("boundary.vtp"),
                hex_msh = staging.file("hex.msh");
     result.hex = timed("hex", progress, timings, [&] {
-      return build_hex_mesh(*result.surface, *result.decomposition, options.hex, [&](const HexResult& hex) {
-        write_vtu(hex_vtu, hex.mesh);
-        write_vtp(boundary_vtp, compact_boundary(hex));
-        write_msh(hex_msh, hex.mesh, hex.boundary);
-      });
+      return build_hex_mesh(*result.surface, *result.decomposition, options.hex, &*trimmed_input,
+                            [&](const HexResult& hex) {
+                              write_vtu(hex_vtu, hex.mesh);
+                              write_vtp(boundary_vtp, compact_boundary(hex));
+                              write_msh(hex_msh, hex.mesh, hex.boundary);
+                            });
     });
     const HexResult& hex = *result.hex;
     if (hex.quality.inverted > 0)

@@ -322,7 +322,17 @@ std::vector<std::size_t> spatial_order(const std::vector<Vec3>& points) {
 DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh& reference,
                                    const DistanceOptions& options) {
   check_surface(mesh, "mesh");
+  return symmetric_hausdorff(mesh, reference, SurfaceLocator(reference), options);
+}
+
+DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh& reference,
+                                   const SurfaceLocator& reference_locator, const DistanceOptions& options) {
+  check_surface(mesh, "mesh");
   check_surface(reference, "reference");
+  if (reference_locator.triangle_count() != reference.triangles.size())
+    throw InvalidInputError("quality", "symmetric_hausdorff: the reference's locator indexes " +
+                                           std::to_string(reference_locator.triangle_count()) +
+                                           " triangles, but it has " + std::to_string(reference.triangles.size()));
   if (!(options.relative_spacing > 0.0) || !std::isfinite(options.relative_spacing) || options.max_samples == 0) {
     throw InvalidInputError("quality",
                             "symmetric_hausdorff: relative_spacing must be positive "
@@ -339,10 +349,7 @@ DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh&
   const double spacing = options.relative_spacing * diagonal;
 
   DistanceResult result;
-  {
-    const SurfaceLocator to_reference(reference);
-    result.forward = max_of(to_reference.distances(sample_surface(mesh, spacing, options.max_samples).points));
-  }
+  result.forward = max_of(reference_locator.distances(sample_surface(mesh, spacing, options.max_samples).points));
   {
     const SurfaceLocator to_mesh(mesh);
     result.backward = max_of(to_mesh.distances(sample_surface(reference, spacing, options.max_samples).points));
@@ -395,6 +402,10 @@ SurfaceLocator::SurfaceLocator(const TriangleMesh& surface) {
 }
 
 SurfaceLocator::~SurfaceLocator() = default;
+
+std::size_t SurfaceLocator::triangle_count() const {
+  return static_cast<std::size_t>(index_->triangle_count());
+}
 
 std::vector<SurfacePoint> SurfaceLocator::nearest(const std::vector<Vec3>& points,
                                                   const std::vector<SurfacePoint>* near) const {

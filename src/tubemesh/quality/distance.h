@@ -41,6 +41,13 @@ struct DistanceResult {
 [[nodiscard]] DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh& reference,
                                                  const DistanceOptions& options = {});
 
+class SurfaceLocator;
+/// \brief As above, with `reference` already indexed by `reference_locator` (built from it).
+/// \throw InvalidInputError("quality", ...) also when the locator has another triangle count
+[[nodiscard]] DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh& reference,
+                                                 const SurfaceLocator& reference_locator,
+                                                 const DistanceOptions& options = {});
+
 /// \brief Points spread over a triangle surface, each with a triangle it lies on.
 struct SurfaceSamples {
   std::vector<Vec3> points;
@@ -81,6 +88,8 @@ class SurfaceLocator {
                                                   const std::vector<SurfacePoint>* near = nullptr) const;
   /// Each of `points`' exact distance to the surface.
   [[nodiscard]] std::vector<double> distances(const std::vector<Vec3>& points) const;
+  /// How many triangles the surface has.
+  [[nodiscard]] std::size_t triangle_count() const;
 
  private:
   /// Calls answer(i, nearest point to points[i]) for every i, searching in parallel.

@@ -2,6 +2,7 @@
 #include "tubemesh/surface/refine_rows.h"
 
 #include <algorithm>
+#include <optional>
 #include <string>
 #include <utility>
 
@@ -59,10 +60,11 @@ std::pair<std::ptrdiff_t, double> score(const SurfaceResult& fit) {
 
 /// The row refinement on one parameterization; `estimating` samples at two levels at least.
 RefinedSurface refine_rows(const DecompositionResult& decomposition, const ParameterizationResult& parameterization,
-                           QuadResult quad, const SurfaceOptions& estimating, double limit) {
+                           QuadResult quad, const SurfaceOptions& estimating, double limit,
+                           const SurfaceLocator& trimmed_input) {
   const TriangleMesh& trimmed = decomposition.mesh;
   RefinedSurface result;
-  result.fit = fit_surface(quad, trimmed, estimating);
+  result.fit = fit_surface(quad, trimmed, estimating, &trimmed_input);
   result.parameterization = parameterization;
   ParameterizationResult refined = parameterization;  // only the rows change
   if (estimating.max_distance > 0.0) {
@@ -81,7 +83,7 @@ RefinedSurface refine_rows(const DecompositionResult& decomposition, const Param
       if (inserted == 0) break;  // what is left lies on caps
       inserted_rows += inserted;
       candidate_quad = build_quad_mesh(decomposition, refined);
-      candidate = fit_surface(candidate_quad, trimmed, estimating);
+      candidate = fit_surface(candidate_quad, trimmed, estimating, &trimmed_input);
       latest = &candidate;
       const auto score_now = score(candidate);
       if (score_now.first > last.first) break;
@@ -107,7 +109,8 @@ RefinedSurface refine_rows(const DecompositionResult& decomposition, const Param
 
 RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
                                    const ParameterizationResult& parameterization, QuadResult quad,
-                                   const ParameterizationOptions& parameterized_with, const SurfaceOptions& options) {
+                                   const ParameterizationOptions& parameterized_with, const SurfaceOptions& options,
+                                   const SurfaceLocator* trimmed_input) {
   if (!(options.max_distance >= 0.0) || !(options.max_distance < 0.1) || options.max_refinements < 0 ||
       options.max_refinements > 10 || options.max_densifications < 0 || options.max_densifications > 5)
     throw InvalidInputError(
@@ -126,6 +129,8 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
                std::to_string(quad.quad_row[q]) + " outside the parameterization");
   }
   const TriangleMesh& trimmed = decomposition.mesh;
+  std::optional<SurfaceLocator> own_locator;
+  if (!trimmed_input) trimmed_input = &own_locator.emplace(trimmed);
   // The error is estimated at the sampled points, so at least two levels of them (25 per quad)
   // whatever the output's level; the kept quad mesh is refitted at the output's level at the end.
   SurfaceOptions estimating = options;
@@ -134,7 +139,8 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
   // never goes below twice that (a looser --tolerance loosens it).
   const double diagonal = bounding_box(trimmed.points).diagonal();
   const double limit = std::max(options.max_distance, 2.0 * options.tolerance) * diagonal;
-  RefinedSurface result = refine_rows(decomposition, parameterization, std::move(quad), estimating, limit);
+  RefinedSurface result =
+      refine_rows(decomposition, parameterization, std::move(quad), estimating, limit, *trimmed_input);
   result.density = parameterized_with.density;
   // Rows refine along the branches only; where that leaves the fit far (around a junction's
   // crotch, on a coarse input's facets), the whole tree is parameterized again more densely
@@ -147,7 +153,8 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
     RefinedSurface candidate;
     try {
       const ParameterizationResult again = parameterize(decomposition, denser);
-      candidate = refine_rows(decomposition, again, build_quad_mesh(decomposition, again), estimating, limit);
+      candidate =
+          refine_rows(decomposition, again, build_quad_mesh(decomposition, again), estimating, limit, *trimmed_input);
     } catch (const Error& error) {
       // The user's density meshed; a denser one that cannot (too many quads, an interval
       // program or a fit that fails) leaves the result as it is.
@@ -159,7 +166,7 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
     result.densifications = k;
     result.density = denser.density;
   }
-  if (estimating.levels != options.levels) result.fit = fit_surface(result.quad, trimmed, options);
+  if (estimating.levels != options.levels) result.fit = fit_surface(result.quad, trimmed, options, trimmed_input);
   result.distance = result.fit.distance;
   return result;
 }

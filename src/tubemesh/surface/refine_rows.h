@@ -49,9 +49,11 @@ struct RefinedSurface {
 /// the result, saying why in densification_stopped.
 /// \throw InvalidInputError for a target outside [0, 0.1), rounds outside 0..10 or
 /// densifications outside 0..5; otherwise as fit_surface and build_quad_mesh on the given mesh
+/// `trimmed_input`, when given, indexes decomposition.mesh (else every fit builds its own).
 [[nodiscard]] RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
                                                  const ParameterizationResult& parameterization, QuadResult quad,
                                                  const ParameterizationOptions& parameterized_with,
-                                                 const SurfaceOptions& options = {});
+                                                 const SurfaceOptions& options = {},
+                                                 const SurfaceLocator* trimmed_input = nullptr);
 
 }  // namespace tubemesh

@@ -12,6 +12,7 @@
 #include <limits>
 #include <memory>
 #include <numeric>
+#include <optional>
 
 #include "tubemesh/core/error.h"
 #include "tubemesh/core/progress.h"
@@ -223,7 +224,8 @@ Approximation approximate_input(const QuadMesh& quads, const Far::TopologyRefine
 
 }  // namespace
 
-SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_input, const SurfaceOptions& options) {
+SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_input, const SurfaceOptions& options,
+                          const SurfaceLocator* input_locator) {
   if (!(options.tolerance > 0.0) || !(options.tolerance < 0.1))
     throw InvalidInputError(kStage, "the tolerance must be above 0 and below 0.1 of the bounding-box diagonal, not " +
                                         std::to_string(options.tolerance));
@@ -243,7 +245,9 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
   SurfaceResult result;
   result.diagonal = bounding_box(trimmed_input.points).diagonal();
   result.tolerance = options.tolerance * result.diagonal;
-  const SurfaceLocator input(trimmed_input);
+  std::optional<SurfaceLocator> own_locator;
+  if (!input_locator) input_locator = &own_locator.emplace(trimmed_input);
+  const SurfaceLocator& input = *input_locator;
 
   // Progressive-iterative approximation: move every control point by its limit point's error
   // until all limit points are within the tolerance of the quad points.
