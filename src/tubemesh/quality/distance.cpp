@@ -9,7 +9,7 @@
 #include <CGAL/spatial_sort.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <cmath>
@@ -206,7 +206,7 @@ SamplePlan sample_plan(const TriangleMesh& mesh, double spacing, std::size_t max
   }
   for (std::size_t v = 0; v < plan.vertex_triangle.size(); ++v)
     if (plan.vertex_triangle[v] >= 0) plan.vertices.push_back(static_cast<int>(v));
-  std::sort(plan.edges.begin(), plan.edges.end());
+  tbb::parallel_sort(plan.edges.begin(), plan.edges.end());
   plan.edges.erase(std::unique(plan.edges.begin(), plan.edges.end(),
                                [](const auto& x, const auto& y) { return x[0] == y[0] && x[1] == y[1]; }),
                    plan.edges.end());
