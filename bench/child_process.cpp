@@ -11,6 +11,7 @@
 #include <iterator>
 #include <stdexcept>
 
+#include "tubemesh/core/batch_allocation.h"
 #include "tubemesh/core/error.h"
 #include "tubemesh/core/progress.h"
 #include "tubemesh/pipeline/pipeline.h"
@@ -45,6 +46,7 @@ pid_t start_child(const std::function<void()>& job, const fs::path& output) {
   const pid_t child = fork();
   if (child < 0) throw std::runtime_error("fork failed");
   if (child == 0) {
+    tubemesh::use_batch_allocation();  // as the CLI does
     std::string stage, what;
     const int code = run_job(job, stage, what);
     std::error_code ignored;

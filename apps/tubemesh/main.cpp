@@ -8,6 +8,7 @@
 #include <iostream>
 #include <optional>
 
+#include "tubemesh/core/batch_allocation.h"
 #include "tubemesh/core/error.h"
 #include "tubemesh/io/read_cells.h"
 #include "tubemesh/io/write_mesh.h"
@@ -120,6 +121,7 @@ int run_quality(const std::filesystem::path& file) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  tubemesh::use_batch_allocation();
   CLI::App app{"tubemesh: structured all-quad and all-hex meshes of tubular surfaces (vessel trees, pipes)",
                "tubemesh"};
   app.set_version_flag("--version", std::string("tubemesh ") + TUBEMESH_VERSION);
