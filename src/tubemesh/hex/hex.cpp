@@ -144,6 +144,10 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   // distance is measured to.
   std::optional<SurfaceLocator> own_locator;
   if (!trimmed_input) trimmed_input = &own_locator.emplace(decomposition.mesh);
+  if (trimmed_input->triangle_count() != decomposition.mesh.triangles.size())
+    throw InvalidInputError(kStage, "the trimmed input's locator indexes " +
+                                        std::to_string(trimmed_input->triangle_count()) + " triangles, but it has " +
+                                        std::to_string(decomposition.mesh.triangles.size()));
   const std::function<Vec3(const Vec3&)> onto_wall = [&](const Vec3& p) {
     return trimmed_input->nearest({p}).front().point;
   };

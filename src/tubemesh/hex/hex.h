@@ -75,7 +75,8 @@ using WhileMeasuring = std::function<void(const HexResult&)>;
 /// \throw InvalidInputError for options out of range or levels that would make more than
 /// max_hexes; NotMeshableError, InternalError as initial_volume and subdivide; whatever
 /// `while_measuring` throws. `trimmed_input`, when given, indexes decomposition.mesh (for the
-/// sliding wall and the distance; else the stage builds its own).
+/// sliding wall and the distance; else the stage builds its own; InvalidInputError when its
+/// triangle count is another).
 [[nodiscard]] HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResult& decomposition,
                                        const HexOptions& options = {}, const SurfaceLocator* trimmed_input = nullptr,
                                        const WhileMeasuring& while_measuring = {});

@@ -26,11 +26,20 @@ namespace {
 using Kernel = CGAL::Simple_cartesian<double>;
 using Point = Kernel::Point_3;
 using Triangle = Kernel::Triangle_3;
+using Primitive = CGAL::AABB_triangle_primitive<Kernel, std::vector<Triangle>::const_iterator>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
+using Node = CGAL::AABB_node<CGAL::AABB_traits<Kernel, Primitive>>;
+
+// Finer than this many segments per triangle edge is never useful (and keeps counts in range).
+constexpr int kMaxSubdivisions = 1 << 15;
 
 Point to_point(const Vec3& p) {
   return {p.x(), p.y(), p.z()};
 }
-using Primitive = CGAL::AABB_triangle_primitive<Kernel, std::vector<Triangle>::const_iterator>;
+
+Vec3 to_vec(const Point& p) {
+  return {p.x(), p.y(), p.z()};
+}
 
 // The point of segment [a, b] nearest to q (a when the segment is a point).
 Vec3 nearest_on_segment(const Vec3& a, const Vec3& b, const Vec3& q) {
@@ -72,13 +81,6 @@ Vec3 nearest_on_triangle(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3
   }
   return nearest;
 }
-
-Vec3 to_vec(const Point& p) {
-  return {p.x(), p.y(), p.z()};
-}
-
-using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
-using Node = CGAL::AABB_node<CGAL::AABB_traits<Kernel, Primitive>>;
 
 double squared_distance_to_box(const Point& p, const CGAL::Bbox_3& box) {
   double distance2 = 0.0;
@@ -128,9 +130,6 @@ class NearestFirstSearch {
   std::vector<Triangle>::const_iterator triangle_;
   double distance2_;
 };
-
-// Finer than this many segments per triangle edge is never useful (and keeps counts in range).
-constexpr int kMaxSubdivisions = 1 << 15;
 
 void check_surface(const TriangleMesh& mesh, const char* role) {
   if (mesh.points.empty() || mesh.triangles.empty()) {
@@ -456,8 +455,12 @@ void SurfaceLocator::search_in_spatial_order(const std::vector<Vec3>& points, co
   } else {
     order = spatial_order(points);
   }
+  // Each chunk starts from the kd-tree and carries its last answer, so the chunks must not depend
+  // on the threads' timing: where two triangles are equally near, the hint decides which one is
+  // named. The simple partitioner always cuts the same chunks.
   tbb::parallel_for(
-      tbb::blocked_range<std::size_t>(0, order.size(), 256), [&](const tbb::blocked_range<std::size_t>& range) {
+      tbb::blocked_range<std::size_t>(0, order.size(), 256),
+      [&](const tbb::blocked_range<std::size_t>& range) {
         SurfacePoint last;
         for (std::size_t k = range.begin(); k != range.end(); ++k) {
           const std::size_t i = order[k];
@@ -468,7 +471,8 @@ void SurfaceLocator::search_in_spatial_order(const std::vector<Vec3>& points, co
                            : index_->nearest(query);
           answer(i, last);
         }
-      });
+      },
+      tbb::simple_partitioner());
 }
 
 std::vector<double> point_distances(const std::vector<Vec3>& points, const TriangleMesh& reference) {

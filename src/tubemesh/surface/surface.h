@@ -57,7 +57,8 @@ struct SurfaceResult {
 /// pushed to the limit surface, and each control quad's error (quad_error).
 /// \throw InvalidInputError for options out of range; SolverError when the interpolation does not
 /// reach the tolerance within max_iterations or the least-squares system cannot be solved
-/// `input_locator`, when given, indexes `trimmed_input` (a caller with several fits builds it once).
+/// `input_locator`, when given, indexes `trimmed_input` (a caller with several fits builds it
+/// once); InvalidInputError when its triangle count is another.
 [[nodiscard]] SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_input,
                                         const SurfaceOptions& options = {},
                                         const SurfaceLocator* input_locator = nullptr);
