@@ -210,6 +210,15 @@ TEST(Hex, CrowdedJunctionsUnfoldWhenTheWallSlides) {
   }
 }
 
+TEST(Hex, InvertedHexesAtACrowdedJunctionUntangleInTurnsWithRelaxing) {
+  // A sweep tree (18 branches, a 5-way split) that kept inverted hexes by its split (2 in the
+  // sweep, 1 here) when the untangling ran once before the relaxation; a relaxed neighbourhood
+  // lets a later turn unfold them.
+  const synth::Example example = synth::make_example("random", synth::sweep_tree(116));
+  const HexRun run = meshed(testing::soup_of(example.surface));
+  expect_meets_the_issue(run.hex, run.input.ends.size(), "random seed 116");
+}
+
 TEST(Hex, MoreLevelsComeCloserToTheLimitSurface) {
   const PolygonSoup y = testing::soup_of(synth::make_example("y").surface);
   HexOptions one, two;
