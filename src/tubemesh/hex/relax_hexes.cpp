@@ -79,6 +79,175 @@ constexpr double kLeastGain = 1e-4;
 // 1 turn left all 7, 4 turns 3, 8 turns 2 (76: 1 hex, 166: 5), 16 turns no fewer.
 constexpr int kMostPasses = 8;
 
+/// The points one turn moves, and the hexes around each.
+struct MovablePoints {
+  std::vector<int> point;                ///< the mesh points: the inner ones first, then the wall's
+  std::size_t inner = 0;                 ///< how many of them are inner points
+  std::vector<int> slot;                 ///< per mesh point, its index in `point`; -1 for none
+  std::vector<std::vector<int>> around;  ///< per index, the hexes holding the point
+};
+
+/// The inner points of the hexes under `below`, then (when the wall slides) their wall points.
+MovablePoints movable_points(std::size_t point_count, const std::vector<std::array<int, 8>>& hexes,
+                             const std::vector<double>& sj, const std::vector<int>& point_label, double below,
+                             bool wall_slides) {
+  MovablePoints movable;
+  std::vector<int>& slot = movable.slot;
+  std::vector<int>& candidates = movable.point;
+  slot.assign(point_count, -1);
+  for (std::size_t h = 0; h < hexes.size(); ++h) {
+    if (sj[h] >= below) continue;
+    for (int v : hexes[h])
+      if (point_label[v] == kInteriorPoint && slot[v] < 0) {
+        slot[v] = static_cast<int>(candidates.size());
+        candidates.push_back(v);
+      }
+  }
+  // The wall's points of poor hexes may slide along the wall: at a crotch, a wall hex folds where
+  // the wall turns within a cell, and no inner point alone can unfold it (12 of the sweep's
+  // failed trees: 115 inverted hexes -> 2; sv_mel's worst, by its slanted end, 0.08 -> 0.17).
+  movable.inner = candidates.size();  // the wall's come after
+  if (wall_slides)
+    for (std::size_t h = 0; h < hexes.size(); ++h) {
+      if (sj[h] >= below) continue;
+      for (int v : hexes[h])
+        if (point_label[v] == 0 && slot[v] < 0) {
+          slot[v] = static_cast<int>(candidates.size());
+          candidates.push_back(v);
+        }
+    }
+  movable.around.resize(candidates.size());
+  for (std::size_t h = 0; h < hexes.size(); ++h)
+    for (int v : hexes[h])
+      if (slot[v] >= 0) movable.around[slot[v]].push_back(static_cast<int>(h));
+  return movable;
+}
+
+/// Which points have moved, over all turns (relax_poor_hexes returns their count).
+struct MovedPoints {
+  explicit MovedPoints(std::size_t point_count) : at(point_count, false) {}
+  void mark(int v) {
+    if (!at[v]) ++count;
+    at[v] = true;
+  }
+  std::vector<bool> at;
+  int count = 0;
+};
+
+/// Where a hex is inverted (or nearly), the worst scaled Jacobian around a point rarely rises by
+/// moving that point alone, but the corners' shortfall falls: a pattern search on tangle(),
+/// steps along the axes, halved when none gains.
+void untangle(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes, std::vector<double>& sj,
+              const MovablePoints& movable, int rounds, const std::function<Vec3(const Vec3&)>& onto_wall,
+              MovedPoints& moved_points) {
+  for (int round = 0; round < rounds; ++round) {
+    int moved = 0;
+    for (std::size_t c = 0; c < movable.point.size(); ++c) {
+      const int v = movable.point[c];
+      if (std::none_of(movable.around[c].begin(), movable.around[c].end(),
+                       [&](int h) { return sj[h] < kUntangleMargin; }))
+        continue;
+      double now = tangle(points, hexes, movable.around[c]);
+      if (now == 0.0) continue;
+      // A move may not invert a hex that is not (trading one fold for another gains nothing).
+      const auto inverted = [&] {
+        int count = 0;
+        for (int h : movable.around[c]) count += quality(points, hexes[h]) <= 0.0;
+        return count;
+      };
+      int folds = inverted();
+      const Vec3 start = points[v];
+      // The step ends below a thousandth of the edges at the point where it is now.
+      int steps = 0;
+      for (double step = 0.3 * edge_length(points, hexes, movable.around[c], v);
+           step > 1e-3 * edge_length(points, hexes, movable.around[c], v) && now > 0.0 && steps < kMostSearchSteps;
+           ++steps) {
+        Vec3 best = points[v];
+        const Vec3 from = points[v];
+        for (int axis = 0; axis < 3; ++axis)
+          for (double sign : {-1.0, 1.0}) {
+            points[v] = from + sign * step * Vec3::Unit(axis);
+            if (c >= movable.inner) points[v] = onto_wall(points[v]);
+            const double t = tangle(points, hexes, movable.around[c]);
+            if (t < now - 1e-12) {
+              const int f = inverted();
+              if (f > folds) continue;
+              now = t;
+              folds = f;
+              best = points[v];
+            }
+          }
+        points[v] = best;
+        if (best == from) step *= 0.5;
+      }
+      if (points[v] == start) continue;
+      ++moved;
+      moved_points.mark(v);
+      for (int h : movable.around[c]) sj[h] = quality(points, hexes[h]);
+    }
+    if (moved == 0) break;
+  }
+}
+
+/// Each point of a hex under `below` toward the mean of its edges' other ends, or a step along an
+/// axis, while that raises the worst hex around it.
+void relax(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes, std::vector<double>& sj,
+           const MovablePoints& movable, double below, int rounds, const std::function<Vec3(const Vec3&)>& onto_wall,
+           MovedPoints& moved_points) {
+  // A point is tried again only when a hex around it changed since its last try.
+  std::vector<bool> dirty(movable.point.size(), true);
+  for (int round = 0; round < rounds; ++round) {
+    int moved = 0;
+    for (std::size_t c = 0; c < movable.point.size(); ++c) {
+      if (!dirty[c]) continue;
+      dirty[c] = false;
+      const int v = movable.point[c];
+      Vec3 mean = Vec3::Zero();
+      int count = 0;
+      double worst = 1.0;
+      for (int h : movable.around[c]) {
+        worst = std::min(worst, sj[h]);
+        for (const auto& [a, b] : kHexEdges) {
+          if (hexes[h][a] == v) mean += points[hexes[h][b]], ++count;
+          if (hexes[h][b] == v) mean += points[hexes[h][a]], ++count;
+        }
+      }
+      if (count == 0 || worst >= below) continue;
+      mean /= count;
+      // Toward the mean, or else a step along an axis (which can open a corner the mean cannot).
+      const Vec3 start = points[v];
+      const double step = 0.25 * (mean - start).norm() + 0.05 * edge_length(points, hexes, movable.around[c], v);
+      Vec3 best = start;
+      auto offer = [&](const Vec3& position) {
+        points[v] = c >= movable.inner ? onto_wall(position) : position;
+        // A try must raise every hex around above the worst now: the first that stays under
+        // ends it (most tries fail, and the scaled Jacobian is most of the relaxation's time).
+        double w = 1.0;
+        for (int h : movable.around[c]) {
+          w = std::min(w, quality(points, hexes[h]));
+          if (w <= worst + kLeastGain) return;
+        }
+        worst = w;
+        best = points[v];
+      };
+      for (double t : {0.25, 0.5, 0.75, 1.0}) offer(start + t * (mean - start));
+      if (best == start)
+        for (int axis = 0; axis < 3; ++axis)
+          for (double sign : {-1.0, 1.0}) offer(start + sign * step * Vec3::Unit(axis));
+      points[v] = best;
+      if (best == start) continue;
+      ++moved;
+      moved_points.mark(v);
+      for (int h : movable.around[c]) {
+        sj[h] = quality(points, hexes[h]);
+        for (int w : hexes[h])
+          if (movable.slot[w] >= 0) dirty[movable.slot[w]] = true;
+      }
+    }
+    if (moved == 0) break;
+  }
+}
+
 }  // namespace
 
 int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
@@ -86,146 +255,17 @@ int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int
                      const std::function<Vec3(const Vec3&)>& onto_wall) {
   std::vector<double> sj(hexes.size());
   tbb::parallel_for(std::size_t{0}, hexes.size(), [&](std::size_t h) { sj[h] = quality(points, hexes[h]); });
-  std::vector<bool> moved_at(points.size(), false);
-  int moved_points = 0;
-  const auto mark_moved = [&](int v) {
-    if (!moved_at[v]) ++moved_points;
-    moved_at[v] = true;
-  };
+  MovedPoints moved(points.size());
   // Untangling and relaxing take turns while a hex stays inverted: the relaxed neighbourhood
   // leaves the points of the inverted hex room to untangle it (see kMostPasses). Each turn
   // gathers its points anew, from the hexes under `below` then.
   for (int pass = 0; pass < kMostPasses; ++pass) {
     if (pass > 0 && std::none_of(sj.begin(), sj.end(), [](double q) { return q <= 0.0; })) break;
-    // The points to move, and the hexes around each.
-    std::vector<int> slot(points.size(), -1);
-    std::vector<int> candidates;
-    for (std::size_t h = 0; h < hexes.size(); ++h) {
-      if (sj[h] >= below) continue;
-      for (int v : hexes[h])
-        if (point_label[v] == kInteriorPoint && slot[v] < 0) {
-          slot[v] = static_cast<int>(candidates.size());
-          candidates.push_back(v);
-        }
-    }
-    // The wall's points of poor hexes may slide along the wall: at a crotch, a wall hex folds where
-    // the wall turns within a cell, and no inner point alone can unfold it (12 of the sweep's
-    // failed trees: 115 inverted hexes -> 2; sv_mel's worst, by its slanted end, 0.08 -> 0.17).
-    const std::size_t inner_candidates = candidates.size();  // the wall's come after
-    if (onto_wall)
-      for (std::size_t h = 0; h < hexes.size(); ++h) {
-        if (sj[h] >= below) continue;
-        for (int v : hexes[h])
-          if (point_label[v] == 0 && slot[v] < 0) {
-            slot[v] = static_cast<int>(candidates.size());
-            candidates.push_back(v);
-          }
-      }
-    std::vector<std::vector<int>> around(candidates.size());
-    for (std::size_t h = 0; h < hexes.size(); ++h)
-      for (int v : hexes[h])
-        if (slot[v] >= 0) around[slot[v]].push_back(static_cast<int>(h));
-    // First untangle: where a hex is inverted (or nearly), the worst scaled Jacobian around a
-    // point rarely rises by moving that point alone, but the corners' shortfall falls (pattern
-    // search on tangle(): steps along the axes, halved when none gains).
-    for (int round = 0; round < rounds; ++round) {
-      int moved = 0;
-      for (std::size_t c = 0; c < candidates.size(); ++c) {
-        const int v = candidates[c];
-        if (std::none_of(around[c].begin(), around[c].end(), [&](int h) { return sj[h] < kUntangleMargin; })) continue;
-        double now = tangle(points, hexes, around[c]);
-        if (now == 0.0) continue;
-        // A move may not invert a hex that is not (trading one fold for another gains nothing).
-        const auto inverted = [&] {
-          int count = 0;
-          for (int h : around[c]) count += quality(points, hexes[h]) <= 0.0;
-          return count;
-        };
-        int folds = inverted();
-        const Vec3 start = points[v];
-        // The step ends below a thousandth of the edges at the point where it is now.
-        int steps = 0;
-        for (double step = 0.3 * edge_length(points, hexes, around[c], v);
-             step > 1e-3 * edge_length(points, hexes, around[c], v) && now > 0.0 && steps < kMostSearchSteps; ++steps) {
-          Vec3 best = points[v];
-          const Vec3 from = points[v];
-          for (int axis = 0; axis < 3; ++axis)
-            for (double sign : {-1.0, 1.0}) {
-              points[v] = from + sign * step * Vec3::Unit(axis);
-              if (c >= inner_candidates) points[v] = onto_wall(points[v]);
-              const double t = tangle(points, hexes, around[c]);
-              if (t < now - 1e-12) {
-                const int f = inverted();
-                if (f > folds) continue;
-                now = t;
-                folds = f;
-                best = points[v];
-              }
-            }
-          points[v] = best;
-          if (best == from) step *= 0.5;
-        }
-        if (points[v] == start) continue;
-        ++moved;
-        mark_moved(v);
-        for (int h : around[c]) sj[h] = quality(points, hexes[h]);
-      }
-      if (moved == 0) break;
-    }
-    // A point is tried again only when a hex around it changed since its last try.
-    std::vector<bool> dirty(candidates.size(), true);
-    for (int round = 0; round < rounds; ++round) {
-      int moved = 0;
-      for (std::size_t c = 0; c < candidates.size(); ++c) {
-        if (!dirty[c]) continue;
-        dirty[c] = false;
-        const int v = candidates[c];
-        Vec3 mean = Vec3::Zero();
-        int count = 0;
-        double worst = 1.0;
-        for (int h : around[c]) {
-          worst = std::min(worst, sj[h]);
-          for (const auto& [a, b] : kHexEdges) {
-            if (hexes[h][a] == v) mean += points[hexes[h][b]], ++count;
-            if (hexes[h][b] == v) mean += points[hexes[h][a]], ++count;
-          }
-        }
-        if (count == 0 || worst >= below) continue;
-        mean /= count;
-        // Toward the mean, or else a step along an axis (which can open a corner the mean cannot).
-        const Vec3 start = points[v];
-        const double step = 0.25 * (mean - start).norm() + 0.05 * edge_length(points, hexes, around[c], v);
-        Vec3 best = start;
-        auto offer = [&](const Vec3& position) {
-          points[v] = c >= inner_candidates ? onto_wall(position) : position;
-          // A try must raise every hex around above the worst now: the first that stays under
-          // ends it (most tries fail, and the scaled Jacobian is most of the relaxation's time).
-          double w = 1.0;
-          for (int h : around[c]) {
-            w = std::min(w, quality(points, hexes[h]));
-            if (w <= worst + kLeastGain) return;
-          }
-          worst = w;
-          best = points[v];
-        };
-        for (double t : {0.25, 0.5, 0.75, 1.0}) offer(start + t * (mean - start));
-        if (best == start)
-          for (int axis = 0; axis < 3; ++axis)
-            for (double sign : {-1.0, 1.0}) offer(start + sign * step * Vec3::Unit(axis));
-        points[v] = best;
-        if (best == start) continue;
-        ++moved;
-        mark_moved(v);
-        for (int h : around[c]) {
-          sj[h] = quality(points, hexes[h]);
-          for (int w : hexes[h])
-            if (slot[w] >= 0) dirty[slot[w]] = true;
-        }
-      }
-      if (moved == 0) break;
-    }
+    const MovablePoints movable = movable_points(points.size(), hexes, sj, point_label, below, bool(onto_wall));
+    untangle(points, hexes, sj, movable, rounds, onto_wall, moved);
+    relax(points, hexes, sj, movable, below, rounds, onto_wall, moved);
   }
-  return moved_points;
+  return moved.count;
 }
 
 }  // namespace tubemesh
