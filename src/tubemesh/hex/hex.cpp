@@ -1,8 +1,6 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tubemesh/hex/hex.h"
 
-#include <tbb/task_group.h>
-
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -11,6 +9,7 @@
 #include <string>
 #include <utility>
 
+#include "tubemesh/core/alongside.h"
 #include "tubemesh/core/error.h"
 #include "tubemesh/hex/initial_volume.h"
 #include "tubemesh/hex/relax_hexes.h"
@@ -144,10 +143,7 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   // distance is measured to.
   std::optional<SurfaceLocator> own_locator;
   if (!trimmed_input) trimmed_input = &own_locator.emplace(decomposition.mesh);
-  if (trimmed_input->triangle_count() != decomposition.mesh.triangles.size())
-    throw InvalidInputError(kStage, "the trimmed input's locator indexes " +
-                                        std::to_string(trimmed_input->triangle_count()) + " triangles, but it has " +
-                                        std::to_string(decomposition.mesh.triangles.size()));
+  trimmed_input->require_indexes(decomposition.mesh, kStage, "the trimmed input");
   const std::function<Vec3(const Vec3&)> onto_wall = [&](const Vec3& p) {
     return trimmed_input->nearest({p}).front().point;
   };
@@ -215,16 +211,14 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     if (while_measuring) while_measuring(result);
     return result;
   }
-  tbb::task_group alongside;
-  if (while_measuring) alongside.run([&] { while_measuring(result); });
-  try {
-    result.distance = wall_distance(result.mesh.points, result.boundary.quads, result.boundary_patch,
-                                    decomposition.mesh, *trimmed_input);
-  } catch (...) {
-    alongside.wait();  // it reads `result`: done before it goes
-    throw;
-  }
-  alongside.wait();  // rethrows what while_measuring threw
+  run_alongside(
+      [&] {
+        if (while_measuring) while_measuring(result);
+      },
+      [&] {
+        result.distance = wall_distance(result.mesh.points, result.boundary.quads, result.boundary_patch,
+                                        decomposition.mesh, *trimmed_input);
+      });
   return result;
 }
 

@@ -92,34 +92,28 @@ MovablePoints movable_points(std::size_t point_count, const std::vector<std::arr
                              const std::vector<double>& sj, const std::vector<int>& point_label, double below,
                              bool wall_slides) {
   MovablePoints movable;
-  std::vector<int>& slot = movable.slot;
-  std::vector<int>& candidates = movable.point;
-  slot.assign(point_count, -1);
-  for (std::size_t h = 0; h < hexes.size(); ++h) {
-    if (sj[h] >= below) continue;
-    for (int v : hexes[h])
-      if (point_label[v] == kInteriorPoint && slot[v] < 0) {
-        slot[v] = static_cast<int>(candidates.size());
-        candidates.push_back(v);
-      }
-  }
-  // The wall's points of poor hexes may slide along the wall: at a crotch, a wall hex folds where
-  // the wall turns within a cell, and no inner point alone can unfold it (12 of the sweep's
-  // failed trees: 115 inverted hexes -> 2; sv_mel's worst, by its slanted end, 0.08 -> 0.17).
-  movable.inner = candidates.size();  // the wall's come after
-  if (wall_slides)
+  movable.slot.assign(point_count, -1);
+  // The points labelled `label` of the hexes under `below`, each once, in the hexes' order.
+  const auto gather = [&](int label) {
     for (std::size_t h = 0; h < hexes.size(); ++h) {
       if (sj[h] >= below) continue;
       for (int v : hexes[h])
-        if (point_label[v] == 0 && slot[v] < 0) {
-          slot[v] = static_cast<int>(candidates.size());
-          candidates.push_back(v);
+        if (point_label[v] == label && movable.slot[v] < 0) {
+          movable.slot[v] = static_cast<int>(movable.point.size());
+          movable.point.push_back(v);
         }
     }
-  movable.around.resize(candidates.size());
+  };
+  gather(kInteriorPoint);
+  movable.inner = movable.point.size();  // the wall's come after
+  // The wall's points of poor hexes may slide along the wall: at a crotch, a wall hex folds where
+  // the wall turns within a cell, and no inner point alone can unfold it (12 of the sweep's
+  // failed trees: 115 inverted hexes -> 2; sv_mel's worst, by its slanted end, 0.08 -> 0.17).
+  if (wall_slides) gather(0);
+  movable.around.resize(movable.point.size());
   for (std::size_t h = 0; h < hexes.size(); ++h)
     for (int v : hexes[h])
-      if (slot[v] >= 0) movable.around[slot[v]].push_back(static_cast<int>(h));
+      if (movable.slot[v] >= 0) movable.around[movable.slot[v]].push_back(static_cast<int>(h));
   return movable;
 }
 

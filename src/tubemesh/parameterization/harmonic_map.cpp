@@ -27,19 +27,19 @@ Edge edge_of(int a, int b) {
 /// where std::map's nodes cost most of a branch's map (iterating them in the same order keeps
 /// every sum, and so the result, as it was).
 struct EdgeTable {
-  std::vector<Edge> edges;                  // sorted, each once
-  std::vector<std::array<int, 3>> edge_of;  // per triangle corner k: its edge to corner k + 1
-  std::vector<int> first;                   // per edge, into `corners`; edges.size() + 1 of them
-  std::vector<int> corners;                 // 3 f + k, grouped by edge, ascending within one
+  std::vector<Edge> edges;                      // sorted, each once
+  std::vector<std::array<int, 3>> corner_edge;  // per triangle corner k: its edge to corner k + 1
+  std::vector<int> first;                       // per edge, into `corners`; edges.size() + 1 of them
+  std::vector<int> corners;                     // 3 f + k, grouped by edge, ascending within one
 
   explicit EdgeTable(const std::vector<std::array<int, 3>>& triangles) {
     std::vector<std::pair<Edge, int>> keyed;
     keyed.reserve(3 * triangles.size());
     for (std::size_t f = 0; f < triangles.size(); ++f)
       for (int k = 0; k < 3; ++k)
-        keyed.emplace_back(tubemesh::edge_of(triangles[f][k], triangles[f][(k + 1) % 3]), static_cast<int>(3 * f) + k);
+        keyed.emplace_back(edge_of(triangles[f][k], triangles[f][(k + 1) % 3]), static_cast<int>(3 * f) + k);
     std::sort(keyed.begin(), keyed.end());
-    edge_of.resize(triangles.size());
+    corner_edge.resize(triangles.size());
     corners.reserve(keyed.size());
     for (std::size_t i = 0; i < keyed.size(); ++i) {
       if (i == 0 || keyed[i].first != keyed[i - 1].first) {
@@ -47,7 +47,7 @@ struct EdgeTable {
         first.push_back(static_cast<int>(i));
       }
       const int corner = keyed[i].second;
-      edge_of[static_cast<std::size_t>(corner / 3)][static_cast<std::size_t>(corner % 3)] =
+      corner_edge[static_cast<std::size_t>(corner / 3)][static_cast<std::size_t>(corner % 3)] =
           static_cast<int>(edges.size()) - 1;
       corners.push_back(corner);
     }
@@ -55,7 +55,7 @@ struct EdgeTable {
   }
   /// The index of edge (a, b), -1 when no triangle has it.
   [[nodiscard]] int find(int a, int b) const {
-    const Edge e = tubemesh::edge_of(a, b);
+    const Edge e = edge_of(a, b);
     const auto at = std::lower_bound(edges.begin(), edges.end(), e);
     return at != edges.end() && *at == e ? static_cast<int>(at - edges.begin()) : -1;
   }
@@ -215,7 +215,7 @@ std::vector<double> cotangent_weights(const std::vector<Vec3>& points, const std
   for (std::size_t f = 0; f < triangles.size(); ++f)
     for (int k = 0; k < 3; ++k) {
       const int a = triangles[f][k], b = triangles[f][(k + 1) % 3], c = triangles[f][(k + 2) % 3];
-      weights[static_cast<std::size_t>(table.edge_of[f][k])] += 0.5 * cotangent(points[a], points[b], points[c]);
+      weights[static_cast<std::size_t>(table.corner_edge[f][k])] += 0.5 * cotangent(points[a], points[b], points[c]);
     }
   double mean = 0.0;
   for (double weight : weights) mean += std::abs(weight);
@@ -324,7 +324,7 @@ CylinderMap harmonic_cylinder_map(const CylinderProblem& problem, const SeamCost
     const auto& t = problem.triangles[f];
     for (int k = 0; k < 3; ++k) {
       const int a = t[k], b = t[(k + 1) % 3];
-      jump[static_cast<std::size_t>(table.edge_of[f][k])] =
+      jump[static_cast<std::size_t>(table.corner_edge[f][k])] =
           a < b ? offset[f][(k + 1) % 3] - offset[f][k] : offset[f][k] - offset[f][(k + 1) % 3];
     }
   }

@@ -1,14 +1,12 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tubemesh/pipeline/pipeline.h"
 
-#include <tbb/task_group.h>
-
-#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <map>
 #include <optional>
 
+#include "tubemesh/core/alongside.h"
 #include "tubemesh/core/error.h"
 #include "tubemesh/io/read_surface.h"
 #include "tubemesh/io/write_mesh.h"
@@ -186,16 +184,15 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
   // largest branch finishes.
   std::optional<SurfaceLocator> trimmed_input;
   if (last >= Stage::parameterization) {
-    tbb::task_group indexing;
-    if (last >= Stage::quad) indexing.run([&] { trimmed_input.emplace(result.decomposition->mesh); });
-    try {
-      result.parameterization = timed("parameterization", progress, timings,
-                                      [&] { return parameterize(*result.decomposition, options.parameterization); });
-    } catch (...) {
-      indexing.wait();
-      throw;
-    }
-    indexing.wait();
+    run_alongside(
+        [&] {
+          if (last >= Stage::quad) trimmed_input.emplace(result.decomposition->mesh);
+        },
+        [&] {
+          result.parameterization = timed("parameterization", progress, timings, [&] {
+            return parameterize(*result.decomposition, options.parameterization);
+          });
+        });
     result.report["parameterization"] = parameterization_report(*result.parameterization);
   }
 
@@ -205,9 +202,8 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     write_vtp(staging.file("quad_initial.vtp"), result.quad->mesh);
     result.report["quad"] = quad_report(*result.quad);
     // Every quad point is meant to lie on the (trimmed) input: say how far the farthest is.
-    const std::vector<double> off_input = trimmed_input->distances(result.quad->mesh.points);
     result.report["quad"]["max_point_distance_relative"] =
-        (off_input.empty() ? 0.0 : *std::max_element(off_input.begin(), off_input.end())) /
+        max_point_distance(result.quad->mesh.points, *trimmed_input) /
         bounding_box(result.repaired.mesh.points).diagonal();
     progress.note("quad: " + result.report["quad"].dump());
   }

@@ -274,13 +274,15 @@ class SurfaceIndex {
   SurfaceIndex(const SurfaceIndex&) = delete;
   SurfaceIndex& operator=(const SurfaceIndex&) = delete;
 
-  [[nodiscard]] const Tree& tree() const { return tree_; }
   /// The nearest point to `query`, searched from a point of the surface and its triangle.
   [[nodiscard]] SurfacePoint nearest(const Point& query, const Point& hint,
                                      std::vector<Triangle>::const_iterator hint_triangle) const {
     NearestFirstSearch search(query, hint, hint_triangle);
     tree_.traversal_with_priority(query, search);
     return {to_vec(search.nearest()), triangle_index(search.triangle())};
+  }
+  [[nodiscard]] SurfacePoint nearest(const Point& query, const SurfacePoint& hint) const {
+    return nearest(query, to_point(hint.point), primitive(hint.triangle));
   }
   /// The nearest point to `query`, searched from the kd-tree's hint.
   [[nodiscard]] SurfacePoint nearest(const Point& query) const {
@@ -328,10 +330,7 @@ DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh&
                                    const SurfaceLocator& reference_locator, const DistanceOptions& options) {
   check_surface(mesh, "mesh");
   check_surface(reference, "reference");
-  if (reference_locator.triangle_count() != reference.triangles.size())
-    throw InvalidInputError("quality", "symmetric_hausdorff: the reference's locator indexes " +
-                                           std::to_string(reference_locator.triangle_count()) +
-                                           " triangles, but it has " + std::to_string(reference.triangles.size()));
+  reference_locator.require_indexes(reference, "quality", "symmetric_hausdorff: the reference");
   if (!(options.relative_spacing > 0.0) || !std::isfinite(options.relative_spacing) || options.max_samples == 0) {
     throw InvalidInputError("quality",
                             "symmetric_hausdorff: relative_spacing must be positive "
@@ -402,8 +401,11 @@ SurfaceLocator::SurfaceLocator(const TriangleMesh& surface) {
 
 SurfaceLocator::~SurfaceLocator() = default;
 
-std::size_t SurfaceLocator::triangle_count() const {
-  return static_cast<std::size_t>(index_->triangle_count());
+void SurfaceLocator::require_indexes(const TriangleMesh& mesh, const std::string& stage,
+                                     const std::string& role) const {
+  if (static_cast<std::size_t>(index_->triangle_count()) != mesh.triangles.size())
+    throw InvalidInputError(stage, role + "'s locator indexes " + std::to_string(index_->triangle_count()) +
+                                       " triangles, but it has " + std::to_string(mesh.triangles.size()));
 }
 
 std::vector<SurfacePoint> SurfaceLocator::nearest(const std::vector<Vec3>& points,
@@ -422,8 +424,7 @@ std::vector<SurfacePoint> SurfaceLocator::nearest(const std::vector<Vec3>& point
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 256),
                       [&](const tbb::blocked_range<std::size_t>& range) {
                         for (std::size_t i = range.begin(); i != range.end(); ++i)
-                          found[i] = index_->nearest(to_point(points[i]), to_point((*near)[i].point),
-                                                     index_->primitive((*near)[i].triangle));
+                          found[i] = index_->nearest(to_point(points[i]), (*near)[i]);
                       });
   } else {
     search_in_spatial_order(points, [&](std::size_t i, const SurfacePoint& nearest) { found[i] = nearest; });
@@ -467,8 +468,7 @@ void SurfaceLocator::search_in_spatial_order(const std::vector<Vec3>& points, co
           const Point query = to_point(points[i]);
           const bool near_last =
               k != range.begin() && (points[i] - points[order[k - 1]]).squaredNorm() < index_->hint_reach2();
-          last = near_last ? index_->nearest(query, to_point(last.point), index_->primitive(last.triangle))
-                           : index_->nearest(query);
+          last = near_last ? index_->nearest(query, last) : index_->nearest(query);
           answer(i, last);
         }
       },
@@ -480,8 +480,11 @@ std::vector<double> point_distances(const std::vector<Vec3>& points, const Trian
 }
 
 double max_point_distance(const std::vector<Vec3>& points, const TriangleMesh& reference) {
-  const std::vector<double> distance = point_distances(points, reference);
-  return distance.empty() ? 0.0 : *std::max_element(distance.begin(), distance.end());
+  return max_point_distance(points, SurfaceLocator(reference));
+}
+
+double max_point_distance(const std::vector<Vec3>& points, const SurfaceLocator& reference) {
+  return max_of(reference.distances(points));
 }
 
 TriangleMesh triangulated(const QuadMesh& mesh) {

@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "tubemesh/core/quad_mesh.h"
@@ -88,8 +89,10 @@ class SurfaceLocator {
                                                   const std::vector<SurfacePoint>* near = nullptr) const;
   /// Each of `points`' exact distance to the surface.
   [[nodiscard]] std::vector<double> distances(const std::vector<Vec3>& points) const;
-  /// How many triangles the surface has.
-  [[nodiscard]] std::size_t triangle_count() const;
+  /// Checks that this locator was built from `mesh` (by its triangle count), for a caller that
+  /// was handed both.
+  /// \throw InvalidInputError(stage, ...) naming `role` when the counts differ
+  void require_indexes(const TriangleMesh& mesh, const std::string& stage, const std::string& role) const;
 
  private:
   /// Calls answer(i, nearest point to points[i]) for every i, searching in parallel.
@@ -108,6 +111,8 @@ class SurfaceLocator {
 /// AABB tree): 0 up to rounding when every point lies on it.
 /// \throw InvalidInputError("quality", ...) when the reference is empty or invalid
 [[nodiscard]] double max_point_distance(const std::vector<Vec3>& points, const TriangleMesh& reference);
+/// \brief As above, on a surface already indexed.
+[[nodiscard]] double max_point_distance(const std::vector<Vec3>& points, const SurfaceLocator& reference);
 
 /// \brief Each quad split into two triangles along its shorter diagonal (0-2 on a tie).
 ///

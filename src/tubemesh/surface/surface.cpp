@@ -247,10 +247,7 @@ SurfaceResult fit_surface(const QuadResult& quad, const TriangleMesh& trimmed_in
   result.tolerance = options.tolerance * result.diagonal;
   std::optional<SurfaceLocator> own_locator;
   if (!input_locator) input_locator = &own_locator.emplace(trimmed_input);
-  if (input_locator->triangle_count() != trimmed_input.triangles.size())
-    throw InvalidInputError(kStage, "the input's locator indexes " + std::to_string(input_locator->triangle_count()) +
-                                        " triangles, but the trimmed input has " +
-                                        std::to_string(trimmed_input.triangles.size()));
+  input_locator->require_indexes(trimmed_input, kStage, "the trimmed input");
   const SurfaceLocator& input = *input_locator;
 
   // Progressive-iterative approximation: move every control point by its limit point's error
