@@ -125,6 +125,41 @@ TEST(Decomposition, RandomTreesGiveCylinders) {
   }
 }
 
+// Sweep seed 122: the trimming plane of a short leaf crossed two triangles so close to the vertex
+// they share that both cuts snapped to it on their other edges; each then made the same zero-area
+// triangle, in reverse, and the leaf's patch was refused (2 components, Euler characteristic -2).
+TEST(Decomposition, SweepTreeWhoseEndCutSnapsToACornerGivesCylinders) {
+  CenterlineResult centerline;
+  const DecompositionResult d = decomposed(synth::make_example("random", synth::sweep_tree(122)), centerline);
+  (void)expect_valid(d, d.centerline);
+}
+
+TEST(SplitTriangles, ACutSnappedToTheLoneCornerOnOneEdgeLeavesNoZeroAreaTriangle) {
+  // Two triangles share the edge a-c; a alone has label 1.  The cuts on a-b and a-e lie within
+  // the snap of a, the one on a-c halfway: a keeps no area, and the shorter diagonal of either
+  // remaining quad (a-c here) would make a triangle along a-c.
+  TriangleMesh mesh;
+  mesh.points = {{0, 0, 0}, {3, 0, 0}, {0, 1, 0}, {-3, 0, 0}};  // a, b, c, e
+  mesh.triangles = {{0, 1, 2}, {0, 2, 3}};
+  const std::vector<int> label = {1, 0, 0, 0};
+  const LabelledSurface split = split_triangles(
+      mesh, label, [](int a, int b) { return a == 0 && b == 2 ? 0.5 : 0.05; }, 0.1);
+  double area = 0.0;
+  std::map<std::pair<int, int>, int> uses;
+  for (std::size_t f = 0; f < split.mesh.triangles.size(); ++f) {
+    const auto& t = split.mesh.triangles[f];
+    const double twice = (split.mesh.points[t[1]] - split.mesh.points[t[0]])
+                             .cross(split.mesh.points[t[2]] - split.mesh.points[t[0]])
+                             .norm();
+    EXPECT_GT(twice, 1e-6) << "triangle " << f << " has no area";
+    EXPECT_EQ(split.triangle_label[f], 0) << "triangle " << f;
+    area += 0.5 * twice;
+    for (int k = 0; k < 3; ++k) ++uses[std::minmax(t[k], t[(k + 1) % 3])];
+  }
+  EXPECT_NEAR(area, 3.0, 1e-12);
+  for (const auto& [edge, count] : uses) EXPECT_LE(count, 2) << edge.first << "-" << edge.second;
+}
+
 TEST(Decomposition, FlatCapsAreTrimmedAway) {
   const synth::Example example = synth::make_example("capped");
   const RepairResult surface = repair_surface(testing::soup_of(example.surface));

@@ -211,12 +211,12 @@ TEST(Hex, CrowdedJunctionsUnfoldWhenTheWallSlides) {
 }
 
 TEST(Hex, InvertedHexesAtACrowdedJunctionUntangleInTurnsWithRelaxing) {
-  // A sweep tree (18 branches, a 5-way split) that kept inverted hexes by its split (2 in the
-  // sweep, 1 here) when the untangling ran once before the relaxation; a relaxed neighbourhood
-  // lets a later turn unfold them.
-  const synth::Example example = synth::make_example("random", synth::sweep_tree(116));
+  // A sweep tree (57 branches, 5-way splits) that kept 18 inverted hexes by its splits when the
+  // untangling ran once before the relaxation; a relaxed neighbourhood lets a later turn unfold
+  // them.
+  const synth::Example example = synth::make_example("random", synth::sweep_tree(181));
   const HexRun run = meshed(testing::soup_of(example.surface));
-  expect_meets_the_issue(run.hex, run.input.ends.size(), "random seed 116");
+  expect_meets_the_issue(run.hex, run.input.ends.size(), "random seed 181");
 }
 
 TEST(Hex, MoreLevelsComeCloserToTheLimitSurface) {

@@ -84,6 +84,20 @@ class Splitter {
     const int k = l1 == l2 ? 0 : (l0 == l2 ? 1 : 2);
     const int a = v[k], b = v[(k + 1) % 3], c = v[(k + 2) % 3];
     const int ab = cut(a, b), ca = cut(c, a);
+    // A cut snapped to the lone corner on one edge only leaves that corner no area: the whole
+    // triangle is the others', with a cut point on one of its edges.  Its quad's shorter diagonal
+    // could then join that point to the far end of its own edge, a triangle of zero area that the
+    // neighbour across the edge makes too, in reverse (a doubled face, seen in the sweep's seed 122).
+    if (ab == a && ca != a) {
+      emit(a, b, ca, label_[b], f);
+      emit(b, c, ca, label_[b], f);
+      return;
+    }
+    if (ca == a && ab != a) {
+      emit(ab, b, c, label_[b], f);
+      emit(ab, c, a, label_[b], f);
+      return;
+    }
     emit(a, ab, ca, label_[a], f);
     emit_quad(ab, b, c, ca, label_[b], f);
   }
