@@ -219,6 +219,14 @@ TEST(Hex, InvertedHexesAtACrowdedJunctionUntangleInTurnsWithRelaxing) {
   expect_meets_the_issue(run.hex, run.input.ends.size(), "random seed 181");
 }
 
+TEST(Hex, WallHexesOnACollapsedEdgeUnfoldInASecondAttemptThatKeepsEdgesLong) {
+  // A sweep tree (55 branches, 5-way splits) whose wall points gathered on the input's crease at
+  // a crotch as they slid, shrinking a wall edge until 4 hexes on it could not unfold.
+  const synth::Example example = synth::make_example("random", synth::sweep_tree(159));
+  const HexRun run = meshed(testing::soup_of(example.surface));
+  expect_meets_the_issue(run.hex, run.input.ends.size(), "random seed 159");
+}
+
 TEST(Hex, MoreLevelsComeCloserToTheLimitSurface) {
   const PolygonSoup y = testing::soup_of(synth::make_example("y").surface);
   HexOptions one, two;

@@ -4,6 +4,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <limits>
 
 #include "tubemesh/hex/solid_subdivision.h"
 #include "tubemesh/quality/scaled_jacobian.h"
@@ -35,6 +36,32 @@ double edge_length(const std::vector<Vec3>& points, const std::vector<std::array
         ++count;
       }
   return count > 0 ? sum / count : 0.0;
+}
+
+/// The shortest hex edge at v.
+double shortest_edge(const std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
+                     const std::vector<int>& around, int v) {
+  double shortest = std::numeric_limits<double>::infinity();
+  for (int h : around)
+    for (const auto& [a, b] : kHexEdges)
+      if (hexes[h][a] == v || hexes[h][b] == v)
+        shortest = std::min(shortest, (points[hexes[h][a]] - points[hexes[h][b]]).norm());
+  return shortest;
+}
+
+// Where hexes stay inverted, a second attempt from the same start in which a move may not make an
+// edge at the point shorter than this x the mean of its edges (nor, where one is shorter already,
+// shorter still).  Without it the wall's points at a crotch can gather on the input's crease as
+// they slide, a wall edge shrinks to a thousandth of its neighbours', and the hexes on it stay
+// inverted (sweep seeds 144, 156, 159, 176); with it always, other trees fold (seeds 47, 181).
+constexpr double kShortestEdge = 0.2;
+
+/// How short a move may make the shortest edge at v: `fraction` x the mean edge there, or the
+/// shortest edge now where that is shorter (0: any length).
+double edge_floor(const std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
+                  const std::vector<int>& around, int v, double fraction) {
+  if (fraction == 0.0) return 0.0;
+  return std::min(fraction * edge_length(points, hexes, around, v), shortest_edge(points, hexes, around, v));
 }
 
 /// Each corner of a hex in VTK order and its three neighbours, ordered so that the determinant
@@ -133,7 +160,7 @@ struct MovedPoints {
 /// steps along the axes, halved when none gains.
 void untangle(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes, std::vector<double>& sj,
               const MovablePoints& movable, int rounds, const std::function<Vec3(const Vec3&)>& onto_wall,
-              MovedPoints& moved_points) {
+              double shortest_edge_fraction, MovedPoints& moved_points) {
   for (int round = 0; round < rounds; ++round) {
     int moved = 0;
     for (std::size_t c = 0; c < movable.point.size(); ++c) {
@@ -151,6 +178,7 @@ void untangle(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& 
       };
       int folds = inverted();
       const Vec3 start = points[v];
+      const double floor = edge_floor(points, hexes, movable.around[c], v, shortest_edge_fraction);
       // The step ends below a thousandth of the edges at the point where it is now.
       int steps = 0;
       for (double step = 0.3 * edge_length(points, hexes, movable.around[c], v);
@@ -162,6 +190,7 @@ void untangle(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& 
           for (double sign : {-1.0, 1.0}) {
             points[v] = from + sign * step * Vec3::Unit(axis);
             if (c >= movable.inner) points[v] = onto_wall(points[v]);
+            if (floor > 0.0 && shortest_edge(points, hexes, movable.around[c], v) < floor) continue;
             const double t = tangle(points, hexes, movable.around[c]);
             if (t < now - 1e-12) {
               const int f = inverted();
@@ -187,7 +216,7 @@ void untangle(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& 
 /// axis, while that raises the worst hex around it.
 void relax(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes, std::vector<double>& sj,
            const MovablePoints& movable, double below, int rounds, const std::function<Vec3(const Vec3&)>& onto_wall,
-           MovedPoints& moved_points) {
+           double shortest_edge_fraction, MovedPoints& moved_points) {
   // A point is tried again only when a hex around it changed since its last try.
   std::vector<bool> dirty(movable.point.size(), true);
   for (int round = 0; round < rounds; ++round) {
@@ -212,8 +241,10 @@ void relax(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hex
       const Vec3 start = points[v];
       const double step = 0.25 * (mean - start).norm() + 0.05 * edge_length(points, hexes, movable.around[c], v);
       Vec3 best = start;
+      const double floor = edge_floor(points, hexes, movable.around[c], v, shortest_edge_fraction);
       auto offer = [&](const Vec3& position) {
         points[v] = c >= movable.inner ? onto_wall(position) : position;
+        if (floor > 0.0 && shortest_edge(points, hexes, movable.around[c], v) < floor) return;
         // A try must raise every hex around above the worst now: the first that stays under
         // ends it (most tries fail, and the scaled Jacobian is most of the relaxation's time).
         double w = 1.0;
@@ -242,24 +273,50 @@ void relax(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hex
   }
 }
 
+/// How one attempt left the hexes.
+struct Attempt {
+  int inverted = 0;
+  double worst = 1.0;
+  int moved = 0;
+  [[nodiscard]] bool better_than(const Attempt& other) const {
+    return inverted < other.inverted || (inverted == other.inverted && worst > other.worst);
+  }
+};
+
+/// Untangling and relaxing take turns while a hex stays inverted: the relaxed neighbourhood
+/// leaves the points of the inverted hex room to untangle it (see kMostPasses). Each turn gathers
+/// its points anew, from the hexes under `below` then.
+Attempt relax_in_turns(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
+                       const std::vector<int>& point_label, double below, int rounds,
+                       const std::function<Vec3(const Vec3&)>& onto_wall, double shortest_edge_fraction) {
+  std::vector<double> sj(hexes.size());
+  tbb::parallel_for(std::size_t{0}, hexes.size(), [&](std::size_t h) { sj[h] = quality(points, hexes[h]); });
+  MovedPoints moved(points.size());
+  for (int pass = 0; pass < kMostPasses; ++pass) {
+    if (pass > 0 && std::none_of(sj.begin(), sj.end(), [](double q) { return q <= 0.0; })) break;
+    const MovablePoints movable = movable_points(points.size(), hexes, sj, point_label, below, bool(onto_wall));
+    untangle(points, hexes, sj, movable, rounds, onto_wall, shortest_edge_fraction, moved);
+    relax(points, hexes, sj, movable, below, rounds, onto_wall, shortest_edge_fraction, moved);
+  }
+  Attempt attempt;
+  attempt.inverted = static_cast<int>(std::count_if(sj.begin(), sj.end(), [](double q) { return q <= 0.0; }));
+  attempt.worst = sj.empty() ? 1.0 : *std::min_element(sj.begin(), sj.end());
+  attempt.moved = moved.count;
+  return attempt;
+}
+
 }  // namespace
 
 int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
                      const std::vector<int>& point_label, double below, int rounds,
                      const std::function<Vec3(const Vec3&)>& onto_wall) {
-  std::vector<double> sj(hexes.size());
-  tbb::parallel_for(std::size_t{0}, hexes.size(), [&](std::size_t h) { sj[h] = quality(points, hexes[h]); });
-  MovedPoints moved(points.size());
-  // Untangling and relaxing take turns while a hex stays inverted: the relaxed neighbourhood
-  // leaves the points of the inverted hex room to untangle it (see kMostPasses). Each turn
-  // gathers its points anew, from the hexes under `below` then.
-  for (int pass = 0; pass < kMostPasses; ++pass) {
-    if (pass > 0 && std::none_of(sj.begin(), sj.end(), [](double q) { return q <= 0.0; })) break;
-    const MovablePoints movable = movable_points(points.size(), hexes, sj, point_label, below, bool(onto_wall));
-    untangle(points, hexes, sj, movable, rounds, onto_wall, moved);
-    relax(points, hexes, sj, movable, below, rounds, onto_wall, moved);
-  }
-  return moved.count;
+  std::vector<Vec3> again = points;
+  const Attempt any_length = relax_in_turns(points, hexes, point_label, below, rounds, onto_wall, 0.0);
+  if (any_length.inverted == 0) return any_length.moved;
+  const Attempt edges_kept = relax_in_turns(again, hexes, point_label, below, rounds, onto_wall, kShortestEdge);
+  if (!edges_kept.better_than(any_length)) return any_length.moved;
+  points = std::move(again);
+  return edges_kept.moved;
 }
 
 }  // namespace tubemesh

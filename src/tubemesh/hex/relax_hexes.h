@@ -16,7 +16,10 @@ namespace tubemesh {
 /// total shortfall below a scaled Jacobian of 0.05 without inverting another hex (untangling).
 /// Then each goes to the best of a few tries (toward the mean of its neighbours along the hexes'
 /// edges, or a step along an axis) by the worst scaled Jacobian around it, if that is better.
-/// Gauss-Seidel, at most `rounds` sweeps each.  Vessel ends' disks and rims never move.
+/// Gauss-Seidel, at most `rounds` sweeps each; the two take turns while a hex stays inverted.
+/// Where one does, a second attempt from the same points, in which no move makes an edge much
+/// shorter than its neighbours, is kept if it leaves fewer (or as many, with a better worst).
+/// Vessel ends' disks and rims never move.
 /// \return the points moved
 int relax_poor_hexes(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
                      const std::vector<int>& point_label, double below, int rounds,
