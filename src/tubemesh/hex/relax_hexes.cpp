@@ -24,29 +24,33 @@ double quality(const std::vector<Vec3>& points, const std::array<int, 8>& hex) {
   return q == kVerdictDegenerate ? -1.0 : q;
 }
 
-/// Mean length of the hex edges at v.
-double edge_length(const std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
+/// The mean and the shortest of the hex edges at v.
+struct EdgeSpan {
+  double mean = 0.0;
+  double shortest = std::numeric_limits<double>::infinity();
+};
+
+EdgeSpan edge_span(const std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
                    const std::vector<int>& around, int v) {
+  EdgeSpan span;
   double sum = 0.0;
   int count = 0;
   for (int h : around)
     for (const auto& [a, b] : kHexEdges)
       if (hexes[h][a] == v || hexes[h][b] == v) {
-        sum += (points[hexes[h][a]] - points[hexes[h][b]]).norm();
+        const double length = (points[hexes[h][a]] - points[hexes[h][b]]).norm();
+        sum += length;
+        span.shortest = std::min(span.shortest, length);
         ++count;
       }
-  return count > 0 ? sum / count : 0.0;
+  span.mean = count > 0 ? sum / count : 0.0;
+  return span;
 }
 
-/// The shortest hex edge at v.
-double shortest_edge(const std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
-                     const std::vector<int>& around, int v) {
-  double shortest = std::numeric_limits<double>::infinity();
-  for (int h : around)
-    for (const auto& [a, b] : kHexEdges)
-      if (hexes[h][a] == v || hexes[h][b] == v)
-        shortest = std::min(shortest, (points[hexes[h][a]] - points[hexes[h][b]]).norm());
-  return shortest;
+/// Mean length of the hex edges at v.
+double edge_length(const std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
+                   const std::vector<int>& around, int v) {
+  return edge_span(points, hexes, around, v).mean;
 }
 
 // Where hexes stay inverted, a second attempt from the same start in which a move may not make an
@@ -61,7 +65,8 @@ constexpr double kShortestEdge = 0.2;
 double edge_floor(const std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
                   const std::vector<int>& around, int v, double fraction) {
   if (fraction == 0.0) return 0.0;
-  return std::min(fraction * edge_length(points, hexes, around, v), shortest_edge(points, hexes, around, v));
+  const EdgeSpan span = edge_span(points, hexes, around, v);
+  return std::min(fraction * span.mean, span.shortest);
 }
 
 /// Each corner of a hex in VTK order and its three neighbours, ordered so that the determinant
@@ -190,7 +195,7 @@ void untangle(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& 
           for (double sign : {-1.0, 1.0}) {
             points[v] = from + sign * step * Vec3::Unit(axis);
             if (c >= movable.inner) points[v] = onto_wall(points[v]);
-            if (floor > 0.0 && shortest_edge(points, hexes, movable.around[c], v) < floor) continue;
+            if (floor > 0.0 && edge_span(points, hexes, movable.around[c], v).shortest < floor) continue;
             const double t = tangle(points, hexes, movable.around[c]);
             if (t < now - 1e-12) {
               const int f = inverted();
@@ -244,7 +249,7 @@ void relax(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hex
       const double floor = edge_floor(points, hexes, movable.around[c], v, shortest_edge_fraction);
       auto offer = [&](const Vec3& position) {
         points[v] = c >= movable.inner ? onto_wall(position) : position;
-        if (floor > 0.0 && shortest_edge(points, hexes, movable.around[c], v) < floor) return;
+        if (floor > 0.0 && edge_span(points, hexes, movable.around[c], v).shortest < floor) return;
         // A try must raise every hex around above the worst now: the first that stays under
         // ends it (most tries fail, and the scaled Jacobian is most of the relaxation's time).
         double w = 1.0;
