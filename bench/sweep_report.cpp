@@ -225,6 +225,8 @@ void diagnose(TreeRun& tree, const CenterlineGraph& truth, const std::filesystem
   const nlohmann::json stages = stage_reports(tree.run, dir / "log.txt", tree.warnings, tree.parameterization_s);
   const double hex_inverted = number(stages, "hex", "inverted");
   if (tree.run.exit_code == 0 && std::isfinite(hex_inverted)) tree.inverted = static_cast<int>(hex_inverted);
+  if (tree.run.report.is_object() && tree.run.report.contains("defects"))
+    for (const auto& defect : tree.run.report["defects"]) tree.defects.push_back(defect.get<std::string>());
   if (stages.contains("centerline")) {
     const nlohmann::json& c = stages["centerline"];
     const int branches = static_cast<int>(number(c, "branches")), loops = static_cast<int>(number(c, "loops")),
@@ -263,6 +265,8 @@ std::string progress_line(const TreeRun& tree) {
   if (tree.run.exit_code != 0)
     return line + "FAILED exit " + std::to_string(tree.run.exit_code) + ": " + tree.run.error;
   line += tree.inverted == 0 ? "ok" : "FAILED " + std::to_string(tree.inverted) + " inverted hexes";
+  if (!tree.defects.empty())
+    line += " (" + std::to_string(tree.defects.size()) + " defect(s): " + tree.defects[0] + ")";
   line += ", min SJ " + format("%.3f", min_sj(tree)) + ", " + format("%.1f s", tree.run.seconds);
   return line;
 }
@@ -362,6 +366,10 @@ void print_summary(const std::vector<TreeRun>& trees, const std::filesystem::pat
   std::printf("**Success: %ld of %zu (%.1f %%)**; meshed (exit 0) %ld, of which with inverted hexes %ld.\n\n",
               static_cast<long>(ok), trees.size(), 100.0 * static_cast<double>(ok) / count, static_cast<long>(meshed),
               static_cast<long>(meshed - ok));
+  std::printf("Meshed with defects (what `tubemesh mesh` exits 4 for, inverted hexes included): %ld.\n\n",
+              static_cast<long>(std::count_if(trees.begin(), trees.end(), [](const TreeRun& t) {
+                return t.run.exit_code == 0 && !t.defects.empty();
+              })));
   print_groups(trees);
   const std::vector<double> mins = sorted_values(trees, min_sj);
   std::printf("\n## Minimum scaled Jacobian per tree (%zu meshed trees)\n\n", mins.size());
@@ -412,6 +420,13 @@ void print_summary(const std::vector<TreeRun>& trees, const std::filesystem::pat
     std::printf("| %u | %d | %s | %d | %s | %s | %s |\n", t.options.seed, t.options.branches, t.features.text().c_str(),
                 t.run.exit_code, t.run.exit_code != 0 ? t.run.stage.c_str() : "hex", table_cell(what).c_str(),
                 table_cell(signs).c_str());
+  }
+  std::printf("\n## Meshed trees with defects\n\n| seed | defects |\n|---|---|\n");
+  for (const TreeRun& t : trees) {
+    if (t.run.exit_code != 0 || t.defects.empty()) continue;
+    std::string all;
+    for (const std::string& d : t.defects) all += (all.empty() ? "" : "; ") + d;
+    std::printf("| %u | %s |\n", t.options.seed, table_cell(all).c_str());
   }
   std::printf("\n## Trees whose extracted centerline differs from the true one\n\n");
   std::string seeds;

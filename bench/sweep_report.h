@@ -38,6 +38,7 @@ struct TreeRun {
   std::vector<std::string> warnings;  ///< the pipeline's warning lines
   double parameterization_s = NAN;    ///< the stage's time: near 10 s, GLPK's time limit stopped its program
   bool centerline_differs = false;    ///< the extracted topology is not the true one
+  std::vector<std::string> defects;   ///< report.json's: what `tubemesh mesh` would exit 4 for
   [[nodiscard]] bool success() const { return run.exit_code == 0 && inverted == 0; }
 };
 

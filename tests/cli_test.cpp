@@ -427,6 +427,60 @@ TEST(Cli, DemoWritesTheHexMeshThatVtkAndGmshRead) {
   EXPECT_EQ(text.find("Warning"), std::string::npos) << text;
 }
 
+TEST(Cli, AMeshWithDefectsIsWrittenButExitsWithFourAndOneLineEvenWhenQuiet) {
+  const auto dir = fresh_temp_dir("cli_defects");
+  const auto input = dir / "cylinder.stl";
+  ASSERT_EQ(run_cli("example cylinder -o " + quoted(input) + " -q").exit_code, 0);
+  // The cylinder's wall lies about 0.2 % of the diagonal from the input: more than 0.05 %.
+  const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "out") + " --max-distance 0.0005 -q");
+  ASSERT_EQ(r.exit_code, 4) << r.stderr_text;
+  const auto lines = lines_of(r.stderr_text);
+  ASSERT_EQ(lines.size(), 1u) << r.stderr_text;
+  EXPECT_EQ(lines[0].rfind("tubemesh: defects: hex: the wall is up to ", 0), 0u) << lines[0];
+  EXPECT_NE(lines[0].find("at most 0.05 %"), std::string::npos) << lines[0];
+  const auto report = read_report(dir / "out");
+  EXPECT_EQ(report["status"], "defects");
+  ASSERT_EQ(report["defects"].size(), 1u);
+  EXPECT_EQ(report["hex"]["defects"].size(), 1u);
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "hex.msh"));
+  // At the default the same mesh is fine.
+  const auto fine = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "out") + " -q");
+  ASSERT_EQ(fine.exit_code, 0) << fine.stderr_text;
+  EXPECT_TRUE(fine.stderr_text.empty()) << fine.stderr_text;
+  EXPECT_EQ(read_report(dir / "out")["status"], "ok");
+  EXPECT_TRUE(read_report(dir / "out")["defects"].empty());
+}
+
+TEST(Cli, WallLayersAreAskedInTheInputsUnitsOrByTheRadius) {
+  const auto dir = fresh_temp_dir("cli_layers");
+  const auto input = dir / "cylinder.stl";
+  ASSERT_EQ(run_cli("example cylinder -o " + quoted(input) + " -q").exit_code, 0);
+  for (const std::string& first : {"0.01r", "0.01"}) {
+    SCOPED_TRACE(first);
+    const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "out") +
+                           " --layers 5 --growth 1.2 --first-layer " + first + " -q");
+    ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+    const auto layers = read_report(dir / "out")["hex"]["layers"];
+    EXPECT_EQ(layers["count"], 5);
+    EXPECT_EQ(layers["first_layer_requested"], 0.01);
+    EXPECT_EQ(layers["first_layer_requested_as"], first.back() == 'r' ? "x local radius" : "absolute");
+    ASSERT_FALSE(layers["branches"].empty());
+    for (const auto& b : layers["branches"]) {
+      EXPECT_NEAR(b["first_layer"]["median"].get<double>(), 0.01, 0.001);
+      EXPECT_NEAR(b["growth"]["median"].get<double>(), 1.2, 0.02);
+    }
+  }
+  for (const std::string& bad :
+       {"--layers 2 --first-layer 0", "--layers 2 --first-layer 1.5r", "--layers 2 --first-layer thin",
+        "--first-layer 0.01", "--layers 2 --growth 0.9", "--layers -1"}) {
+    SCOPED_TRACE(bad);
+    const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "bad") + " " + bad + " -q");
+    EXPECT_EQ(r.exit_code, 2) << r.stderr_text;
+    EXPECT_EQ(lines_of(r.stderr_text).size(), 1u) << r.stderr_text;
+    EXPECT_FALSE(std::filesystem::exists(dir / "bad" / "report.json"));
+  }
+}
+
 TEST(Cli, QualityOfAHexAndQuadFile) {
   const auto dir = fresh_temp_dir("cli_quality");
   HexMesh cube;

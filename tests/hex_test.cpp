@@ -257,6 +257,94 @@ TEST(Hex, MoreLevelsComeCloserToTheLimitSurface) {
   }
 }
 
+/// The wall layers' measured figures against what was asked, and the mesh still a closed,
+/// conforming, uninverted volume with the layers' hexes added.
+void expect_layers_as_asked(const HexRun& plain, const HexRun& layered, const WallLayerOptions& asked,
+                            double share_within_tenth, const char* name) {
+  expect_meets_the_issue(layered.hex, layered.input.ends.size(), name);
+  const auto wall_quads =
+      static_cast<std::size_t>(std::count(layered.hex.boundary_patch.begin(), layered.hex.boundary_patch.end(), 0));
+  EXPECT_EQ(layered.hex.mesh.hexes.size(), plain.hex.mesh.hexes.size() + asked.layers * wall_quads);
+  EXPECT_EQ(layered.hex.layers.split_hexes, static_cast<int>(wall_quads));
+  EXPECT_NEAR(layered.hex.volume, plain.hex.volume, 1e-9 * plain.hex.volume);
+  ASSERT_FALSE(layered.hex.layers.branches.empty());
+  for (const BranchLayers& b : layered.hex.layers.branches) {
+    SCOPED_TRACE("branch " + std::to_string(b.branch));
+    EXPECT_GE(b.within_tenth, share_within_tenth * b.wall_quads);
+    EXPECT_NEAR(b.ratio_median, 1.0, 0.02);
+    EXPECT_NEAR(b.growth_median, asked.growth, 0.02 * asked.growth);
+    std::printf(
+        "layers %-12s branch %2d: first layer %.4g / %.4g / %.4g, x requested %.3f / %.3f / %.3f, growth %.3f "
+        "/ %.3f / %.3f\n",
+        name, b.branch, b.first_min, b.first_median, b.first_max, b.ratio_min, b.ratio_median, b.ratio_max,
+        b.growth_min, b.growth_median, b.growth_max);
+  }
+  const WallLayersResult& layers = layered.hex.layers;
+  std::printf(
+      "layers %-12s %zu hexes, scaled Jacobian %.3f / %.3f, non-orthogonality max %.1f, first layer within 10 %% "
+      "of the request on %d of %d wall quads, %d points deepened, %d squeezed, %zu faces failing face tets\n",
+      name, layered.hex.mesh.hexes.size(), layered.hex.quality.min, layered.hex.quality.median,
+      layered.hex.faces.max_non_orthogonality, layers.within_tenth, layers.wall_quads, layers.deepened_points,
+      layers.squeezed_points, layered.hex.faces.negative_face_tets);
+}
+
+TEST(HexLayers, TheCylindersLayersHaveTheThicknessAndGrowthAsked) {
+  const PolygonSoup soup = testing::soup_of(synth::make_example("cylinder").surface);
+  const HexRun plain = meshed(soup);
+  HexOptions options;
+  options.layers.layers = 5;
+  options.layers.growth = 1.2;
+  options.layers.first_layer_radius = 0.01;
+  expect_layers_as_asked(plain, meshed(soup, options), options.layers, 1.0, "cylinder");
+  // By default the layers and the rest of the wall's hexes grow by the same ratio.
+  HexOptions graded;
+  graded.layers.layers = 3;
+  graded.layers.growth = 1.3;
+  expect_layers_as_asked(plain, meshed(soup, graded), graded.layers, 1.0, "cylinder-graded");
+  HexOptions absolute;
+  absolute.layers.layers = 2;
+  absolute.layers.first_layer = 0.02;  // the tube's radius is about 1
+  const HexRun run = meshed(soup, absolute);
+  for (const BranchLayers& b : run.hex.layers.branches) EXPECT_NEAR(b.first_median, 0.02, 0.002);
+}
+
+TEST(HexLayers, AYAndATrifurcationSplitTheirSheetThroughTheJunctions) {
+  for (const char* name : {"y", "trifurcation", "stub"}) {
+    SCOPED_TRACE(name);
+    const PolygonSoup soup = testing::soup_of(synth::make_example(name).surface);
+    HexOptions options;
+    options.layers.layers = 4;
+    options.layers.first_layer_radius = 0.02;
+    expect_layers_as_asked(meshed(soup), meshed(soup, options), options.layers, 0.9, name);
+  }
+}
+
+TEST(HexLayers, OptionsOutOfRangeAreRefused) {
+  const HexRun run = meshed(testing::soup_of(synth::make_example("cylinder").surface));
+  for (const auto& change : std::vector<void (*)(WallLayerOptions&)>{
+           [](WallLayerOptions& o) { o.layers = -1; }, [](WallLayerOptions& o) { o.growth = 0.5; },
+           [](WallLayerOptions& o) { o.first_layer = -1.0; }, [](WallLayerOptions& o) { o.first_layer_radius = 1.5; },
+           [](WallLayerOptions& o) {
+             o.first_layer = 0.1;
+             o.first_layer_radius = 0.1;
+           }}) {
+    HexOptions bad;
+    bad.layers.layers = 2;
+    change(bad.layers);
+    EXPECT_THROW((void)build_hex_mesh(run.surface, run.decomposition, bad), InvalidInputError);
+  }
+}
+
+TEST(HexLayers, TheCarotidsFirstLayerIsWithinATenthOfTheRequestAlmostEverywhere) {
+  TUBEMESH_REQUIRE_REAL_DATA();
+  const PolygonSoup soup = read_polygon_soup(testing::real_data_dir() / "gmsh_carotid.stl");
+  HexOptions options;
+  options.layers.layers = 5;
+  options.layers.growth = 1.2;
+  options.layers.first_layer_radius = 0.01;
+  expect_layers_as_asked(meshed(soup), meshed(soup, options), options.layers, 0.99, "gmsh_carotid");
+}
+
 TEST(Hex, RealModelsMeetTheIssuesFigures) {
   TUBEMESH_REQUIRE_REAL_DATA();
   for (const std::string& file : testing::real_mesh_files()) {

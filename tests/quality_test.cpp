@@ -23,6 +23,7 @@
 
 #include "tubemesh/core/error.h"
 #include "tubemesh/quality/distance.h"
+#include "tubemesh/quality/face_checks.h"
 #include "tubemesh/quality/scaled_jacobian.h"
 
 namespace tubemesh {
@@ -420,6 +421,51 @@ TEST(QualityScaledJacobian, WholeMeshesInParallel) {
   EXPECT_THROW((void)scaled_jacobians(quads), InvalidInputError);
   hexes.hexes.push_back({0, 1, 2, 3, 4, 5, 6, -1});
   EXPECT_THROW((void)scaled_jacobians(hexes), InvalidInputError);
+}
+
+/// Two unit cubes stacked along z, sharing the face z = 1; `top_shift` moves the upper cube's top face.
+HexMesh stacked_cubes(const Vec3& top_shift = Vec3::Zero()) {
+  HexMesh mesh;
+  for (int z = 0; z <= 2; ++z)
+    for (const auto& [x, y] : {std::pair{0, 0}, std::pair{1, 0}, std::pair{1, 1}, std::pair{0, 1}})
+      mesh.points.push_back(Vec3(x, y, z) + (z == 2 ? top_shift : Vec3::Zero()));
+  mesh.hexes = {{0, 1, 2, 3, 4, 5, 6, 7}, {4, 5, 6, 7, 8, 9, 10, 11}};
+  return mesh;
+}
+
+TEST(QualityFaceChecks, TwoCubesShareOneOrthogonalFace) {
+  const FaceChecks checks = check_faces(stacked_cubes());
+  EXPECT_EQ(checks.internal_faces, 1u);
+  EXPECT_EQ(checks.boundary_faces, 10u);
+  EXPECT_EQ(checks.non_manifold_faces, 0u);
+  EXPECT_NEAR(checks.max_non_orthogonality, 0.0, 1e-9);
+  EXPECT_EQ(checks.negative_face_tets, 0u);
+}
+
+TEST(QualityFaceChecks, ShearingTheUpperCubeTiltsTheLineBetweenTheCentres) {
+  // The sheared cube is a parallelepiped: its centre moves by half the shift.
+  const FaceChecks mild = check_faces(stacked_cubes(Vec3(1.0, 0.0, 0.0)));
+  EXPECT_NEAR(mild.max_non_orthogonality, std::atan(0.5) * 180.0 / M_PI, 1e-9);
+  EXPECT_NEAR(mild.mean_non_orthogonality, mild.max_non_orthogonality, 1e-9);
+  EXPECT_EQ(mild.severely_non_orthogonal, 0u);
+  EXPECT_TRUE(mild.worst_non_orthogonal_at.isApprox(Vec3(0.5, 0.5, 1.0), 1e-12));
+  const FaceChecks severe = check_faces(stacked_cubes(Vec3(6.0, 0.0, 0.0)));
+  EXPECT_NEAR(severe.max_non_orthogonality, std::atan(3.0) * 180.0 / M_PI, 1e-9);
+  EXPECT_EQ(severe.severely_non_orthogonal, 1u);
+  EXPECT_EQ(severe.non_orthogonality_errors, 0u);
+}
+
+TEST(QualityFaceChecks, AnInsideOutHexOrAButterflyFaceIsCaught) {
+  HexMesh inside_out = stacked_cubes();
+  inside_out.hexes[1] = {4, 7, 6, 5, 8, 11, 10, 9};  // uses the shared face in the lower cube's sense
+  EXPECT_EQ(check_faces(inside_out).non_manifold_faces, 1u);
+  HexMesh butterfly = stacked_cubes();
+  std::swap(butterfly.points[5], butterfly.points[6]);  // the shared face crosses itself
+  const FaceChecks checks = check_faces(butterfly);
+  EXPECT_GE(checks.negative_face_tets, 1u);
+  HexMesh bad = stacked_cubes();
+  bad.hexes[0][3] = 12;
+  EXPECT_THROW((void)check_faces(bad), InvalidInputError);
 }
 
 TEST(QualitySummary, KnownVectors) {

@@ -1,8 +1,10 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The command line: flags -> options -> library calls; exception type -> exit code.
-// Exit codes: 0 success, 1 internal error, 2 bad usage or invalid input, 3 not meshable.
+// Exit codes: 0 success, 1 internal error, 2 bad usage or invalid input, 3 not meshable,
+// 4 meshed with defects (the files are written for inspection).
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -29,8 +31,29 @@ struct MeshArgs {
   std::string input;
   std::string output = "tubemesh-out";
   std::string stop_after;
+  std::optional<double> max_distance;
+  std::string first_layer;
   PipelineOptions options;
 };
+
+/// "--first-layer": a thickness in the input's units, or "<fraction>r" of the local radius.
+void parse_first_layer(const std::string& text, WallLayerOptions& layers) {
+  if (text.empty()) return;
+  const bool relative = text.back() == 'r' || text.back() == 'R';
+  const std::string number = relative ? text.substr(0, text.size() - 1) : text;
+  std::size_t used = 0;
+  double value = 0.0;
+  try {
+    value = std::stod(number, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != number.size() || number.empty() || !(value > 0.0) || !std::isfinite(value) || (relative && value >= 1.0))
+    throw InvalidInputError("usage", "--first-layer: '" + text +
+                                         "' is neither a positive thickness (0.02) nor a fraction below 1 of the "
+                                         "local radius (0.01r)");
+  (relative ? layers.first_layer_radius : layers.first_layer) = value;
+}
 
 struct ExampleArgs {
   std::string name;
@@ -53,7 +76,14 @@ int run_mesh(const std::filesystem::path& input, const std::filesystem::path& ou
                                   "' (stages: repair centerline decomposition parameterization quad surface hex)");
     options.stop_after = *stage;
   }
-  run_pipeline(input, output, options, progress);
+  const PipelineResult result = run_pipeline(input, output, options, progress);
+  if (!result.defects.empty()) {
+    // Printed even under -q: a mesh with defects must never pass for a result.
+    std::string line;
+    for (const std::string& defect : result.defects) line += (line.empty() ? "" : "; ") + defect;
+    std::fprintf(stderr, "tubemesh: defects: %s (files in %s for inspection)\n", line.c_str(), output.string().c_str());
+    return 4;
+  }
   progress.note("results in " + output.string());
   return 0;
 }
@@ -170,12 +200,12 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0, 100));
   mesh_cmd
-      ->add_option("--max-distance", mesh.options.surface.max_distance,
-                   "add rows along a branch where the fitted surface strays farther from the input "
-                   "than this, relative to the bounding-box diagonal (0: never; at least twice --tolerance); "
-                   "the hex mesh's levels aim at it too (at 0.004 when it is 0)")
-      ->capture_default_str()
-      ->check(CLI::Range(0.0, 0.05));
+      ->add_option("--max-distance", mesh.max_distance,
+                   "the hex wall's largest distance from the input, relative to the bounding-box diagonal: "
+                   "farther is a defect (exit 4); the surface adds rows along a branch, and the hex levels "
+                   "refine, aiming at 0.8 x this (at least twice --tolerance)")
+      ->default_str(std::to_string(HexOptions{}.max_wall_distance))
+      ->check(CLI::Range(0.0005, 0.05));
   mesh_cmd
       ->add_option("--refinements", mesh.options.surface.max_refinements,
                    "rounds of row insertion for --max-distance at most")
@@ -194,6 +224,20 @@ int main(int argc, char** argv) {
                    "less than 5 %; at most 3)")
       ->capture_default_str()
       ->check(CLI::Range(0, 5));
+  mesh_cmd
+      ->add_option("--layers", mesh.options.hex.layers.layers,
+                   "graded hex layers against the wall, through the junctions and up to the vessel ends' rims "
+                   "(0: none)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100));
+  mesh_cmd->add_option("--first-layer", mesh.first_layer,
+                       "the first wall layer's thickness: in the input's units (0.02), or x the local vessel "
+                       "radius with a trailing r (0.01r); default: the layers and the rest of the wall's hex "
+                       "grow by --growth throughout");
+  mesh_cmd
+      ->add_option("--growth", mesh.options.hex.layers.growth, "each wall layer's thickness over the one outside it")
+      ->capture_default_str()
+      ->check(CLI::Range(1.0, 3.0));
   mesh_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");
 
   ExampleArgs example;
@@ -252,7 +296,14 @@ int main(int argc, char** argv) {
   Progress progress(quiet);
   try {
     if (mesh_cmd->parsed()) {
-      if (mesh.options.surface.max_distance > 0.0) mesh.options.hex.max_distance = mesh.options.surface.max_distance;
+      parse_first_layer(mesh.first_layer, mesh.options.hex.layers);
+      if (!mesh.first_layer.empty() && mesh.options.hex.layers.layers == 0)
+        throw InvalidInputError("usage", "--first-layer needs --layers N");
+      if (mesh.max_distance) {
+        // The aim leaves room for the subdivided wall, which lies a little off the fitted surface.
+        mesh.options.surface.max_distance = mesh.options.hex.max_distance = 0.8 * *mesh.max_distance;
+        mesh.options.hex.max_wall_distance = *mesh.max_distance;
+      }
       return run_mesh(mesh.input, mesh.output, mesh.options, mesh.stop_after, progress);
     }
     if (example_cmd->parsed()) return run_example(example, progress);

@@ -23,4 +23,9 @@ struct HexMesh {
   Attributes attributes;
 };
 
+/// \brief A hex's six faces as corner indices in VTK node order, counter-clockwise seen from
+/// outside the hex.
+inline constexpr std::array<std::array<int, 4>, 6> kHexFaces = {
+    {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}}};
+
 }  // namespace tubemesh

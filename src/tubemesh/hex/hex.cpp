@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tubemesh/hex/hex.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <functional>
 #include <optional>
 #include <string>
@@ -98,6 +100,53 @@ DistanceResult wall_distance(const std::vector<Vec3>& points, const std::vector<
   return symmetric_hausdorff(triangulated(compacted(points, quads, patch, 0)), input, locator);
 }
 
+std::string position(const Vec3& p) {
+  char text[96];
+  std::snprintf(text, sizeof text, "(%.4g, %.4g, %.4g)", p.x(), p.y(), p.z());
+  return text;
+}
+
+/// HexResult::defects of a finished, measured mesh.
+std::vector<std::string> mesh_defects(const HexResult& hex, const HexOptions& options) {
+  std::vector<std::string> defects;
+  char text[320];
+  if (hex.quality.inverted > 0) {
+    const auto worst = std::min_element(hex.scaled_jacobian.begin(), hex.scaled_jacobian.end());
+    const std::size_t h = static_cast<std::size_t>(worst - hex.scaled_jacobian.begin());
+    Vec3 centre = Vec3::Zero();
+    for (int v : hex.mesh.hexes[h]) centre += hex.mesh.points[v] / 8.0;
+    std::snprintf(text, sizeof text, "%zu of %zu hexes inverted, the worst (scaled Jacobian %.3f) at %s in branch %d",
+                  hex.quality.inverted, hex.mesh.hexes.size(), *worst, position(centre).c_str(), hex.hex_branch[h]);
+    defects.emplace_back(text);
+  }
+  if (hex.distance.relative > options.max_wall_distance) {
+    std::snprintf(
+        text, sizeof text, "the wall is up to %.2f %% of the diagonal from the input (at most %.2f %% allowed), at %s",
+        100.0 * hex.distance.relative, 100.0 * options.max_wall_distance, position(hex.distance.farthest).c_str());
+    defects.emplace_back(text);
+  }
+  const FaceChecks& faces = hex.faces;
+  if (faces.non_manifold_faces > 0) {
+    std::snprintf(text, sizeof text, "%zu face(s) used by more than two hexes or twice in one sense",
+                  faces.non_manifold_faces);
+    defects.emplace_back(text);
+  }
+  if (faces.negative_face_tets > 0) {
+    std::snprintf(text, sizeof text,
+                  "%zu face(s) that cannot be split into tetrahedra of positive volume with their cells' "
+                  "centres (a solver's face tets), the first at %s",
+                  faces.negative_face_tets, position(faces.first_negative_face_tet_at).c_str());
+    defects.emplace_back(text);
+  }
+  if (faces.non_orthogonality_errors > 0) {
+    std::snprintf(text, sizeof text, "%zu face(s) at 90 degrees of non-orthogonality or more, the worst (%.1f) at %s",
+                  faces.non_orthogonality_errors, faces.max_non_orthogonality,
+                  position(faces.worst_non_orthogonal_at).c_str());
+    defects.emplace_back(text);
+  }
+  return defects;
+}
+
 }  // namespace
 
 QuadMesh compact_boundary(const HexResult& hex) {
@@ -119,8 +168,13 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     throw InvalidInputError(kStage, "the most hexes must be between 1 and " + std::to_string(kMostHexes) + ", not " +
                                         std::to_string(options.max_hexes));
   if (!(options.max_distance > 0.0 && options.max_distance < 0.1))
+    throw InvalidInputError(kStage,
+                            "the levels' aim for the wall's distance must be in (0, 0.1) of the diagonal, not " +
+                                std::to_string(options.max_distance));
+  if (!(options.max_wall_distance > 0.0 && options.max_wall_distance < 0.1))
     throw InvalidInputError(kStage, "the wall's largest distance must be in (0, 0.1) of the diagonal, not " +
-                                        std::to_string(options.max_distance));
+                                        std::to_string(options.max_wall_distance));
+  check_wall_layer_options(options.layers);
   const auto start = std::chrono::steady_clock::now();
   HexResult result;
   result.diagonal = surface.fit.diagonal;
@@ -186,6 +240,16 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   if (options.levels > 0) result.levels_stopped = "the levels asked for";
   cells = {};
   result.limit_deviation = max_limit_deviation(mesh);
+  if (options.layers.layers > 0) {
+    const auto wall_quads =
+        static_cast<std::size_t>(std::count(mesh.boundary_patch.begin(), mesh.boundary_patch.end(), 0));
+    const std::size_t count = mesh.hexes.size() + static_cast<std::size_t>(options.layers.layers) * wall_quads;
+    if (count > options.max_hexes)
+      throw InvalidInputError(kStage, std::to_string(options.layers.layers) + " wall layers would make " +
+                                          std::to_string(count) + " hexes, more than the most allowed (" +
+                                          std::to_string(options.max_hexes) + ")");
+    result.layers = add_wall_layers(mesh, decomposition.centerline.graph, options.layers);
+  }
   result.subdivision_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() - measuring_seconds;
 
@@ -206,19 +270,21 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   result.ends = end_patches(result.boundary, result.boundary_patch, volume.end_patches);
   result.volume = boundary_volume(result.mesh.points, result.boundary.quads);
   result.input_volume = input_volume;
+  result.faces = check_faces(result.mesh);
   if (measured) {
     result.distance = *measured;
     if (while_measuring) while_measuring(result);
-    return result;
+  } else {
+    run_alongside(
+        [&] {
+          if (while_measuring) while_measuring(result);
+        },
+        [&] {
+          result.distance = wall_distance(result.mesh.points, result.boundary.quads, result.boundary_patch,
+                                          decomposition.mesh, *trimmed_input);
+        });
   }
-  run_alongside(
-      [&] {
-        if (while_measuring) while_measuring(result);
-      },
-      [&] {
-        result.distance = wall_distance(result.mesh.points, result.boundary.quads, result.boundary_patch,
-                                        decomposition.mesh, *trimmed_input);
-      });
+  result.defects = mesh_defects(result, options);
   return result;
 }
 

@@ -8,7 +8,9 @@
 
 #include "tubemesh/core/quad_mesh.h"
 #include "tubemesh/decomposition/decomposition.h"
+#include "tubemesh/hex/wall_layers.h"
 #include "tubemesh/quality/distance.h"
+#include "tubemesh/quality/face_checks.h"
 #include "tubemesh/quality/scaled_jacobian.h"
 #include "tubemesh/surface/refine_rows.h"
 
@@ -22,8 +24,12 @@ struct HexOptions {
   /// close as it gets); at least 1, at most max_levels.
   int levels = 0;
   int max_levels = 3;
-  double max_distance = 0.004;         ///< x the bounding-box diagonal of the trimmed input
+  double max_distance = 0.004;  ///< the levels' aim, x the bounding-box diagonal of the trimmed input
+  /// A wall farther than this from the input (x the diagonal) is a defect of the mesh; above
+  /// `max_distance`, since the subdivided wall lies a little off the fitted surface.
+  double max_wall_distance = 0.005;
   std::size_t max_hexes = 10'000'000;  ///< a step that would make more is refused (memory); at most 50M
+  WallLayerOptions layers;             ///< graded cells against the wall, after the last level
 };
 
 /// \brief A vessel end's boundary patch.
@@ -56,13 +62,18 @@ struct HexResult {
   double volume = 0.0;                 ///< enclosed by the boundary
   double input_volume = 0.0;           ///< of the trimmed input, its open ends closed by fans
   std::vector<EndPatch> ends;
+  WallLayersResult layers;
+  FaceChecks faces;  ///< as a finite-volume solver checks them
+  /// What makes the mesh unfit for a solver, one sentence each with counts and the worst place:
+  /// inverted hexes, a wall farther than max_wall_distance, faces a solver refuses.  Empty: none.
+  std::vector<std::string> defects;
   double subdivision_seconds = 0.0;  ///< building, subdividing and relaxing, without the measurements
 };
 
 /// \brief The boundary quads with only their own points (for boundary.vtp).
 [[nodiscard]] QuadMesh compact_boundary(const HexResult& hex);
 
-/// \brief Called with the finished mesh (everything but `distance`, still to be measured) while
+/// \brief Called with the finished mesh (everything but `distance` and `defects`, still to come) while
 /// the wall's distance to the input is measured: a caller's writing of the mesh overlaps with
 /// the measurement instead of following it (TBB may run it on either thread).
 using WhileMeasuring = std::function<void(const HexResult&)>;

@@ -13,6 +13,7 @@
 #include "tubemesh/pipeline/output_staging.h"
 #include "tubemesh/pipeline/report.h"
 #include "tubemesh/quality/distance.h"
+#include "tubemesh/quality/scaled_jacobian.h"
 
 namespace tubemesh {
 namespace {
@@ -92,6 +93,20 @@ auto timed(const std::string& stage, Progress& progress, Timings& timings, Run r
   timings.emplace_back(stage, clock.seconds());
   progress.stage_finished(stage, timings.back().second);
   return result;
+}
+
+/// "N of M quads inverted, the worst (...) at (x, y, z)", or "" when none is.
+std::string inverted_quads(const QuadMesh& quads) {
+  const std::vector<double> jacobian = scaled_jacobians(quads);
+  const QualitySummary quality = summarize(jacobian);
+  if (quality.inverted == 0) return "";
+  const auto worst = std::min_element(jacobian.begin(), jacobian.end());
+  Vec3 centre = Vec3::Zero();
+  for (int v : quads.quads[worst - jacobian.begin()]) centre += quads.points[v] / 4.0;
+  char text[200];
+  std::snprintf(text, sizeof text, "%zu of %zu quads inverted, the worst (scaled Jacobian %.3f) at (%.4g, %.4g, %.4g)",
+                quality.inverted, quads.quads.size(), *worst, centre.x(), centre.y(), centre.z());
+  return text;
 }
 
 /// Refuses surfaces that cannot be a vessel tree or pipe network.
@@ -254,12 +269,16 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
                             });
     });
     const HexResult& hex = *result.hex;
-    if (hex.quality.inverted > 0)
-      progress.warning("hex: " + std::to_string(hex.quality.inverted) + " of " + std::to_string(hex.mesh.hexes.size()) +
-                       " hexes are inverted (scaled Jacobian <= 0)");
+    for (const std::string& defect : hex.defects) result.defects.push_back("hex: " + defect);
     result.report["hex"] = hex_report(hex, options.hex);
     progress.note("hex: " + result.report["hex"].dump());
+  } else if (last >= Stage::quad) {
+    const QuadMesh& quads = last == Stage::surface ? result.surface->fit.sampled : result.quad->mesh;
+    if (const std::string defect = inverted_quads(quads); !defect.empty())
+      result.defects.push_back(stage_name(last) + ": " + defect);
   }
+  result.report["status"] = result.defects.empty() ? "ok" : "defects";
+  result.report["defects"] = result.defects;
 
   timings.emplace_back("total", total.seconds());
   result.report["timings_s"] = timings_report(timings);

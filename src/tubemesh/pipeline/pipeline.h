@@ -46,12 +46,17 @@ struct PipelineResult {
   std::optional<QuadResult> quad;  ///< as first built; the surface stage may add rows
   std::optional<RefinedSurface> surface;
   std::optional<HexResult> hex;
+  /// What makes the last stage's mesh unfit for use, "<stage>: <what, how many, where>" each
+  /// (HexResult::defects; inverted quads when the run stops at the quad or surface stage).  The
+  /// files are written all the same, for inspection; the command line exits with code 4.
+  std::vector<std::string> defects;
   nlohmann::json report;  ///< also written to OUTDIR/report.json
 };
 
 /// \brief Reads `input`, runs the stages up to `options.stop_after` and writes their files and
 /// report.json into `output_dir`.  Files are written to a hidden staging folder and moved into
-/// `output_dir` only when every stage succeeded, so a failure leaves no result behind.
+/// `output_dir` only when every stage succeeded, so a failure leaves no result behind; a mesh
+/// with defects is a result (see PipelineResult::defects).
 /// \throw IoError, InvalidInputError (exit code 2), NotMeshableError (3), other Error (1)
 PipelineResult run_pipeline(const std::filesystem::path& input, const std::filesystem::path& output_dir,
                             const PipelineOptions& options, Progress& progress);

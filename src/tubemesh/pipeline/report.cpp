@@ -148,6 +148,35 @@ nlohmann::json surface_report(const RefinedSurface& surface, const SurfaceOption
           {"hausdorff_backward_relative", surface.distance.backward / diagonal}};
 }
 
+namespace {
+
+nlohmann::json layers_report(const WallLayersResult& layers, const WallLayerOptions& options) {
+  nlohmann::json branches = nlohmann::json::array();
+  for (const BranchLayers& b : layers.branches)
+    branches.push_back(
+        {{"branch", b.branch},
+         {"wall_quads", b.wall_quads},
+         {"first_layer_within_10_percent", b.within_tenth},
+         {"first_layer", {{"min", b.first_min}, {"median", b.first_median}, {"max", b.first_max}}},
+         {"first_layer_over_requested", {{"min", b.ratio_min}, {"median", b.ratio_median}, {"max", b.ratio_max}}},
+         {"growth", {{"min", b.growth_min}, {"median", b.growth_median}, {"max", b.growth_max}}}});
+  const char* requested = options.first_layer > 0.0          ? "absolute"
+                          : options.first_layer_radius > 0.0 ? "x local radius"
+                                                             : "graded through the wall hex";
+  return {{"count", layers.layers},
+          {"growth_requested", options.growth},
+          {"first_layer_requested", options.first_layer > 0.0 ? options.first_layer : options.first_layer_radius},
+          {"first_layer_requested_as", requested},
+          {"split_hexes", layers.split_hexes},
+          {"wall_quads", layers.wall_quads},
+          {"first_layer_within_10_percent", layers.within_tenth},
+          {"deepened_points", layers.deepened_points},
+          {"squeezed_points", layers.squeezed_points},
+          {"branches", branches}};
+}
+
+}  // namespace
+
 nlohmann::json hex_report(const HexResult& hex, const HexOptions& options) {
   const QualitySummary& quality = hex.quality;
   const double diagonal = hex.diagonal;
@@ -186,6 +215,18 @@ nlohmann::json hex_report(const HexResult& hex, const HexOptions& options) {
           {"input_volume", hex.input_volume},
           {"volume_relative_error", hex.input_volume != 0.0 ? hex.volume / hex.input_volume - 1.0 : 0.0},
           {"ends", ends},
+          {"faces",
+           {{"internal", hex.faces.internal_faces},
+            {"boundary", hex.faces.boundary_faces},
+            {"non_manifold", hex.faces.non_manifold_faces},
+            {"non_orthogonality_max_deg", hex.faces.max_non_orthogonality},
+            {"non_orthogonality_mean_deg", hex.faces.mean_non_orthogonality},
+            {"severely_non_orthogonal", hex.faces.severely_non_orthogonal},
+            {"non_orthogonality_errors", hex.faces.non_orthogonality_errors},
+            {"negative_face_tets", hex.faces.negative_face_tets}}},
+          {"layers", layers_report(hex.layers, options.layers)},
+          {"max_wall_distance_relative", options.max_wall_distance},
+          {"defects", hex.defects},
           {"subdivision_s", hex.subdivision_seconds}};
 }
 

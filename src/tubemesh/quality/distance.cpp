@@ -347,10 +347,19 @@ DistanceResult symmetric_hausdorff(const TriangleMesh& mesh, const TriangleMesh&
   const double spacing = options.relative_spacing * diagonal;
 
   DistanceResult result;
-  result.forward = max_of(reference_locator.distances(sample_surface(mesh, spacing, options.max_samples).points));
+  const std::vector<Vec3> mesh_samples = sample_surface(mesh, spacing, options.max_samples).points;
+  const std::vector<double> forward = reference_locator.distances(mesh_samples);
+  result.forward = max_of(forward);
   {
     const SurfaceLocator to_mesh(mesh);
-    result.backward = max_of(to_mesh.distances(sample_surface(reference, spacing, options.max_samples).points));
+    const std::vector<Vec3> reference_samples = sample_surface(reference, spacing, options.max_samples).points;
+    const std::vector<double> backward = to_mesh.distances(reference_samples);
+    result.backward = max_of(backward);
+    const bool forward_wins = result.forward >= result.backward;
+    const auto& distances = forward_wins ? forward : backward;
+    const auto& samples = forward_wins ? mesh_samples : reference_samples;
+    if (!distances.empty())
+      result.farthest = samples[std::max_element(distances.begin(), distances.end()) - distances.begin()];
   }
   result.hausdorff = std::max(result.forward, result.backward);
   result.relative = result.hausdorff / diagonal;

@@ -22,10 +22,11 @@ struct DistanceOptions {
 
 /// \brief Both one-sided distances and their maximum.
 struct DistanceResult {
-  double forward = 0.0;    ///< max over the samples of `mesh` of the distance to `reference`
-  double backward = 0.0;   ///< max over the samples of `reference` of the distance to `mesh`
-  double hausdorff = 0.0;  ///< max(forward, backward)
-  double relative = 0.0;   ///< hausdorff / bounding-box diagonal of `reference`
+  double forward = 0.0;          ///< max over the samples of `mesh` of the distance to `reference`
+  double backward = 0.0;         ///< max over the samples of `reference` of the distance to `mesh`
+  double hausdorff = 0.0;        ///< max(forward, backward)
+  double relative = 0.0;         ///< hausdorff / bounding-box diagonal of `reference`
+  Vec3 farthest = Vec3::Zero();  ///< the sample at the Hausdorff distance from the other surface
 };
 
 /// \brief Symmetric Hausdorff distance between two triangle surfaces, sampled densely.

@@ -1,0 +1,221 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tubemesh/quality/face_checks.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
+#include <tbb/parallel_sort.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "tubemesh/core/error.h"
+
+namespace tubemesh {
+
+namespace {
+
+struct FaceGeometry {
+  Vec3 centre;
+  Vec3 area;  ///< area vector, along the face's orientation
+};
+
+/// OpenFOAM's face centre and area vector: the triangles from each edge to the points' mean.
+FaceGeometry face_geometry(const std::array<Vec3, 4>& p) {
+  const Vec3 mean = 0.25 * (p[0] + p[1] + p[2] + p[3]);
+  Vec3 sum_n = Vec3::Zero(), sum_ac = Vec3::Zero();
+  double sum_a = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    const Vec3& a = p[i];
+    const Vec3& b = p[(i + 1) % 4];
+    const Vec3 n = (b - a).cross(mean - a);
+    sum_n += n;
+    sum_a += n.norm();
+    sum_ac += n.norm() * (a + b + mean);
+  }
+  if (!(sum_a > 1e-300)) return {mean, Vec3::Zero()};
+  return {sum_ac / (3.0 * sum_a), 0.5 * sum_n};
+}
+
+std::array<Vec3, 4> face_points(const std::vector<Vec3>& points, const std::array<int, 8>& hex, int face) {
+  std::array<Vec3, 4> p;
+  for (int k = 0; k < 4; ++k) p[k] = points[hex[kHexFaces[face][k]]];
+  return p;
+}
+
+/// OpenFOAM's cell centre: the volume-weighted centroids of the pyramids from the faces to the
+/// mean of the face centres.
+Vec3 cell_centre(const std::vector<Vec3>& points, const std::array<int, 8>& hex) {
+  std::array<FaceGeometry, 6> faces;
+  Vec3 estimate = Vec3::Zero();
+  for (int f = 0; f < 6; ++f) {
+    faces[f] = face_geometry(face_points(points, hex, f));
+    estimate += faces[f].centre / 6.0;
+  }
+  Vec3 centre = Vec3::Zero();
+  double volume = 0.0;
+  for (const FaceGeometry& face : faces) {
+    const double pyramid = face.area.dot(face.centre - estimate);
+    centre += pyramid * (0.75 * face.centre + 0.25 * estimate);
+    volume += pyramid;
+  }
+  return std::abs(volume) > 1e-300 ? Vec3(centre / volume) : estimate;
+}
+
+/// Whether a solver can split the cells on both sides of the face into tetrahedra of positive
+/// volume, as checkMesh's face-tets check asks: the tetrahedra from each edge to the face centre
+/// and to a cell centre, and those of one of the face's two diagonal splits to each cell centre.
+/// `p` is oriented out of the owner, whose centre is `inside`; `outside` is the neighbour's, if any.
+bool decomposes(const std::array<Vec3, 4>& p, const Vec3& face_centre, const Vec3& inside, const Vec3* outside) {
+  // The triangle (a, b, c), oriented as the face, has both cell centres on their own sides.
+  auto separates = [&](const Vec3& a, const Vec3& b, const Vec3& c) {
+    const Vec3 n = (b - a).cross(c - a);
+    return (a - inside).dot(n) > 0.0 && (outside == nullptr || (*outside - a).dot(n) > 0.0);
+  };
+  for (int i = 0; i < 4; ++i)
+    if (!separates(face_centre, p[i], p[(i + 1) % 4])) return false;
+  for (int d = 0; d < 2; ++d)
+    if (separates(p[d], p[d + 1], p[(d + 2) % 4]) && separates(p[d], p[(d + 2) % 4], p[(d + 3) % 4])) return true;
+  return false;
+}
+
+struct FaceUse {
+  std::array<int, 4> key;  ///< the face's points, sorted
+  int hex;
+  int face;
+  bool operator<(const FaceUse& other) const {
+    return key != other.key ? key < other.key : hex != other.hex ? hex < other.hex : face < other.face;
+  }
+};
+
+/// The figures of a range of face groups, merged by the reduction.
+struct Tally {
+  std::size_t internal = 0, boundary = 0, non_manifold = 0, severe = 0, errors = 0, negative_tets = 0;
+  double max_angle = -1.0, cosine_sum = 0.0;
+  Vec3 worst_at = Vec3::Zero();
+  std::size_t first_negative = SIZE_MAX;
+  Vec3 first_negative_at = Vec3::Zero();
+
+  void merge(const Tally& o) {
+    internal += o.internal;
+    boundary += o.boundary;
+    non_manifold += o.non_manifold;
+    severe += o.severe;
+    errors += o.errors;
+    negative_tets += o.negative_tets;
+    cosine_sum += o.cosine_sum;
+    if (o.max_angle > max_angle) {
+      max_angle = o.max_angle;
+      worst_at = o.worst_at;
+    }
+    if (o.first_negative < first_negative) {
+      first_negative = o.first_negative;
+      first_negative_at = o.first_negative_at;
+    }
+  }
+};
+
+}  // namespace
+
+FaceChecks check_faces(const HexMesh& mesh) {
+  const auto& points = mesh.points;
+  const auto& hexes = mesh.hexes;
+  for (std::size_t h = 0; h < hexes.size(); ++h)
+    for (int v : hexes[h])
+      if (v < 0 || static_cast<std::size_t>(v) >= points.size())
+        throw InvalidInputError("quality", "check_faces: hex " + std::to_string(h) + " refers to point " +
+                                               std::to_string(v) + ", but the mesh has " +
+                                               std::to_string(points.size()) + " points");
+  std::vector<Vec3> centres(hexes.size());
+  std::vector<FaceUse> uses(6 * hexes.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, hexes.size(), 1024),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t h = range.begin(); h != range.end(); ++h) {
+                        centres[h] = cell_centre(points, hexes[h]);
+                        for (int f = 0; f < 6; ++f) {
+                          FaceUse& use = uses[6 * h + f];
+                          for (int k = 0; k < 4; ++k) use.key[k] = hexes[h][kHexFaces[f][k]];
+                          std::sort(use.key.begin(), use.key.end());
+                          use.hex = static_cast<int>(h);
+                          use.face = f;
+                        }
+                      }
+                    });
+  tbb::parallel_sort(uses.begin(), uses.end());
+  // The start of every group of uses of one face.
+  std::vector<std::size_t> starts;
+  starts.reserve(uses.size() / 2 + 1);
+  for (std::size_t i = 0; i < uses.size(); ++i)
+    if (i == 0 || uses[i].key != uses[i - 1].key) starts.push_back(i);
+  starts.push_back(uses.size());
+
+  const double cos_severe = std::cos(kSevereNonOrthogonality * std::numbers::pi / 180.0);
+  const Tally tally = tbb::parallel_reduce(
+      tbb::blocked_range<std::size_t>(0, starts.size() - 1, 1024), Tally{},
+      [&](const tbb::blocked_range<std::size_t>& range, Tally t) {
+        for (std::size_t g = range.begin(); g != range.end(); ++g) {
+          const std::size_t first = starts[g], count = starts[g + 1] - first;
+          const FaceUse& own = uses[first];
+          const std::array<Vec3, 4> p = face_points(points, hexes[own.hex], own.face);
+          const FaceGeometry geometry = face_geometry(p);
+          bool tets = true;
+          if (count == 1) {
+            tets = decomposes(p, geometry.centre, centres[own.hex], nullptr);
+            ++t.boundary;
+          } else if (count == 2) {
+            ++t.internal;
+            const FaceUse& other = uses[first + 1];
+            const FaceGeometry back = face_geometry(face_points(points, hexes[other.hex], other.face));
+            // The two hexes must use the face in opposite senses.
+            if (back.area.dot(geometry.area) >= 0.0) ++t.non_manifold;
+            tets = decomposes(p, geometry.centre, centres[own.hex], &centres[other.hex]);
+            const Vec3 d = centres[other.hex] - centres[own.hex];
+            const double denominator = d.norm() * geometry.area.norm();
+            const double cosine = denominator > 0.0 ? std::clamp(d.dot(geometry.area) / denominator, -1.0, 1.0) : -1.0;
+            const double angle = std::acos(cosine) * 180.0 / std::numbers::pi;
+            t.cosine_sum += cosine;
+            if (cosine < cos_severe) ++t.severe;
+            if (cosine <= 0.0) ++t.errors;
+            if (angle > t.max_angle) {
+              t.max_angle = angle;
+              t.worst_at = geometry.centre;
+            }
+          } else {
+            ++t.non_manifold;
+          }
+          if (!tets) {
+            ++t.negative_tets;
+            if (g < t.first_negative) {
+              t.first_negative = g;
+              t.first_negative_at = geometry.centre;
+            }
+          }
+        }
+        return t;
+      },
+      [](Tally a, const Tally& b) {
+        a.merge(b);
+        return a;
+      });
+  FaceChecks checks;
+  checks.internal_faces = tally.internal;
+  checks.boundary_faces = tally.boundary;
+  checks.non_manifold_faces = tally.non_manifold;
+  checks.max_non_orthogonality = std::max(tally.max_angle, 0.0);
+  checks.mean_non_orthogonality =
+      tally.internal > 0
+          ? std::acos(std::min(1.0, tally.cosine_sum / static_cast<double>(tally.internal))) * 180.0 / std::numbers::pi
+          : 0.0;
+  checks.severely_non_orthogonal = tally.severe;
+  checks.non_orthogonality_errors = tally.errors;
+  checks.worst_non_orthogonal_at = tally.worst_at;
+  checks.negative_face_tets = tally.negative_tets;
+  checks.first_negative_face_tet_at = tally.first_negative_at;
+  return checks;
+}
+
+}  // namespace tubemesh

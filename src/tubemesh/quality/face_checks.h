@@ -1,0 +1,38 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <cstddef>
+
+#include "tubemesh/core/quad_mesh.h"
+#include "tubemesh/core/types.h"
+
+namespace tubemesh {
+
+/// \brief What a finite-volume solver checks of a hex mesh's faces, computed as OpenFOAM's
+/// checkMesh does (face centres and area vectors from the triangles to the points' mean, cell
+/// centres from the face pyramids), so that a mesh we pass is one its checks pass.
+struct FaceChecks {
+  std::size_t internal_faces = 0;
+  std::size_t boundary_faces = 0;
+  /// Faces used by more than two hexes, or by two in the same sense: the mesh is not a volume.
+  std::size_t non_manifold_faces = 0;
+  /// Degrees between an internal face's area vector and the line between its two cell centres.
+  double max_non_orthogonality = 0.0;
+  double mean_non_orthogonality = 0.0;  ///< of the mean cosine, as checkMesh's "average"
+  std::size_t severely_non_orthogonal = 0;  ///< internal faces above kSevereNonOrthogonality
+  std::size_t non_orthogonality_errors = 0;  ///< internal faces at 90 degrees or more (OpenFOAM fails them)
+  Vec3 worst_non_orthogonal_at = Vec3::Zero();  ///< that face's centre
+  /// Faces that a solver cannot split into tetrahedra of positive volume with the cells on
+  /// either side (checkMesh's "face tets"): neither from the face centre nor along a diagonal.
+  std::size_t negative_face_tets = 0;
+  Vec3 first_negative_face_tet_at = Vec3::Zero();  ///< that face's centre (the lowest face index)
+};
+
+/// OpenFOAM's checkMesh threshold for "severely non-orthogonal" faces, in degrees.
+inline constexpr double kSevereNonOrthogonality = 70.0;
+
+/// \brief The checks of every face of `mesh` (VTK node order), in parallel.
+/// \throw InvalidInputError when a hex refers to a point index out of range
+[[nodiscard]] FaceChecks check_faces(const HexMesh& mesh);
+
+}  // namespace tubemesh
