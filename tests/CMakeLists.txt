@@ -11,3 +11,15 @@ target_compile_definitions(tubemesh_tests PRIVATE
 add_dependencies(tubemesh_tests tubemesh_cli)
 include(GoogleTest)
 gtest_discover_tests(tubemesh_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# Flow on the hex mesh, judged by OpenFOAM (Debian's, installed by scripts/setup.sh): steady
+# laminar Hagen-Poiseuille on the straight tube; the script prints the pressure gradient's error
+# and checkMesh's verdict, and fails above the given error or when the solver does not converge.
+foreach(poiseuille_case "defaults;2" "wall-layers;1;--layers;4")
+  list(POP_FRONT poiseuille_case poiseuille_name poiseuille_max_error)
+  add_test(NAME OpenFOAM.Poiseuille.${poiseuille_name}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/openfoam/poiseuille.sh $<TARGET_FILE:tubemesh_cli>
+                   ${CMAKE_CURRENT_BINARY_DIR}/poiseuille/${poiseuille_name} ${poiseuille_case})
+  set_tests_properties(OpenFOAM.Poiseuille.${poiseuille_name} PROPERTIES
+    ENVIRONMENT "POISEUILLE_MAX_ERROR=${poiseuille_max_error}" TIMEOUT 900)
+endforeach()

@@ -10,7 +10,8 @@
 # Usage: poiseuille.sh TUBEMESH_BINARY WORKDIR [extra tubemesh mesh options...]
 # Environment:
 #   POISEUILLE_MAX_ERROR       fail when |error| exceeds this many percent (unset: only report)
-#   POISEUILLE_MAX_ITERATIONS  SIMPLE iteration cap (default 3000; not converged by then = failure)
+#   POISEUILLE_MAX_ITERATIONS  SIMPLE iteration cap (default 1000, about 2.5 min at 50k cells on one
+#                              core; 50k cells converge in about 200; not converged by then = failure)
 #   OPENFOAM_BASHRC            sourced when OpenFOAM is not set up (default /usr/share/openfoam/etc/bashrc)
 # Exit: 0 pass (or report only); 1 failure (mesh, conversion, solver, convergence, error threshold);
 # 2 bad usage.
@@ -26,7 +27,7 @@ mkdir -p "$2"
 work=$(cd "$2" && pwd)
 shift 2
 extra=("$@")
-max_iterations=${POISEUILLE_MAX_ITERATIONS:-3000}
+max_iterations=${POISEUILLE_MAX_ITERATIONS:-1000}
 
 # The example's radius (src/tubemesh/synth/examples.cpp: radius 1, z from 0 to 10; the mesh's ends
 # are trimmed a little, so the fit takes the middle half of the distance between the mesh's ends).
@@ -119,7 +120,7 @@ class PolyMesh:
         self.face_lines, self.first = lines, first
 
     def faces(self, patch):
-        """(area vector, centroid, axial span helper points) of every face of the patch, in order."""
+        """The points of every face of the patch, in the patch's order."""
         start, n = self.patches[patch]
         for line in self.face_lines[self.first + start:self.first + start + n]:
             ids = [int(x) for x in line[line.index('(') + 1:line.index(')')].split()]
@@ -181,7 +182,7 @@ def inlet(case, u_in, u_out, patch, centre, normal, radius, umean):
     open(u_out, 'w').write(open(u_in).read().replace('INLET_PROFILE', field))
     emit({'inlet_faces': len(values), 'inlet_scale': k, 'inlet_mesh_area': area})
 
-def fit(case, time, centre, normal, length, radius, nu, umean, q_measured):
+def fit(case, time, centre, normal, length, radius, nu, umean, q_measured, r_disk):
     """Least-squares dp/ds over the cells whose axial coordinate lies in the middle half."""
     centre, a = vec(centre.split()), [-x for x in unit(vec(normal.split()))]   # flow direction
     length, radius, nu, umean = float(length), float(radius), float(nu), float(umean)
@@ -215,9 +216,13 @@ def fit(case, time, centre, normal, length, radius, nu, umean, q_measured):
     r_mid = math.sqrt(volume / (hi - lo) / math.pi)
     q_m = float(q_measured) if q_measured else q
     analytic_mesh = -8.0 * nu * q_m / (math.pi * r_mid ** 4)
+    # The earlier figures took the inlet disk's radius (from its area); the ends are a little
+    # narrower than the tube, so that mixes the ends' shape into the error.
+    analytic_disk = -8.0 * nu * q_m / (math.pi * float(r_disk) ** 4)
     emit({'cells': len(p), 'fit_cells': len(pick), 'measured': slope, 'analytic': analytic,
           'error': 100.0 * (slope / analytic - 1.0), 'q_analytic': q, 'r_mid': r_mid,
-          'analytic_mesh': analytic_mesh, 'error_mesh': 100.0 * (slope / analytic_mesh - 1.0)})
+          'analytic_mesh': analytic_mesh, 'error_mesh': 100.0 * (slope / analytic_mesh - 1.0),
+          'error_disk': 100.0 * (slope / analytic_disk - 1.0)})
 
 if __name__ == '__main__':
     globals()[sys.argv[1]](*sys.argv[2:])
@@ -420,13 +425,14 @@ q_in=$(flux inletFlux -)
 q_out=$(flux outletFlux "")
 
 fit_sh=$(python3 "$tools" fit "$case" "$last" "$inlet_centre" "$inlet_normal" "$end_distance" \
-  "$radius" "$nu" "$umean" "$q_in") || fail "the pressure fit failed"
+  "$radius" "$nu" "$umean" "$q_in" "$inlet_area_radius") || fail "the pressure fit failed"
 eval "$fit_sh"
 echo "poiseuille: cells $cells, iterations $iterations, dp/dz measured $measured, analytic $analytic, error $error %"
 echo "poiseuille: inlet flux $q_in (analytic $q_analytic; the parabola at the $inlet_faces face centres" \
   "scaled by $inlet_scale to carry it), outlet $q_out; inlet area $inlet_mesh_area; $fit_cells cells fitted"
-echo "poiseuille: mesh radius over the middle half $r_mid (inlet disk's $inlet_area_radius): Hagen-Poiseuille" \
-  "with it and the measured flux $analytic_mesh, error $error_mesh % (the discretisation's share)"
+echo "poiseuille: mesh radius over the middle half $r_mid: Hagen-Poiseuille with it and the measured flux" \
+  "$analytic_mesh, error $error_mesh % (the discretisation's share); with the inlet disk's radius" \
+  "$inlet_area_radius instead, error $error_disk %"
 echo "poiseuille: seconds: mesh $mesh_s, convert $convert_s, solve $solve_s, total $(elapsed "$t_start")"
 
 [[ -n $converged ]] || fail "simpleFoam did not converge to 1e-6 in $max_iterations iterations"
