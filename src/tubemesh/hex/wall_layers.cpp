@@ -26,18 +26,8 @@ constexpr double kLeastCosine = 0.5;
 constexpr std::array<std::array<int, 4>, 6> kOpposite = {
     {{4, 7, 6, 5}, {0, 1, 2, 3}, {3, 2, 6, 7}, {0, 3, 7, 4}, {1, 0, 4, 5}, {2, 1, 5, 6}}};
 
-constexpr std::array<std::array<int, 2>, 12> kHexEdges = {{{0, 1},
-                                                           {1, 2},
-                                                           {2, 3},
-                                                           {3, 0},
-                                                           {4, 5},
-                                                           {5, 6},
-                                                           {6, 7},
-                                                           {7, 4},
-                                                           {0, 4},
-                                                           {1, 5},
-                                                           {2, 6},
-                                                           {3, 7}}};
+constexpr std::array<std::array<int, 2>, 12> kHexEdges = {
+    {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6}, {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}}};
 
 std::array<int, 4> sorted(std::array<int, 4> key) {
   std::sort(key.begin(), key.end());
@@ -175,8 +165,8 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
       for (int k = 0; k < 4; ++k) {
         const int w = hexes[h][kHexFaces[f][k]], inner = hexes[h][kOpposite[f][k]];
         if (partner[w] >= 0 && partner[w] != inner)
-          throw NotMeshableError(kStage, "wall layers: wall point " + std::to_string(w) + " at " +
-                                             position(points[w]) + " leaves the wall along two hex edges");
+          throw NotMeshableError(kStage, "wall layers: wall point " + std::to_string(w) + " at " + position(points[w]) +
+                                             " leaves the wall along two hex edges");
         partner[w] = inner;
         point_branch[w] = mesh.hex_branch[h];
       }

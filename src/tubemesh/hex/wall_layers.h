@@ -33,9 +33,9 @@ struct BranchLayers {
 
 struct WallLayersResult {
   int layers = 0;
-  int split_hexes = 0;   ///< the wall's hexes, each now layers + 1
+  int split_hexes = 0;  ///< the wall's hexes, each now layers + 1
   int wall_quads = 0;
-  int within_tenth = 0;  ///< wall quads whose first layer is within 10 % of the request
+  int within_tenth = 0;     ///< wall quads whose first layer is within 10 % of the request
   int deepened_points = 0;  ///< wall points whose hex edge was too short: its inner end moved deeper
   int squeezed_points = 0;  ///< of those, the ones still too short, whose layers shrank
   std::vector<BranchLayers> branches;

@@ -18,9 +18,9 @@ struct FaceChecks {
   std::size_t non_manifold_faces = 0;
   /// Degrees between an internal face's area vector and the line between its two cell centres.
   double max_non_orthogonality = 0.0;
-  double mean_non_orthogonality = 0.0;  ///< of the mean cosine, as checkMesh's "average"
-  std::size_t severely_non_orthogonal = 0;  ///< internal faces above kSevereNonOrthogonality
-  std::size_t non_orthogonality_errors = 0;  ///< internal faces at 90 degrees or more (OpenFOAM fails them)
+  double mean_non_orthogonality = 0.0;          ///< of the mean cosine, as checkMesh's "average"
+  std::size_t severely_non_orthogonal = 0;      ///< internal faces above kSevereNonOrthogonality
+  std::size_t non_orthogonality_errors = 0;     ///< internal faces at 90 degrees or more (OpenFOAM fails them)
   Vec3 worst_non_orthogonal_at = Vec3::Zero();  ///< that face's centre
   /// Faces that a solver cannot split into tetrahedra of positive volume with the cells on
   /// either side (checkMesh's "face tets"): neither from the face centre nor along a diagonal.
