@@ -59,6 +59,7 @@ TEST(Cli, HelpAndVersion) {
   EXPECT_EQ(help.exit_code, 0);
   for (const char* command : {"mesh", "example", "demo", "quality"})
     EXPECT_NE(help.stdout_text.find(command), std::string::npos) << command;
+  EXPECT_NE(help.stdout_text.find("4 meshed with defects"), std::string::npos) << help.stdout_text;
   const auto version = run_cli("--version");
   EXPECT_EQ(version.exit_code, 0);
   EXPECT_NE(version.stdout_text.find(TUBEMESH_VERSION), std::string::npos);

@@ -155,6 +155,10 @@ int main(int argc, char** argv) {
   CLI::App app{"tubemesh: structured all-quad and all-hex meshes of tubular surfaces (vessel trees, pipes)",
                "tubemesh"};
   app.set_version_flag("--version", std::string("tubemesh ") + TUBEMESH_VERSION);
+  app.footer(
+      "Exit codes: 0 success; 1 internal error; 2 bad usage, unreadable or invalid input; 3 valid input that "
+      "cannot be meshed; 4 meshed with defects (inverted hexes, a wall beyond --max-distance, faces a solver "
+      "refuses): the files are written for inspection, report.json lists them, one line says so even under -q.");
   app.require_subcommand(1);
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "no progress lines on stderr");
