@@ -257,6 +257,21 @@ TEST(Hex, MoreLevelsComeCloserToTheLimitSurface) {
   }
 }
 
+TEST(HexMendFaces, TheQuadfurcationsFacesThatASolverRefusesAreMended) {
+  // Its last level has warped faces of thin hexes around the 5-way junction's axis point, which
+  // OpenFOAM's checkMesh fails ("face tets").
+  const HexRun run = meshed(testing::soup_of(synth::make_example("quadfurcation").surface));
+  const MendedFaces& mended = run.hex.mended;
+  ASSERT_GT(mended.failing_before, 0) << "the case must start with failing faces";
+  EXPECT_EQ(mended.failing_after, 0);
+  EXPECT_GT(mended.moved_points, 0);
+  EXPECT_EQ(run.hex.faces.negative_face_tets, 0u);
+  EXPECT_TRUE(run.hex.defects.empty()) << run.hex.defects.front();
+  EXPECT_EQ(run.hex.quality.inverted, 0u);
+  std::printf("mend quadfurcation: %d hexes on failing faces -> %d, %d points moved, worst scaled Jacobian %.3f\n",
+              mended.failing_before, mended.failing_after, mended.moved_points, run.hex.quality.min);
+}
+
 /// The wall layers' measured figures against what was asked, and the mesh still a closed,
 /// conforming, uninverted volume with the layers' hexes added.
 void expect_layers_as_asked(const HexRun& plain, const HexRun& layered, const WallLayerOptions& asked,

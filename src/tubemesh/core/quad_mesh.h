@@ -28,4 +28,8 @@ struct HexMesh {
 inline constexpr std::array<std::array<int, 4>, 6> kHexFaces = {
     {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}}};
 
+/// \brief A hex's twelve edges as corner indices in VTK node order.
+inline constexpr std::array<std::array<int, 2>, 12> kHexEdges = {
+    {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6}, {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}}};
+
 }  // namespace tubemesh

@@ -28,6 +28,9 @@ constexpr const char* kStage = "hex";
 constexpr double kRelaxBelow = 0.3;
 constexpr int kRelaxRounds = 10;
 
+// Sweeps of mend_solver_faces at most (each stops early once no face fails, or none was mended).
+constexpr int kMendRounds = 5;
+
 // The automatic levels also want the enclosed volume this close to the input's (one level leaves
 // the control net's corners standing out by 1.2 to 1.8 % of the volume on the synthetic tubes).
 constexpr double kVolumeTarget = 0.01;
@@ -138,6 +141,19 @@ std::vector<std::string> mesh_defects(const HexResult& hex, const HexOptions& op
                   faces.negative_face_tets, position(faces.first_negative_face_tet_at).c_str());
     defects.emplace_back(text);
   }
+  if (faces.concave_cells > 0) {
+    std::snprintf(text, sizeof text,
+                  "%zu concave hex(es) (another face's centre not behind a face's plane), the first at %s",
+                  faces.concave_cells, position(faces.first_concave_at).c_str());
+    defects.emplace_back(text);
+  }
+  if (faces.small_determinant_cells > 0) {
+    std::snprintf(text, sizeof text,
+                  "%zu hex(es) whose faces inside the volume span space poorly (cell determinant under %g: thin "
+                  "slabs), the first at %s",
+                  faces.small_determinant_cells, kSmallDeterminant, position(faces.first_small_determinant_at).c_str());
+    defects.emplace_back(text);
+  }
   if (faces.non_orthogonality_errors > 0) {
     std::snprintf(text, sizeof text, "%zu face(s) at 90 degrees of non-orthogonality or more, the worst (%.1f) at %s",
                   faces.non_orthogonality_errors, faces.max_non_orthogonality,
@@ -240,6 +256,7 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   if (options.levels > 0) result.levels_stopped = "the levels asked for";
   cells = {};
   result.limit_deviation = max_limit_deviation(mesh);
+  result.mended = mend_solver_faces(mesh.points, mesh.hexes, mesh.point_label, kMendRounds);
   if (options.layers.layers > 0) {
     const auto wall_quads =
         static_cast<std::size_t>(std::count(mesh.boundary_patch.begin(), mesh.boundary_patch.end(), 0));

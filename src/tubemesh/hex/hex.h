@@ -8,6 +8,7 @@
 
 #include "tubemesh/core/quad_mesh.h"
 #include "tubemesh/decomposition/decomposition.h"
+#include "tubemesh/hex/mend_faces.h"
 #include "tubemesh/hex/wall_layers.h"
 #include "tubemesh/quality/distance.h"
 #include "tubemesh/quality/face_checks.h"
@@ -62,6 +63,7 @@ struct HexResult {
   double volume = 0.0;                 ///< enclosed by the boundary
   double input_volume = 0.0;           ///< of the trimmed input, its open ends closed by fans
   std::vector<EndPatch> ends;
+  MendedFaces mended;  ///< the last level's faces that failed a solver's face-tets check, mended
   WallLayersResult layers;
   FaceChecks faces;  ///< as a finite-volume solver checks them
   /// What makes the mesh unfit for a solver, one sentence each with counts and the worst place:

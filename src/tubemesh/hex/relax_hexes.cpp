@@ -6,16 +6,13 @@
 #include <algorithm>
 #include <limits>
 
+#include "tubemesh/core/quad_mesh.h"
 #include "tubemesh/hex/solid_subdivision.h"
 #include "tubemesh/quality/scaled_jacobian.h"
 
 namespace tubemesh {
 
 namespace {
-
-/// The 12 edges of a hex in VTK order.
-constexpr std::array<std::array<int, 2>, 12> kHexEdges{
-    {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6}, {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}}};
 
 double quality(const std::vector<Vec3>& points, const std::array<int, 8>& hex) {
   std::array<Vec3, 8> corners;

@@ -26,9 +26,6 @@ constexpr double kLeastCosine = 0.5;
 constexpr std::array<std::array<int, 4>, 6> kOpposite = {
     {{4, 7, 6, 5}, {0, 1, 2, 3}, {3, 2, 6, 7}, {0, 3, 7, 4}, {1, 0, 4, 5}, {2, 1, 5, 6}}};
 
-constexpr std::array<std::array<int, 2>, 12> kHexEdges = {
-    {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6}, {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}}};
-
 std::array<int, 4> sorted(std::array<int, 4> key) {
   std::sort(key.begin(), key.end());
   return key;

@@ -6,9 +6,11 @@
 #include <tbb/parallel_reduce.h>
 #include <tbb/parallel_sort.h>
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -18,6 +20,9 @@
 namespace tubemesh {
 
 namespace {
+
+// checkMesh's tolerance of the concave-cell test (primitiveMesh::planarCosAngle_).
+constexpr double kPlanarCosine = 1e-6;
 
 struct FaceGeometry {
   Vec3 centre;
@@ -47,9 +52,7 @@ std::array<Vec3, 4> face_points(const std::vector<Vec3>& points, const std::arra
   return p;
 }
 
-/// OpenFOAM's cell centre: the volume-weighted centroids of the pyramids from the faces to the
-/// mean of the face centres.
-Vec3 cell_centre(const std::vector<Vec3>& points, const std::array<int, 8>& hex) {
+Vec3 hex_centre_of(const std::vector<Vec3>& points, const std::array<int, 8>& hex) {
   std::array<FaceGeometry, 6> faces;
   Vec3 estimate = Vec3::Zero();
   for (int f = 0; f < 6; ++f) {
@@ -66,21 +69,62 @@ Vec3 cell_centre(const std::vector<Vec3>& points, const std::array<int, 8>& hex)
   return std::abs(volume) > 1e-300 ? Vec3(centre / volume) : estimate;
 }
 
-/// Whether a solver can split the cells on both sides of the face into tetrahedra of positive
-/// volume, as checkMesh's face-tets check asks: the tetrahedra from each edge to the face centre
-/// and to a cell centre, and those of one of the face's two diagonal splits to each cell centre.
-/// `p` is oriented out of the owner, whose centre is `inside`; `outside` is the neighbour's, if any.
-bool decomposes(const std::array<Vec3, 4>& p, const Vec3& face_centre, const Vec3& inside, const Vec3* outside) {
-  // The triangle (a, b, c), oriented as the face, has both cell centres on their own sides.
-  auto separates = [&](const Vec3& a, const Vec3& b, const Vec3& c) {
-    const Vec3 n = (b - a).cross(c - a);
-    return (a - inside).dot(n) > 0.0 && (outside == nullptr || (*outside - a).dot(n) > 0.0);
-  };
-  for (int i = 0; i < 4; ++i)
-    if (!separates(face_centre, p[i], p[(i + 1) % 4])) return false;
-  for (int d = 0; d < 2; ++d)
-    if (separates(p[d], p[d + 1], p[(d + 2) % 4]) && separates(p[d], p[(d + 2) % 4], p[(d + 3) % 4])) return true;
+bool concave_hex(const std::vector<Vec3>& points, const std::array<int, 8>& hex) {
+  std::array<FaceGeometry, 6> faces;
+  for (int f = 0; f < 6; ++f) faces[f] = face_geometry(face_points(points, hex, f));
+  for (int f = 0; f < 6; ++f) {
+    const double area = faces[f].area.norm();
+    const Vec3 normal = faces[f].area / std::max(area, 1e-300);
+    for (int g = 0; g < 6; ++g) {
+      if (g == f) continue;
+      const Vec3 d = faces[g].centre - faces[f].centre;
+      if (d.dot(normal) / std::max(d.norm(), 1e-300) > -kPlanarCosine) return true;
+    }
+  }
   return false;
+}
+
+/// checkMesh's cell determinant: of the sum of the outer products of the cell's internal faces'
+/// area vectors, each over their mean area, over 8 (a cube's); 0 without internal faces.
+double determinant(const std::vector<Vec3>& points, const std::array<int, 8>& hex, const char* internal) {
+  std::array<Vec3, 6> area;
+  double mean = 0.0;
+  int count = 0;
+  for (int f = 0; f < 6; ++f) {
+    if (!internal[f]) continue;
+    area[count] = face_geometry(face_points(points, hex, f)).area;
+    mean += area[count].norm();
+    ++count;
+  }
+  if (count == 0 || !(mean > 1e-300)) return 0.0;
+  mean /= count;
+  Eigen::Matrix3d tensor = Eigen::Matrix3d::Zero();
+  for (int i = 0; i < count; ++i) tensor += (area[i] / mean) * (area[i] / mean).transpose();
+  return std::abs(tensor.determinant()) / 8.0;  // a cube's tensor is 2 I: 1
+}
+
+/// The face-tets margin (see face_tets_margin) of `p`, oriented out of the cell whose centre is
+/// `inside`; `outside` is the centre of the cell across it, if any.
+double tets_margin(const std::array<Vec3, 4>& p, const Vec3& face_centre, const Vec3& inside, const Vec3* outside) {
+  double edge = 0.0;
+  for (int i = 0; i < 4; ++i) edge += 0.25 * (p[(i + 1) % 4] - p[i]).norm();
+  const double scale = edge * edge * edge;
+  if (!(scale > 0.0)) return -1.0;
+  // The smaller volume of the tetrahedra from the triangle (a, b, c), oriented as the face, to
+  // the two cell centres, each on its own side.
+  auto least = [&](const Vec3& a, const Vec3& b, const Vec3& c) {
+    const Vec3 n = (b - a).cross(c - a);
+    double v = (a - inside).dot(n);
+    if (outside != nullptr) v = std::min(v, (*outside - a).dot(n));
+    return v / (6.0 * scale);
+  };
+  double centre = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < 4; ++i) centre = std::min(centre, least(face_centre, p[i], p[(i + 1) % 4]));
+  double diagonal = -std::numeric_limits<double>::infinity();
+  for (int d = 0; d < 2; ++d)
+    diagonal = std::max(diagonal,
+                        std::min(least(p[d], p[d + 1], p[(d + 2) % 4]), least(p[d], p[(d + 2) % 4], p[(d + 3) % 4])));
+  return std::min(centre, diagonal);
 }
 
 struct FaceUse {
@@ -99,6 +143,7 @@ struct Tally {
   Vec3 worst_at = Vec3::Zero();
   std::size_t first_negative = SIZE_MAX;
   Vec3 first_negative_at = Vec3::Zero();
+  std::vector<int> failing;  // hexes
 
   void merge(const Tally& o) {
     internal += o.internal;
@@ -107,6 +152,7 @@ struct Tally {
     severe += o.severe;
     errors += o.errors;
     negative_tets += o.negative_tets;
+    failing.insert(failing.end(), o.failing.begin(), o.failing.end());
     cosine_sum += o.cosine_sum;
     if (o.max_angle > max_angle) {
       max_angle = o.max_angle;
@@ -120,6 +166,20 @@ struct Tally {
 };
 
 }  // namespace
+
+bool is_concave(const std::vector<Vec3>& points, const std::array<int, 8>& hex) {
+  return concave_hex(points, hex);
+}
+
+Vec3 hex_centre(const std::vector<Vec3>& points, const std::array<int, 8>& hex) {
+  return hex_centre_of(points, hex);
+}
+
+double face_tets_margin(const std::vector<Vec3>& points, const std::array<int, 8>& hex, int face, const Vec3& centre,
+                        const Vec3* other_centre) {
+  const std::array<Vec3, 4> p = face_points(points, hex, face);
+  return tets_margin(p, face_geometry(p).centre, centre, other_centre);
+}
 
 FaceChecks check_faces(const HexMesh& mesh) {
   const auto& points = mesh.points;
@@ -135,7 +195,7 @@ FaceChecks check_faces(const HexMesh& mesh) {
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, hexes.size(), 1024),
                     [&](const tbb::blocked_range<std::size_t>& range) {
                       for (std::size_t h = range.begin(); h != range.end(); ++h) {
-                        centres[h] = cell_centre(points, hexes[h]);
+                        centres[h] = hex_centre_of(points, hexes[h]);
                         for (int f = 0; f < 6; ++f) {
                           FaceUse& use = uses[6 * h + f];
                           for (int k = 0; k < 4; ++k) use.key[k] = hexes[h][kHexFaces[f][k]];
@@ -152,6 +212,19 @@ FaceChecks check_faces(const HexMesh& mesh) {
   for (std::size_t i = 0; i < uses.size(); ++i)
     if (i == 0 || uses[i].key != uses[i - 1].key) starts.push_back(i);
   starts.push_back(uses.size());
+  // Which faces of each hex lie between two hexes (checkMesh's determinant uses only those).
+  std::vector<char> internal(6 * hexes.size(), 0);
+  for (std::size_t g = 0; g + 1 < starts.size(); ++g)
+    if (starts[g + 1] - starts[g] == 2)
+      for (std::size_t u = starts[g]; u < starts[g + 1]; ++u) internal[6 * uses[u].hex + uses[u].face] = 1;
+  std::vector<char> concave(hexes.size(), 0), small_determinant(hexes.size(), 0);
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, hexes.size(), 1024),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t h = range.begin(); h != range.end(); ++h) {
+                        concave[h] = concave_hex(points, hexes[h]);
+                        small_determinant[h] = determinant(points, hexes[h], &internal[6 * h]) < kSmallDeterminant;
+                      }
+                    });
 
   const double cos_severe = std::cos(kSevereNonOrthogonality * std::numbers::pi / 180.0);
   const Tally tally = tbb::parallel_reduce(
@@ -164,7 +237,7 @@ FaceChecks check_faces(const HexMesh& mesh) {
           const FaceGeometry geometry = face_geometry(p);
           bool tets = true;
           if (count == 1) {
-            tets = decomposes(p, geometry.centre, centres[own.hex], nullptr);
+            tets = tets_margin(p, geometry.centre, centres[own.hex], nullptr) > 0.0;
             ++t.boundary;
           } else if (count == 2) {
             ++t.internal;
@@ -172,7 +245,7 @@ FaceChecks check_faces(const HexMesh& mesh) {
             const FaceGeometry back = face_geometry(face_points(points, hexes[other.hex], other.face));
             // The two hexes must use the face in opposite senses.
             if (back.area.dot(geometry.area) >= 0.0) ++t.non_manifold;
-            tets = decomposes(p, geometry.centre, centres[own.hex], &centres[other.hex]);
+            tets = tets_margin(p, geometry.centre, centres[own.hex], &centres[other.hex]) > 0.0;
             const Vec3 d = centres[other.hex] - centres[own.hex];
             const double denominator = d.norm() * geometry.area.norm();
             const double cosine = denominator > 0.0 ? std::clamp(d.dot(geometry.area) / denominator, -1.0, 1.0) : -1.0;
@@ -189,6 +262,7 @@ FaceChecks check_faces(const HexMesh& mesh) {
           }
           if (!tets) {
             ++t.negative_tets;
+            for (std::size_t u = first; u < first + count; ++u) t.failing.push_back(uses[u].hex);
             if (g < t.first_negative) {
               t.first_negative = g;
               t.first_negative_at = geometry.centre;
@@ -215,6 +289,24 @@ FaceChecks check_faces(const HexMesh& mesh) {
   checks.worst_non_orthogonal_at = tally.worst_at;
   checks.negative_face_tets = tally.negative_tets;
   checks.first_negative_face_tet_at = tally.first_negative_at;
+  checks.concave_cells = static_cast<std::size_t>(std::count(concave.begin(), concave.end(), 1));
+  checks.small_determinant_cells =
+      static_cast<std::size_t>(std::count(small_determinant.begin(), small_determinant.end(), 1));
+  auto first_centre = [&](const std::vector<char>& flagged) {
+    const auto at = std::find(flagged.begin(), flagged.end(), 1);
+    Vec3 centre = Vec3::Zero();
+    if (at != flagged.end())
+      for (int v : hexes[at - flagged.begin()]) centre += points[v] / 8.0;
+    return centre;
+  };
+  checks.first_concave_at = first_centre(concave);
+  checks.first_small_determinant_at = first_centre(small_determinant);
+  checks.failing_hexes = tally.failing;
+  for (std::size_t h = 0; h < hexes.size(); ++h)
+    if (concave[h]) checks.failing_hexes.push_back(static_cast<int>(h));
+  std::sort(checks.failing_hexes.begin(), checks.failing_hexes.end());
+  checks.failing_hexes.erase(std::unique(checks.failing_hexes.begin(), checks.failing_hexes.end()),
+                             checks.failing_hexes.end());
   return checks;
 }
 

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
+#include <array>
 #include <cstddef>
+#include <vector>
 
 #include "tubemesh/core/quad_mesh.h"
 #include "tubemesh/core/types.h"
@@ -26,7 +28,34 @@ struct FaceChecks {
   /// either side (checkMesh's "face tets"): neither from the face centre nor along a diagonal.
   std::size_t negative_face_tets = 0;
   Vec3 first_negative_face_tet_at = Vec3::Zero();  ///< that face's centre (the lowest face index)
+  /// Cells with another face's centre not behind one face's plane (checkMesh's "concave cells").
+  std::size_t concave_cells = 0;
+  Vec3 first_concave_at = Vec3::Zero();  ///< that hex's corners' mean
+  /// Cells whose internal faces' area vectors span space poorly (checkMesh's "small determinant",
+  /// under kSmallDeterminant): a thin slab across the vessel with its wall face the only other.
+  std::size_t small_determinant_cells = 0;
+  Vec3 first_small_determinant_at = Vec3::Zero();
+  /// The hexes on either side of the faces failing face tets, and the concave ones: sorted, once each.
+  std::vector<int> failing_hexes;
 };
+
+/// \brief OpenFOAM's cell centre of a hex (VTK node order): the volume-weighted centroids of the
+/// pyramids from its faces to the mean of their centres.
+[[nodiscard]] Vec3 hex_centre(const std::vector<Vec3>& points, const std::array<int, 8>& hex);
+
+/// \brief How well face `face` (of kHexFaces) of `hex` passes checkMesh's face-tets check, with
+/// `hex`'s centre and, when given, the centre of the hex across it: the smallest volume, over the
+/// cube of the face's mean edge, of the tetrahedra from its edges to its centre and to the cell
+/// centres, or of the better of its two diagonal splits'; positive when it passes.
+[[nodiscard]] double face_tets_margin(const std::vector<Vec3>& points, const std::array<int, 8>& hex, int face,
+                                      const Vec3& centre, const Vec3* other_centre);
+
+/// checkMesh's threshold of the cell determinant (primitiveMesh::checkCellDeterminant).
+inline constexpr double kSmallDeterminant = 1e-3;
+
+/// \brief checkMesh's concave cell (using face planes): another face's centre not behind the
+/// plane of one of the hex's faces.
+[[nodiscard]] bool is_concave(const std::vector<Vec3>& points, const std::array<int, 8>& hex);
 
 /// OpenFOAM's checkMesh threshold for "severely non-orthogonal" faces, in degrees.
 inline constexpr double kSevereNonOrthogonality = 70.0;
