@@ -440,6 +440,37 @@ TEST(QualityFaceChecks, TwoCubesShareOneOrthogonalFace) {
   EXPECT_EQ(checks.non_manifold_faces, 0u);
   EXPECT_NEAR(checks.max_non_orthogonality, 0.0, 1e-9);
   EXPECT_EQ(checks.negative_face_tets, 0u);
+  EXPECT_EQ(checks.concave_cells, 0u);
+  // One face between them each: checkMesh's determinant is 0 for a cell with fewer than 2.
+  EXPECT_EQ(checks.small_determinant_cells, 2u);
+}
+
+TEST(QualityFaceChecks, ABlocksCellsSpanSpaceUntilALayerIsFlattened) {
+  HexMesh block;
+  auto id = [](int i, int j, int k) { return (k * 4 + j) * 4 + i; };
+  for (int k = 0; k < 4; ++k)
+    for (int j = 0; j < 4; ++j)
+      for (int i = 0; i < 4; ++i) block.points.emplace_back(i, j, k);
+  for (int k = 0; k < 3; ++k)
+    for (int j = 0; j < 3; ++j)
+      for (int i = 0; i < 3; ++i)
+        block.hexes.push_back({id(i, j, k), id(i + 1, j, k), id(i + 1, j + 1, k), id(i, j + 1, k), id(i, j, k + 1),
+                               id(i + 1, j, k + 1), id(i + 1, j + 1, k + 1), id(i, j + 1, k + 1)});
+  const FaceChecks checks = check_faces(block);
+  EXPECT_EQ(checks.internal_faces, 54u);
+  EXPECT_EQ(checks.small_determinant_cells, 0u);
+  // Flatten the middle layer to a thousandth: its corner cells' inner faces are nearly parallel.
+  for (Vec3& p : block.points)
+    if (p.z() == 2.0) p.z() = 1.001;
+  EXPECT_GT(check_faces(block).small_determinant_cells, 0u);
+}
+
+TEST(QualityFaceChecks, ADentedHexIsConcave) {
+  HexMesh mesh = stacked_cubes();
+  EXPECT_FALSE(is_concave(mesh.points, mesh.hexes[0]));
+  mesh.points[6] = Vec3(0.2, 0.2, 0.2);  // the lower cube's far top corner pushed in past its centre
+  EXPECT_TRUE(is_concave(mesh.points, mesh.hexes[0]));
+  EXPECT_GE(check_faces(mesh).concave_cells, 1u);
 }
 
 TEST(QualityFaceChecks, ShearingTheUpperCubeTiltsTheLineBetweenTheCentres) {

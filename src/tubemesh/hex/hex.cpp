@@ -141,19 +141,6 @@ std::vector<std::string> mesh_defects(const HexResult& hex, const HexOptions& op
                   faces.negative_face_tets, position(faces.first_negative_face_tet_at).c_str());
     defects.emplace_back(text);
   }
-  if (faces.concave_cells > 0) {
-    std::snprintf(text, sizeof text,
-                  "%zu concave hex(es) (another face's centre not behind a face's plane), the first at %s",
-                  faces.concave_cells, position(faces.first_concave_at).c_str());
-    defects.emplace_back(text);
-  }
-  if (faces.small_determinant_cells > 0) {
-    std::snprintf(text, sizeof text,
-                  "%zu hex(es) whose faces inside the volume span space poorly (cell determinant under %g: thin "
-                  "slabs), the first at %s",
-                  faces.small_determinant_cells, kSmallDeterminant, position(faces.first_small_determinant_at).c_str());
-    defects.emplace_back(text);
-  }
   if (faces.non_orthogonality_errors > 0) {
     std::snprintf(text, sizeof text, "%zu face(s) at 90 degrees of non-orthogonality or more, the worst (%.1f) at %s",
                   faces.non_orthogonality_errors, faces.max_non_orthogonality,
@@ -161,6 +148,33 @@ std::vector<std::string> mesh_defects(const HexResult& hex, const HexOptions& op
     defects.emplace_back(text);
   }
   return defects;
+}
+
+/// HexResult::warnings: what OpenFOAM's checkMesh -allGeometry fails but solvers run with.
+std::vector<std::string> mesh_warnings(const HexResult& hex) {
+  std::vector<std::string> warnings;
+  char text[320];
+  const FaceChecks& faces = hex.faces;
+  if (faces.concave_cells > 0) {
+    std::snprintf(text, sizeof text,
+                  "%zu concave hex(es) (another face's centre not behind a face's plane), the first at %s",
+                  faces.concave_cells, position(faces.first_concave_at).c_str());
+    warnings.emplace_back(text);
+  }
+  if (faces.small_determinant_cells > 0) {
+    std::snprintf(text, sizeof text,
+                  "%zu hex(es) whose faces inside the volume span space poorly (cell determinant under %g: thin "
+                  "slabs), the first at %s",
+                  faces.small_determinant_cells, kSmallDeterminant, position(faces.first_small_determinant_at).c_str());
+    warnings.emplace_back(text);
+  }
+  if (faces.severely_non_orthogonal > 0) {
+    std::snprintf(text, sizeof text, "%zu face(s) over %.0f degrees of non-orthogonality, the worst (%.1f) at %s",
+                  faces.severely_non_orthogonal, kSevereNonOrthogonality, faces.max_non_orthogonality,
+                  position(faces.worst_non_orthogonal_at).c_str());
+    warnings.emplace_back(text);
+  }
+  return warnings;
 }
 
 }  // namespace
@@ -302,6 +316,7 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
         });
   }
   result.defects = mesh_defects(result, options);
+  result.warnings = mesh_warnings(result);
   return result;
 }
 

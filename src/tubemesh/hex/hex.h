@@ -69,6 +69,10 @@ struct HexResult {
   /// What makes the mesh unfit for a solver, one sentence each with counts and the worst place:
   /// inverted hexes, a wall farther than max_wall_distance, faces a solver refuses.  Empty: none.
   std::vector<std::string> defects;
+  /// What checkMesh -allGeometry also fails but solvers run with (concave cells, cell
+  /// determinants under 0.001, as thin wall layers have by the rims; faces over 70 degrees of
+  /// non-orthogonality), one sentence each.
+  std::vector<std::string> warnings;
   double subdivision_seconds = 0.0;  ///< building, subdividing and relaxing, without the measurements
 };
 

@@ -270,6 +270,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     });
     const HexResult& hex = *result.hex;
     for (const std::string& defect : hex.defects) result.defects.push_back("hex: " + defect);
+    for (const std::string& warning : hex.warnings) progress.warning("hex: " + warning);
     result.report["hex"] = hex_report(hex, options.hex);
     progress.note("hex: " + result.report["hex"].dump());
   } else if (last >= Stage::quad) {

@@ -233,6 +233,7 @@ nlohmann::json hex_report(const HexResult& hex, const HexOptions& options) {
           {"layers", layers_report(hex.layers, options.layers)},
           {"max_wall_distance_relative", options.max_wall_distance},
           {"defects", hex.defects},
+          {"warnings", hex.warnings},
           {"subdivision_s", hex.subdivision_seconds}};
 }
 
