@@ -229,6 +229,12 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0, 5));
   mesh_cmd
+      ->add_option("--max-hexes", mesh.options.hex.max_hexes,
+                   "the most hexes: the automatic levels stop before a level that would make more (the report's "
+                   "levels_stopped says so), asked-for levels beyond it are refused")
+      ->capture_default_str()
+      ->check(CLI::Range(std::size_t{1}, std::size_t{50'000'000}));
+  mesh_cmd
       ->add_option("--layers", mesh.options.hex.layers.layers,
                    "graded hex layers against the wall, through the junctions and up to the vessel ends' rims "
                    "(0: none)")

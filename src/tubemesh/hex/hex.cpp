@@ -234,7 +234,12 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   for (int level = 1; level <= wanted; ++level) {
     if (next_count > options.max_hexes) {
       if (options.levels == 0 && level > 1) {
-        result.levels_stopped = "the next level would make more than " + std::to_string(options.max_hexes) + " hexes";
+        char text[240];
+        std::snprintf(text, sizeof text,
+                      "level %d would make %zu hexes, more than the most allowed (%zu, --max-hexes); the wall stays "
+                      "%.3f %% of the diagonal from the input",
+                      level, next_count, options.max_hexes, 100.0 * result.level_distance.back());
+        result.levels_stopped = text;
         break;
       }
       throw InvalidInputError(kStage, "subdivision level " + std::to_string(level) + " would make " +
@@ -257,15 +262,29 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     measuring_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - measuring).count();
     const double now = result.level_distance.back();
     const double volume_error = std::abs(boundary_volume(mesh.points, mesh.boundary.quads) / input_volume - 1.0);
+    result.level_volume_error.push_back(volume_error);
+    char text[240];
     if (now <= options.max_distance && volume_error <= kVolumeTarget) {
-      result.levels_stopped = "the wall is within the distance and the volume within 1 %";
+      std::snprintf(text, sizeof text,
+                    "level %d: the wall within %.3f %% of the diagonal (aim %.3f %%) and the volume within %.2f %% "
+                    "(aim 1 %%)",
+                    level, 100.0 * now, 100.0 * options.max_distance, 100.0 * volume_error);
+      result.levels_stopped = text;
       break;
     }
     if (level > 1 && now > 0.95 * result.level_distance[level - 2]) {
-      result.levels_stopped = "this level brought the wall less than 5 % closer";
+      std::snprintf(text, sizeof text,
+                    "level %d brought the wall less than 5 %% closer (%.3f -> %.3f %% of the diagonal): the fitted "
+                    "surface is as close as it gets",
+                    level, 100.0 * result.level_distance[level - 2], 100.0 * now);
+      result.levels_stopped = text;
       break;
     }
-    if (level == wanted) result.levels_stopped = "the most levels";
+    if (level == wanted) {
+      std::snprintf(text, sizeof text, "the most levels (%d): the wall %.3f %%, the volume %.2f %% off", wanted,
+                    100.0 * now, 100.0 * volume_error);
+      result.levels_stopped = text;
+    }
   }
   if (options.levels > 0) result.levels_stopped = "the levels asked for";
   cells = {};

@@ -29,8 +29,11 @@ struct HexOptions {
   /// A wall farther than this from the input (x the diagonal) is a defect of the mesh; above
   /// `max_distance`, since the subdivided wall lies a little off the fitted surface.
   double max_wall_distance = 0.005;
-  std::size_t max_hexes = 10'000'000;  ///< a step that would make more is refused (memory); at most 50M
-  WallLayerOptions layers;             ///< graded cells against the wall, after the last level
+  /// A level that would make more is not taken when the levels are automatic, and refused
+  /// when asked for; at most 50M.  The default keeps an ordinary model at a few hundred thousand
+  /// to 2 million hexes (a third level of a coronary tree made 9.8 million).
+  std::size_t max_hexes = 2'000'000;
+  WallLayerOptions layers;  ///< graded cells against the wall, after the last level
 };
 
 /// \brief A vessel end's boundary patch.
@@ -55,13 +58,14 @@ struct HexResult {
   int initial_hexes = 0;
   int initial_prisms = 0;
   int initial_tetrahedra = 0;
-  int relaxed_points = 0;              ///< inner corners of poor hexes moved, over all levels
-  double diagonal = 0.0;               ///< of the trimmed input's bounding box
-  double limit_deviation = 0.0;        ///< largest distance of a boundary point from its limit position, absolute
-  std::vector<double> level_distance;  ///< the wall's distance to the input after each level, relative
-  DistanceResult distance;             ///< symmetric Hausdorff, the wall to the trimmed input
-  double volume = 0.0;                 ///< enclosed by the boundary
-  double input_volume = 0.0;           ///< of the trimmed input, its open ends closed by fans
+  int relaxed_points = 0;                  ///< inner corners of poor hexes moved, over all levels
+  double diagonal = 0.0;                   ///< of the trimmed input's bounding box
+  double limit_deviation = 0.0;            ///< largest distance of a boundary point from its limit position, absolute
+  std::vector<double> level_distance;      ///< the wall's distance to the input after each level, relative
+  std::vector<double> level_volume_error;  ///< |enclosed volume / the input's - 1| after each level
+  DistanceResult distance;                 ///< symmetric Hausdorff, the wall to the trimmed input
+  double volume = 0.0;                     ///< enclosed by the boundary
+  double input_volume = 0.0;               ///< of the trimmed input, its open ends closed by fans
   std::vector<EndPatch> ends;
   MendedFaces mended;  ///< the last level's faces that failed a solver's face-tets check, mended
   WallLayersResult layers;

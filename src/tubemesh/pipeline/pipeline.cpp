@@ -272,6 +272,8 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     for (const std::string& defect : hex.defects) result.defects.push_back("hex: " + defect);
     for (const std::string& warning : hex.warnings) progress.warning("hex: " + warning);
     result.report["hex"] = hex_report(hex, options.hex);
+    progress.note("hex: " + std::to_string(hex.mesh.hexes.size()) + " hexes, " + std::to_string(hex.levels) +
+                  " level(s): " + hex.levels_stopped);
     progress.note("hex: " + result.report["hex"].dump());
   } else if (last >= Stage::quad) {
     const QuadMesh& quads = last == Stage::surface ? result.surface->fit.sampled : result.quad->mesh;

@@ -211,6 +211,8 @@ nlohmann::json hex_report(const HexResult& hex, const HexOptions& options) {
             {"moved_points", hex.mended.moved_points}}},
           {"max_distance_relative", options.max_distance},
           {"level_hausdorff_relative", hex.level_distance},
+          {"level_volume_error", hex.level_volume_error},
+          {"max_hexes", options.max_hexes},
           {"limit_deviation_relative", hex.limit_deviation / diagonal},
           {"hausdorff_relative", hex.distance.relative},
           {"hausdorff_forward_relative", hex.distance.forward / diagonal},
