@@ -299,6 +299,12 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
                                           std::to_string(count) + " hexes, more than the most allowed (" +
                                           std::to_string(options.max_hexes) + ")");
     result.layers = add_wall_layers(mesh, decomposition.centerline.graph, options.layers);
+    // Thin layers against a warped wall quad can fail the face tets where the hex did not: the
+    // layers' points move there (their thickness measured again after).
+    const MendedFaces again = mend_solver_faces(mesh.points, mesh.hexes, mesh.point_label, kMendRounds);
+    result.layers.mended_before = again.failing_before;
+    result.layers.mended_after = again.failing_after;
+    measure_wall_layers(mesh.points, mesh.hexes, result.layers);
   }
   result.subdivision_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() - measuring_seconds;

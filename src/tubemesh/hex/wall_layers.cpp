@@ -304,7 +304,6 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
     }
     ++result.split_hexes;
   }
-  result.wall_quads = result.split_hexes;
 
   // Boundary quads across the layers (a vessel end's patch at its rim) split into strips.
   const std::size_t original_quads = mesh.boundary.quads.size();
@@ -336,56 +335,71 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
     }
   }
 
-  // The first layer measured: its hex's volume over the mean of its two faces' areas.
-  int branch_count = 0;
-  for (int b : mesh.hex_branch) branch_count = std::max(branch_count, b + 1);
-  std::vector<std::vector<double>> first(branch_count), ratio(branch_count), growth(branch_count);
-  auto face_area = [&](const std::array<int, 4>& wall_corners, int k) {
-    std::array<Vec3, 4> p;
-    for (int j = 0; j < 4; ++j) p[j] = points[level(wall_corners[j], k)];
-    return quad_area(p);
-  };
+  // What the measurement needs of every wall quad.
   for (std::size_t q = 0; q < original_quads; ++q) {
     if (mesh.boundary_patch[q] != 0) continue;
     const int h = quad_hex[q];
-    const std::array<int, 4>& corners = mesh.boundary.quads[q];
-    const double t1 = hex_volume(points, hexes[h]) / (0.5 * (face_area(corners, 0) + face_area(corners, 1)));
-    double wanted = 0.0;
-    for (int w : corners) wanted += requested[w] / 4.0;
-    const int b = mesh.hex_branch[h];
-    first[b].push_back(t1);
-    ratio[b].push_back(t1 / wanted);
-    if (std::abs(t1 / wanted - 1.0) <= 0.1) ++result.within_tenth;
-    if (N >= 2) {
+    LayeredQuad quad;
+    quad.first_hex = h;
+    quad.second_hex = N >= 2 ? child_of[h] : -1;
+    quad.branch = mesh.hex_branch[h];
+    for (int k = 0; k < 3; ++k)
+      for (int j = 0; j < 4; ++j) quad.levels[k][j] = level(mesh.boundary.quads[q][j], std::min(k, N + 1));
+    for (int w : mesh.boundary.quads[q]) quad.requested += requested[w] / 4.0;
+    result.quads.push_back(quad);
+  }
+  measure_wall_layers(points, hexes, result);
+  return result;
+}
+
+void measure_wall_layers(const std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
+                         WallLayersResult& layers) {
+  int branch_count = 0;
+  for (const LayeredQuad& quad : layers.quads) branch_count = std::max(branch_count, quad.branch + 1);
+  std::vector<std::vector<double>> first(branch_count), ratio(branch_count), growth(branch_count);
+  auto area = [&](const std::array<int, 4>& corners) {
+    std::array<Vec3, 4> p;
+    for (int j = 0; j < 4; ++j) p[j] = points[corners[j]];
+    return quad_area(p);
+  };
+  // Each layer's thickness: its hex's volume over the mean of its two faces' areas.
+  layers.wall_quads = static_cast<int>(layers.quads.size());
+  layers.within_tenth = 0;
+  for (const LayeredQuad& quad : layers.quads) {
+    const double t1 = hex_volume(points, hexes[quad.first_hex]) / (0.5 * (area(quad.levels[0]) + area(quad.levels[1])));
+    first[quad.branch].push_back(t1);
+    ratio[quad.branch].push_back(t1 / quad.requested);
+    if (std::abs(t1 / quad.requested - 1.0) <= 0.1) ++layers.within_tenth;
+    if (quad.second_hex >= 0) {
       const double t2 =
-          hex_volume(points, hexes[child_of[h]]) / (0.5 * (face_area(corners, 1) + face_area(corners, 2)));
-      growth[b].push_back(t2 / t1);
+          hex_volume(points, hexes[quad.second_hex]) / (0.5 * (area(quad.levels[1]) + area(quad.levels[2])));
+      growth[quad.branch].push_back(t2 / t1);
     }
   }
+  layers.branches.clear();
   for (int b = 0; b < branch_count; ++b) {
     if (first[b].empty()) continue;
-    BranchLayers layers;
-    layers.branch = b;
-    layers.wall_quads = static_cast<int>(first[b].size());
+    BranchLayers branch;
+    branch.branch = b;
+    branch.wall_quads = static_cast<int>(first[b].size());
     const auto [first_min, first_max] = std::minmax_element(first[b].begin(), first[b].end());
     const auto [ratio_min, ratio_max] = std::minmax_element(ratio[b].begin(), ratio[b].end());
-    layers.first_min = *first_min;
-    layers.first_max = *first_max;
-    layers.first_median = median_of(first[b]);
-    layers.ratio_min = *ratio_min;
-    layers.ratio_max = *ratio_max;
-    layers.ratio_median = median_of(ratio[b]);
-    layers.within_tenth = static_cast<int>(
+    branch.first_min = *first_min;
+    branch.first_max = *first_max;
+    branch.first_median = median_of(first[b]);
+    branch.ratio_min = *ratio_min;
+    branch.ratio_max = *ratio_max;
+    branch.ratio_median = median_of(ratio[b]);
+    branch.within_tenth = static_cast<int>(
         std::count_if(ratio[b].begin(), ratio[b].end(), [](double r) { return std::abs(r - 1.0) <= 0.1; }));
     if (!growth[b].empty()) {
       const auto [growth_min, growth_max] = std::minmax_element(growth[b].begin(), growth[b].end());
-      layers.growth_min = *growth_min;
-      layers.growth_max = *growth_max;
-      layers.growth_median = median_of(growth[b]);
+      branch.growth_min = *growth_min;
+      branch.growth_max = *growth_max;
+      branch.growth_median = median_of(growth[b]);
     }
-    result.branches.push_back(layers);
+    layers.branches.push_back(branch);
   }
-  return result;
 }
 
 }  // namespace tubemesh

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "tubemesh/core/centerline_graph.h"
@@ -31,6 +32,15 @@ struct BranchLayers {
   double growth_min = 0.0, growth_median = 0.0, growth_max = 0.0;  ///< second layer over first
 };
 
+/// \brief A wall quad's layers, as the measurement needs them.
+struct LayeredQuad {
+  int first_hex = -1;   ///< the hex of the first layer
+  int second_hex = -1;  ///< of the second, -1 with one layer
+  int branch = 0;
+  std::array<std::array<int, 4>, 3> levels{};  ///< the points of its levels 0 (the wall), 1 and 2
+  double requested = 0.0;                      ///< the first layer's thickness asked for there
+};
+
 struct WallLayersResult {
   int layers = 0;
   int split_hexes = 0;  ///< the wall's hexes, each now layers + 1
@@ -38,7 +48,10 @@ struct WallLayersResult {
   int within_tenth = 0;     ///< wall quads whose first layer is within 10 % of the request
   int deepened_points = 0;  ///< wall points whose hex edge was too short: its inner end moved deeper
   int squeezed_points = 0;  ///< of those, the ones still too short, whose layers shrank
+  int mended_before = 0;    ///< hexes on failing faces once the layers are in (hex.h mends them)
+  int mended_after = 0;
   std::vector<BranchLayers> branches;
+  std::vector<LayeredQuad> quads;  ///< one per wall quad
 };
 
 /// \brief Splits every hex on the wall (patch 0) along its edges normal to the wall into
@@ -51,6 +64,10 @@ struct WallLayersResult {
 /// nearest centerline node's of the hex's branch.
 /// \throw InvalidInputError for options out of range; NotMeshableError when a hex has two wall
 /// faces or a hex off the wall holds an edge leaving it (no sheet to split)
+/// \brief Measures the layers again (`branches`, `within_tenth`, `wall_quads`), after their points moved.
+void measure_wall_layers(const std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
+                         WallLayersResult& layers);
+
 /// \throw InvalidInputError for options out of range
 void check_wall_layer_options(const WallLayerOptions& options);
 
