@@ -301,11 +301,15 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     result.layers = add_wall_layers(mesh, decomposition.centerline.graph, options.layers);
     // Thin layers against a warped wall quad can fail the face tets where the hex did not: the
     // layers' points move there (their thickness measured again after).
-    const MendedFaces again = mend_solver_faces(mesh.points, mesh.hexes, mesh.point_label, kMendRounds);
+    MendedFaces again = mend_solver_faces(mesh.points, mesh.hexes, mesh.point_label, kMendRounds);
     result.layers.mended_before = again.failing_before;
     result.layers.mended_after = again.failing_after;
     measure_wall_layers(mesh.points, mesh.hexes, result.layers);
+    result.faces = std::move(again.checks);
+  } else {
+    result.faces = std::move(result.mended.checks);
   }
+  result.mended.checks = {};
   result.subdivision_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() - measuring_seconds;
 
@@ -326,7 +330,6 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   result.ends = end_patches(result.boundary, result.boundary_patch, volume.end_patches);
   result.volume = boundary_volume(result.mesh.points, result.boundary.quads);
   result.input_volume = input_volume;
-  result.faces = check_faces(result.mesh);
   if (measured) {
     result.distance = *measured;
     if (while_measuring) while_measuring(result);

@@ -28,38 +28,17 @@ double scaled_jacobian(const std::vector<Vec3>& points, const std::array<int, 8>
   return q == kVerdictDegenerate ? -1.0 : q;
 }
 
-/// The hex across each face of every hex (-1 on the boundary), as hex * 6 + face.
-std::vector<int> across_faces(const std::vector<std::array<int, 8>>& hexes) {
-  std::vector<std::pair<std::array<int, 4>, int>> uses;
-  uses.reserve(6 * hexes.size());
-  for (std::size_t h = 0; h < hexes.size(); ++h)
-    for (int f = 0; f < 6; ++f) {
-      std::array<int, 4> key;
-      for (int k = 0; k < 4; ++k) key[k] = hexes[h][kHexFaces[f][k]];
-      std::sort(key.begin(), key.end());
-      uses.emplace_back(key, static_cast<int>(6 * h) + f);
-    }
-  std::sort(uses.begin(), uses.end());
-  std::vector<int> across(6 * hexes.size(), -1);
-  for (std::size_t i = 0; i + 1 < uses.size(); ++i)
-    if (uses[i].first == uses[i + 1].first) {
-      across[uses[i].second] = uses[i + 1].second / 6;
-      across[uses[i + 1].second] = uses[i].second / 6;
-    }
-  return across;
-}
-
 }  // namespace
 
 MendedFaces mend_solver_faces(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
                               const std::vector<int>& point_label, int rounds) {
   MendedFaces result;
   HexMesh mesh{std::move(points), hexes, {}};
-  FaceChecks checks = check_faces(mesh);
+  std::vector<int> across;
+  FaceChecks checks = check_faces(mesh, &across);
   result.failing_before = static_cast<int>(checks.failing_hexes.size());
   std::vector<bool> moved(mesh.points.size(), false);
   if (!checks.failing_hexes.empty()) {
-    const std::vector<int> across = across_faces(hexes);
     for (int round = 0; round < rounds && !checks.failing_hexes.empty(); ++round) {
       // The inner points of the failing hexes, and the hexes around each.
       std::vector<int> slot(mesh.points.size(), -1);
@@ -158,6 +137,7 @@ MendedFaces mend_solver_faces(std::vector<Vec3>& points, const std::vector<std::
     }
   }
   result.failing_after = static_cast<int>(checks.failing_hexes.size());
+  result.checks = std::move(checks);
   result.moved_points = static_cast<int>(std::count(moved.begin(), moved.end(), true));
   points = std::move(mesh.points);
   return result;

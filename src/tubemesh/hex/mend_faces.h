@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "tubemesh/core/types.h"
+#include "tubemesh/quality/face_checks.h"
 
 namespace tubemesh {
 
@@ -13,6 +14,7 @@ struct MendedFaces {
   int failing_before = 0;  ///< hexes on a face failing checkMesh's face-tets check or concave, before
   int failing_after = 0;
   int moved_points = 0;
+  FaceChecks checks;  ///< of the mesh as it is left (check_faces)
 };
 
 /// \brief Moves the inner points (label kInteriorPoint) of the hexes on faces that fail

@@ -4,12 +4,12 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
-#include <tbb/parallel_sort.h>
 
 #include <Eigen/Dense>
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <numbers>
 #include <string>
@@ -52,13 +52,18 @@ std::array<Vec3, 4> face_points(const std::vector<Vec3>& points, const std::arra
   return p;
 }
 
-Vec3 hex_centre_of(const std::vector<Vec3>& points, const std::array<int, 8>& hex) {
-  std::array<FaceGeometry, 6> faces;
+/// A hex's six faces' geometry, in kHexFaces order.
+using HexFaces = std::array<FaceGeometry, 6>;
+
+HexFaces hex_faces_of(const std::vector<Vec3>& points, const std::array<int, 8>& hex) {
+  HexFaces faces;
+  for (int f = 0; f < 6; ++f) faces[f] = face_geometry(face_points(points, hex, f));
+  return faces;
+}
+
+Vec3 centre_of(const HexFaces& faces) {
   Vec3 estimate = Vec3::Zero();
-  for (int f = 0; f < 6; ++f) {
-    faces[f] = face_geometry(face_points(points, hex, f));
-    estimate += faces[f].centre / 6.0;
-  }
+  for (const FaceGeometry& face : faces) estimate += face.centre / 6.0;
   Vec3 centre = Vec3::Zero();
   double volume = 0.0;
   for (const FaceGeometry& face : faces) {
@@ -69,9 +74,7 @@ Vec3 hex_centre_of(const std::vector<Vec3>& points, const std::array<int, 8>& he
   return std::abs(volume) > 1e-300 ? Vec3(centre / volume) : estimate;
 }
 
-bool concave_hex(const std::vector<Vec3>& points, const std::array<int, 8>& hex) {
-  std::array<FaceGeometry, 6> faces;
-  for (int f = 0; f < 6; ++f) faces[f] = face_geometry(face_points(points, hex, f));
+bool concave_of(const HexFaces& faces) {
   for (int f = 0; f < 6; ++f) {
     const double area = faces[f].area.norm();
     const Vec3 normal = faces[f].area / std::max(area, 1e-300);
@@ -86,13 +89,13 @@ bool concave_hex(const std::vector<Vec3>& points, const std::array<int, 8>& hex)
 
 /// checkMesh's cell determinant: of the sum of the outer products of the cell's internal faces'
 /// area vectors, each over their mean area, over 8 (a cube's); 0 without internal faces.
-double determinant(const std::vector<Vec3>& points, const std::array<int, 8>& hex, const char* internal) {
+double determinant(const std::array<Vec3, 6>& face_area, const char* internal) {
   std::array<Vec3, 6> area;
   double mean = 0.0;
   int count = 0;
   for (int f = 0; f < 6; ++f) {
     if (!internal[f]) continue;
-    area[count] = face_geometry(face_points(points, hex, f)).area;
+    area[count] = face_area[f];
     mean += area[count].norm();
     ++count;
   }
@@ -128,11 +131,15 @@ double tets_margin(const std::array<Vec3, 4>& p, const Vec3& face_centre, const 
 }
 
 struct FaceUse {
-  std::array<int, 4> key;  ///< the face's points, sorted
-  int hex;
-  int face;
+  std::uint64_t high = 0, low = 0;  ///< the face's points, sorted, two to a word
+  int hex = 0;
+  int face = 0;
+  [[nodiscard]] bool same_face(const FaceUse& other) const { return high == other.high && low == other.low; }
   bool operator<(const FaceUse& other) const {
-    return key != other.key ? key < other.key : hex != other.hex ? hex < other.hex : face < other.face;
+    return high != other.high ? high < other.high
+           : low != other.low ? low < other.low
+           : hex != other.hex ? hex < other.hex
+                              : face < other.face;
   }
 };
 
@@ -168,11 +175,11 @@ struct Tally {
 }  // namespace
 
 bool is_concave(const std::vector<Vec3>& points, const std::array<int, 8>& hex) {
-  return concave_hex(points, hex);
+  return concave_of(hex_faces_of(points, hex));
 }
 
 Vec3 hex_centre(const std::vector<Vec3>& points, const std::array<int, 8>& hex) {
-  return hex_centre_of(points, hex);
+  return centre_of(hex_faces_of(points, hex));
 }
 
 double face_tets_margin(const std::vector<Vec3>& points, const std::array<int, 8>& hex, int face, const Vec3& centre,
@@ -181,7 +188,7 @@ double face_tets_margin(const std::vector<Vec3>& points, const std::array<int, 8
   return tets_margin(p, face_geometry(p).centre, centre, other_centre);
 }
 
-FaceChecks check_faces(const HexMesh& mesh) {
+FaceChecks check_faces(const HexMesh& mesh, std::vector<int>* across) {
   const auto& points = mesh.points;
   const auto& hexes = mesh.hexes;
   for (std::size_t h = 0; h < hexes.size(); ++h)
@@ -191,39 +198,69 @@ FaceChecks check_faces(const HexMesh& mesh) {
                                                std::to_string(v) + ", but the mesh has " +
                                                std::to_string(points.size()) + " points");
   std::vector<Vec3> centres(hexes.size());
+  std::vector<std::array<Vec3, 6>> areas(hexes.size());  // each hex's faces' area vectors, outward
+  std::vector<char> concave(hexes.size(), 0);
   std::vector<FaceUse> uses(6 * hexes.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, hexes.size(), 1024),
                     [&](const tbb::blocked_range<std::size_t>& range) {
                       for (std::size_t h = range.begin(); h != range.end(); ++h) {
-                        centres[h] = hex_centre_of(points, hexes[h]);
+                        const HexFaces faces = hex_faces_of(points, hexes[h]);
+                        centres[h] = centre_of(faces);
+                        concave[h] = concave_of(faces);
                         for (int f = 0; f < 6; ++f) {
+                          areas[h][f] = faces[f].area;
+                          std::array<std::uint64_t, 4> key;
+                          for (int k = 0; k < 4; ++k) key[k] = static_cast<std::uint32_t>(hexes[h][kHexFaces[f][k]]);
+                          std::sort(key.begin(), key.end());
                           FaceUse& use = uses[6 * h + f];
-                          for (int k = 0; k < 4; ++k) use.key[k] = hexes[h][kHexFaces[f][k]];
-                          std::sort(use.key.begin(), use.key.end());
+                          use.high = key[0] << 32 | key[1];
+                          use.low = key[2] << 32 | key[3];
                           use.hex = static_cast<int>(h);
                           use.face = f;
                         }
                       }
                     });
-  tbb::parallel_sort(uses.begin(), uses.end());
+  // Sorted by their smallest point (a counting sort), then within each of those few.
+  {
+    std::vector<std::size_t> offset(points.size() + 1, 0);
+    for (const FaceUse& use : uses) ++offset[(use.high >> 32) + 1];
+    for (std::size_t v = 0; v < points.size(); ++v) offset[v + 1] += offset[v];
+    std::vector<FaceUse> by_point(uses.size());
+    std::vector<std::size_t> next(offset.begin(), offset.end() - 1);
+    for (const FaceUse& use : uses) by_point[next[use.high >> 32]++] = use;
+    uses = std::move(by_point);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 4096),
+                      [&](const tbb::blocked_range<std::size_t>& range) {
+                        for (std::size_t v = range.begin(); v != range.end(); ++v)
+                          std::sort(uses.begin() + static_cast<std::ptrdiff_t>(offset[v]),
+                                    uses.begin() + static_cast<std::ptrdiff_t>(offset[v + 1]));
+                      });
+  }
+  if (across != nullptr) {
+    across->assign(6 * hexes.size(), -1);
+    for (std::size_t i = 0; i + 1 < uses.size(); ++i)
+      if (uses[i].same_face(uses[i + 1]) && (i + 2 == uses.size() || !uses[i + 1].same_face(uses[i + 2])) &&
+          (i == 0 || !uses[i - 1].same_face(uses[i]))) {
+        (*across)[6 * uses[i].hex + uses[i].face] = uses[i + 1].hex;
+        (*across)[6 * uses[i + 1].hex + uses[i + 1].face] = uses[i].hex;
+      }
+  }
   // The start of every group of uses of one face.
   std::vector<std::size_t> starts;
   starts.reserve(uses.size() / 2 + 1);
   for (std::size_t i = 0; i < uses.size(); ++i)
-    if (i == 0 || uses[i].key != uses[i - 1].key) starts.push_back(i);
+    if (i == 0 || !uses[i].same_face(uses[i - 1])) starts.push_back(i);
   starts.push_back(uses.size());
   // Which faces of each hex lie between two hexes (checkMesh's determinant uses only those).
   std::vector<char> internal(6 * hexes.size(), 0);
   for (std::size_t g = 0; g + 1 < starts.size(); ++g)
     if (starts[g + 1] - starts[g] == 2)
       for (std::size_t u = starts[g]; u < starts[g + 1]; ++u) internal[6 * uses[u].hex + uses[u].face] = 1;
-  std::vector<char> concave(hexes.size(), 0), small_determinant(hexes.size(), 0);
+  std::vector<char> small_determinant(hexes.size(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, hexes.size(), 1024),
                     [&](const tbb::blocked_range<std::size_t>& range) {
-                      for (std::size_t h = range.begin(); h != range.end(); ++h) {
-                        concave[h] = concave_hex(points, hexes[h]);
-                        small_determinant[h] = determinant(points, hexes[h], &internal[6 * h]) < kSmallDeterminant;
-                      }
+                      for (std::size_t h = range.begin(); h != range.end(); ++h)
+                        small_determinant[h] = determinant(areas[h], &internal[6 * h]) < kSmallDeterminant;
                     });
 
   const double cos_severe = std::cos(kSevereNonOrthogonality * std::numbers::pi / 180.0);
@@ -242,9 +279,8 @@ FaceChecks check_faces(const HexMesh& mesh) {
           } else if (count == 2) {
             ++t.internal;
             const FaceUse& other = uses[first + 1];
-            const FaceGeometry back = face_geometry(face_points(points, hexes[other.hex], other.face));
             // The two hexes must use the face in opposite senses.
-            if (back.area.dot(geometry.area) >= 0.0) ++t.non_manifold;
+            if (areas[other.hex][other.face].dot(geometry.area) >= 0.0) ++t.non_manifold;
             tets = tets_margin(p, geometry.centre, centres[own.hex], &centres[other.hex]) > 0.0;
             const Vec3 d = centres[other.hex] - centres[own.hex];
             const double denominator = d.norm() * geometry.area.norm();

@@ -60,8 +60,9 @@ inline constexpr double kSmallDeterminant = 1e-3;
 /// OpenFOAM's checkMesh threshold for "severely non-orthogonal" faces, in degrees.
 inline constexpr double kSevereNonOrthogonality = 70.0;
 
-/// \brief The checks of every face of `mesh` (VTK node order), in parallel.
+/// \brief The checks of every face of `mesh` (VTK node order), in parallel; `across`, when
+/// given, gets per hex * 6 + face (kHexFaces) the hex on its other side, -1 where none or more.
 /// \throw InvalidInputError when a hex refers to a point index out of range
-[[nodiscard]] FaceChecks check_faces(const HexMesh& mesh);
+[[nodiscard]] FaceChecks check_faces(const HexMesh& mesh, std::vector<int>* across = nullptr);
 
 }  // namespace tubemesh
