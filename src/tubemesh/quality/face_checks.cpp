@@ -75,13 +75,14 @@ Vec3 centre_of(const HexFaces& faces) {
 }
 
 bool concave_of(const HexFaces& faces) {
+  // d.a / (|d| |a|) > -kPlanarCosine, without the square roots.
   for (int f = 0; f < 6; ++f) {
-    const double area = faces[f].area.norm();
-    const Vec3 normal = faces[f].area / std::max(area, 1e-300);
+    const double area2 = faces[f].area.squaredNorm();
     for (int g = 0; g < 6; ++g) {
       if (g == f) continue;
       const Vec3 d = faces[g].centre - faces[f].centre;
-      if (d.dot(normal) / std::max(d.norm(), 1e-300) > -kPlanarCosine) return true;
+      const double dot = d.dot(faces[f].area);
+      if (dot >= 0.0 || dot * dot < kPlanarCosine * kPlanarCosine * d.squaredNorm() * area2) return true;
     }
   }
   return false;
