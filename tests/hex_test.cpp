@@ -334,6 +334,22 @@ TEST(HexLayers, AYAndATrifurcationSplitTheirSheetThroughTheJunctions) {
   }
 }
 
+TEST(HexLayers, TheLocalRadiusSkipsCenterlineNodesWithoutOne) {
+  HexRun run = meshed(testing::soup_of(synth::make_example("cylinder").surface));
+  HexOptions options;
+  options.layers.layers = 2;
+  options.layers.first_layer_radius = 0.01;
+  // The end nodes without a radius (as openfoam_torus's): the others serve.
+  auto& nodes = run.decomposition.centerline.graph.nodes;
+  for (CenterlineNode& node : nodes)
+    if (node.type == NodeType::vessel_end) node.radius = 0.0;
+  const HexResult layered = build_hex_mesh(run.surface, run.decomposition, options);
+  for (const BranchLayers& b : layered.layers.branches) EXPECT_NEAR(b.ratio_median, 1.0, 0.02);
+  // None with a radius: the fraction of it cannot be honoured, and the run says so.
+  for (CenterlineNode& node : nodes) node.radius = 0.0;
+  EXPECT_THROW((void)build_hex_mesh(run.surface, run.decomposition, options), NotMeshableError);
+}
+
 TEST(HexLayers, OptionsOutOfRangeAreRefused) {
   const HexRun run = meshed(testing::soup_of(synth::make_example("cylinder").surface));
   for (const auto& change : std::vector<void (*)(WallLayerOptions&)>{

@@ -76,7 +76,7 @@ class LocalRadius {
       if (b < 0) continue;
       if (static_cast<std::size_t>(b) >= nodes_.size()) nodes_.resize(b + 1);
       for (int n : graph.edges[e])
-        if (graph.nodes[n].type != NodeType::junction) nodes_[b].push_back(n);
+        if (graph.nodes[n].type != NodeType::junction && graph.nodes[n].radius > 0.0) nodes_[b].push_back(n);
     }
     for (auto& list : nodes_) {
       std::sort(list.begin(), list.end());
@@ -250,7 +250,10 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
     double first = options.first_layer;
     if (first == 0.0 && options.first_layer_radius > 0.0) {
       const double r = radius.at(points[w], point_branch[w]);
-      ensure(r > 0.0, kStage, "wall layers: no centerline radius for branch " + std::to_string(point_branch[w]));
+      if (!(r > 0.0))
+        throw NotMeshableError(kStage, "wall layers: branch " + std::to_string(point_branch[w]) +
+                                           " has no centerline node with a radius, for --first-layer as a fraction "
+                                           "of it; give the thickness in the input's units instead");
       first = options.first_layer_radius * r;
     }
     // By default the layers and the rest of the hex's edge grow by G throughout.
