@@ -77,7 +77,8 @@ struct HexResult {
   /// determinants under 0.001, as thin wall layers have by the rims; faces over 70 degrees of
   /// non-orthogonality), one sentence each.
   std::vector<std::string> warnings;
-  double subdivision_seconds = 0.0;  ///< building, subdividing and relaxing, without the measurements
+  double subdivision_seconds =
+      0.0;  ///< building, subdividing, relaxing, mending and layering, without the measurements
 };
 
 /// \brief The boundary quads with only their own points (for boundary.vtp).

@@ -19,11 +19,11 @@ struct MendedFaces {
 
 /// \brief Moves the inner points (label kInteriorPoint) of the hexes on faces that fail
 /// checkMesh's face-tets check and of the concave hexes (quality/face_checks.h), each by a
-/// pattern search that lowers the concave hexes around it and raises the worst face-tets margin
-/// of the faces around it, never letting the worst scaled Jacobian there
-/// fall below its own or 0.3, whichever is less.  Such faces are warped faces of thin hexes whose
+/// pattern search that first lowers the failures around it (concave hexes, failing faces), then
+/// raises the worst face-tets margin there, never letting the worst scaled Jacobian around fall
+/// below its own or 0.3, whichever is less.  Such faces are warped faces of thin hexes whose
 /// centres lie close to them: the wedges around a branch's axis line or a junction's axis point.
-/// At most `rounds` sweeps, until no face fails.
+/// At most `rounds` sweeps, until no face fails or a sweep mends none.
 [[nodiscard]] MendedFaces mend_solver_faces(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
                                             const std::vector<int>& point_label, int rounds);
 
