@@ -103,12 +103,6 @@ DistanceResult wall_distance(const std::vector<Vec3>& points, const std::vector<
   return symmetric_hausdorff(triangulated(compacted(points, quads, patch, 0)), input, locator);
 }
 
-std::string position(const Vec3& p) {
-  char text[96];
-  std::snprintf(text, sizeof text, "(%.4g, %.4g, %.4g)", p.x(), p.y(), p.z());
-  return text;
-}
-
 /// HexResult::defects of a finished, measured mesh.
 std::vector<std::string> mesh_defects(const HexResult& hex, const HexOptions& options) {
   std::vector<std::string> defects;
@@ -119,13 +113,15 @@ std::vector<std::string> mesh_defects(const HexResult& hex, const HexOptions& op
     Vec3 centre = Vec3::Zero();
     for (int v : hex.mesh.hexes[h]) centre += hex.mesh.points[v] / 8.0;
     std::snprintf(text, sizeof text, "%zu of %zu hexes inverted, the worst (scaled Jacobian %.3f) at %s in branch %d",
-                  hex.quality.inverted, hex.mesh.hexes.size(), *worst, position(centre).c_str(), hex.hex_branch[h]);
+                  hex.quality.inverted, hex.mesh.hexes.size(), *worst, format_position(centre).c_str(),
+                  hex.hex_branch[h]);
     defects.emplace_back(text);
   }
   if (hex.distance.relative > options.max_wall_distance) {
-    std::snprintf(
-        text, sizeof text, "the wall is up to %.2f %% of the diagonal from the input (at most %.2f %% allowed), at %s",
-        100.0 * hex.distance.relative, 100.0 * options.max_wall_distance, position(hex.distance.farthest).c_str());
+    std::snprintf(text, sizeof text,
+                  "the wall is up to %.2f %% of the diagonal from the input (at most %.2f %% allowed), at %s",
+                  100.0 * hex.distance.relative, 100.0 * options.max_wall_distance,
+                  format_position(hex.distance.farthest).c_str());
     defects.emplace_back(text);
   }
   const FaceChecks& faces = hex.faces;
@@ -138,13 +134,13 @@ std::vector<std::string> mesh_defects(const HexResult& hex, const HexOptions& op
     std::snprintf(text, sizeof text,
                   "%zu face(s) that cannot be split into tetrahedra of positive volume with their cells' "
                   "centres (a solver's face tets), the first at %s",
-                  faces.negative_face_tets, position(faces.first_negative_face_tet_at).c_str());
+                  faces.negative_face_tets, format_position(faces.first_negative_face_tet_at).c_str());
     defects.emplace_back(text);
   }
   if (faces.non_orthogonality_errors > 0) {
     std::snprintf(text, sizeof text, "%zu face(s) at 90 degrees of non-orthogonality or more, the worst (%.1f) at %s",
                   faces.non_orthogonality_errors, faces.max_non_orthogonality,
-                  position(faces.worst_non_orthogonal_at).c_str());
+                  format_position(faces.worst_non_orthogonal_at).c_str());
     defects.emplace_back(text);
   }
   return defects;
@@ -158,20 +154,21 @@ std::vector<std::string> mesh_warnings(const HexResult& hex) {
   if (faces.concave_cells > 0) {
     std::snprintf(text, sizeof text,
                   "%zu concave hex(es) (another face's centre not behind a face's plane), the first at %s",
-                  faces.concave_cells, position(faces.first_concave_at).c_str());
+                  faces.concave_cells, format_position(faces.first_concave_at).c_str());
     warnings.emplace_back(text);
   }
   if (faces.small_determinant_cells > 0) {
     std::snprintf(text, sizeof text,
                   "%zu hex(es) whose faces inside the volume span space poorly (cell determinant under %g: thin "
                   "slabs), the first at %s",
-                  faces.small_determinant_cells, kSmallDeterminant, position(faces.first_small_determinant_at).c_str());
+                  faces.small_determinant_cells, kSmallDeterminant,
+                  format_position(faces.first_small_determinant_at).c_str());
     warnings.emplace_back(text);
   }
   if (faces.severely_non_orthogonal > 0) {
     std::snprintf(text, sizeof text, "%zu face(s) over %.0f degrees of non-orthogonality, the worst (%.1f) at %s",
                   faces.severely_non_orthogonal, kSevereNonOrthogonality, faces.max_non_orthogonality,
-                  position(faces.worst_non_orthogonal_at).c_str());
+                  format_position(faces.worst_non_orthogonal_at).c_str());
     warnings.emplace_back(text);
   }
   return warnings;

@@ -60,7 +60,7 @@ MendedFaces mend_solver_faces(std::vector<Vec3>& points, const std::vector<std::
         std::vector<Vec3> fixed_centre(6 * local.size());
         for (std::size_t i = 0; i < local.size(); ++i)
           for (int f = 0; f < 6; ++f)
-            if (const int o = across[6 * local[i] + f];
+            if (const int o = across[6 * local[i] + f] < 0 ? -1 : across[6 * local[i] + f] / 6;
                 o >= 0 && std::find(local.begin(), local.end(), o) == local.end())
               fixed_centre[6 * i + f] = hex_centre(mesh.points, hexes[o]);
         // Lexicographic: fewer failures around (concave hexes, faces failing face tets) first,
@@ -81,7 +81,7 @@ MendedFaces mend_solver_faces(std::vector<Vec3>& points, const std::vector<std::
           }
           for (std::size_t i = 0; i < local.size(); ++i)
             for (int f = 0; f < 6; ++f) {
-              const int o = across[6 * local[i] + f];
+              const int o = across[6 * local[i] + f] < 0 ? -1 : across[6 * local[i] + f] / 6;
               const Vec3* other = nullptr;
               if (o >= 0) {
                 const auto at = std::find(local.begin(), local.end(), o);

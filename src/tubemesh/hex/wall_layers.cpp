@@ -8,6 +8,7 @@
 #include <string>
 
 #include "tubemesh/core/error.h"
+#include "tubemesh/quality/face_checks.h"
 
 namespace tubemesh {
 
@@ -29,12 +30,6 @@ constexpr std::array<std::array<int, 4>, 6> kOpposite = {
 std::array<int, 4> sorted(std::array<int, 4> key) {
   std::sort(key.begin(), key.end());
   return key;
-}
-
-std::string position(const Vec3& p) {
-  char text[96];
-  std::snprintf(text, sizeof text, "(%.4g, %.4g, %.4g)", p.x(), p.y(), p.z());
-  return text;
 }
 
 /// Area of a quad as the four triangles to its points' mean.
@@ -156,14 +151,14 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
       if (q < 0) continue;
       if (wall_face[h] >= 0)
         throw NotMeshableError(kStage, "wall layers: hex " + std::to_string(h) + " has two faces on the wall, at " +
-                                           position(points[face[0]]) + "; its sheet cannot be split");
+                                           format_position(points[face[0]]) + "; its sheet cannot be split");
       wall_face[h] = f;
       quad_hex[q] = static_cast<int>(h);
       for (int k = 0; k < 4; ++k) {
         const int w = hexes[h][kHexFaces[f][k]], inner = hexes[h][kOpposite[f][k]];
         if (partner[w] >= 0 && partner[w] != inner)
-          throw NotMeshableError(kStage, "wall layers: wall point " + std::to_string(w) + " at " + position(points[w]) +
-                                             " leaves the wall along two hex edges");
+          throw NotMeshableError(kStage, "wall layers: wall point " + std::to_string(w) + " at " +
+                                             format_position(points[w]) + " leaves the wall along two hex edges");
         partner[w] = inner;
         point_branch[w] = mesh.hex_branch[h];
       }
@@ -173,7 +168,7 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
            "wall layers: wall quad " + std::to_string(q) + " bounds no hex");
   for (int w = 0; w < static_cast<int>(points.size()); ++w)
     if (partner[w] >= 0 && partner[partner[w]] >= 0)
-      throw NotMeshableError(kStage, "wall layers: the wall hex at " + position(points[w]) +
+      throw NotMeshableError(kStage, "wall layers: the wall hex at " + format_position(points[w]) +
                                          " reaches the wall again across the vessel; its sheet cannot be split");
   auto leaves_wall = [&](int a, int b) { return partner[a] == b || partner[b] == a; };
   for (std::size_t h = 0; h < original_hexes; ++h)
@@ -187,7 +182,7 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
           own = own || (a == w && b == inner) || (b == w && a == inner);
         }
       if (!own)
-        throw NotMeshableError(kStage, "wall layers: hex " + std::to_string(h) + " at " + position(points[a]) +
+        throw NotMeshableError(kStage, "wall layers: hex " + std::to_string(h) + " at " + format_position(points[a]) +
                                            " holds an edge leaving the wall but is not on the wall there");
     }
 
@@ -195,28 +190,17 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
   // of the hex inside it (at most halfway): each inner point's next point inward.
   std::vector<int> deeper(points.size(), -1);
   {
-    std::vector<std::pair<std::array<int, 4>, int>> face_uses;  // sorted corners -> hex * 6 + face
-    face_uses.reserve(6 * original_hexes);
-    for (std::size_t h = 0; h < original_hexes; ++h)
-      for (int f = 0; f < 6; ++f) {
-        std::array<int, 4> face;
-        for (int k = 0; k < 4; ++k) face[k] = hexes[h][kHexFaces[f][k]];
-        face_uses.emplace_back(sorted(face), static_cast<int>(6 * h) + f);
-      }
-    std::sort(face_uses.begin(), face_uses.end());
+    // kHexFaces' opposite faces: 0 and 1, 2 and 4, 3 and 5.
+    constexpr std::array<int, 6> kOppositeFace = {1, 0, 4, 5, 2, 3};
+    const std::vector<int> across = faces_across(hexes, points.size());
     for (std::size_t h = 0; h < original_hexes; ++h) {
       if (wall_face[h] < 0) continue;
-      std::array<int, 4> inner;
-      for (int k = 0; k < 4; ++k) inner[k] = hexes[h][kOpposite[wall_face[h]][k]];
-      const std::array<int, 4> key = sorted(inner);
-      for (auto it = std::lower_bound(face_uses.begin(), face_uses.end(), std::pair{key, -1});
-           it != face_uses.end() && it->first == key; ++it) {
-        const int g = it->second / 6, f = it->second % 6;
-        if (g == static_cast<int>(h)) continue;
-        for (int k = 0; k < 4; ++k) {
-          const int v = hexes[g][kHexFaces[f][k]], next = hexes[g][kOpposite[f][k]];
-          deeper[v] = deeper[v] == -1 || deeper[v] == next ? next : -2;  // -2: ambiguous, stays
-        }
+      const int use = across[6 * h + kOppositeFace[wall_face[h]]];
+      if (use < 0) continue;
+      const int g = use / 6, f = use % 6;
+      for (int k = 0; k < 4; ++k) {
+        const int v = hexes[g][kHexFaces[f][k]], next = hexes[g][kOpposite[f][k]];
+        deeper[v] = deeper[v] == -1 || deeper[v] == next ? next : -2;  // -2: ambiguous, stays
       }
     }
   }
@@ -244,7 +228,7 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
     double length = edge.norm();
     const Vec3 inward = -normal[w].normalized();
     ensure(length > 0.0 && std::isfinite(inward.squaredNorm()), kStage,
-           "wall layers: a degenerate wall hex at " + position(points[w]));
+           "wall layers: a degenerate wall hex at " + format_position(points[w]));
     Vec3 along = edge / length;
     const double cosine = std::max(along.dot(inward), kLeastCosine);
     double first = options.first_layer;
@@ -320,7 +304,7 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
       if (crossing == 2 && leaves_wall(c[i], c[(i + 1) % 4]) && leaves_wall(c[(i + 2) % 4], c[(i + 3) % 4])) r = i;
     if (r < 0)
       throw NotMeshableError(kStage, "wall layers: boundary quad " + std::to_string(q) + " at " +
-                                         position(points[c[0]]) + " crosses the wall's sheet unevenly");
+                                         format_position(points[c[0]]) + " crosses the wall's sheet unevenly");
     const std::array<int, 4> d = {c[r], c[(r + 1) % 4], c[(r + 2) % 4], c[(r + 3) % 4]};
     const bool outer_first = partner[d[0]] == d[1];  // d0 and d3 on the wall, else d1 and d2
     ensure(outer_first ? partner[d[3]] == d[2] : (partner[d[1]] == d[0] && partner[d[2]] == d[3]), kStage,

@@ -103,10 +103,10 @@ std::string inverted_quads(const QuadMesh& quads) {
   const auto worst = std::min_element(jacobian.begin(), jacobian.end());
   Vec3 centre = Vec3::Zero();
   for (int v : quads.quads[worst - jacobian.begin()]) centre += quads.points[v] / 4.0;
-  char text[200];
-  std::snprintf(text, sizeof text, "%zu of %zu quads inverted, the worst (scaled Jacobian %.3f) at (%.4g, %.4g, %.4g)",
-                quality.inverted, quads.quads.size(), *worst, centre.x(), centre.y(), centre.z());
-  return text;
+  char text[120];
+  std::snprintf(text, sizeof text, "%zu of %zu quads inverted, the worst (scaled Jacobian %.3f) at ", quality.inverted,
+                quads.quads.size(), *worst);
+  return text + format_position(centre);
 }
 
 /// Refuses surfaces that cannot be a vessel tree or pipe network.

@@ -89,13 +89,14 @@ bool concave_of(const HexFaces& faces) {
 }
 
 /// checkMesh's cell determinant: of the sum of the outer products of the cell's internal faces'
-/// area vectors, each over their mean area, over 8 (a cube's); 0 without internal faces.
-double determinant(const std::array<Vec3, 6>& face_area, const char* internal) {
+/// area vectors (those with a use `across`), each over their mean area, over 8 (a cube's); 0
+/// without internal faces.
+double determinant(const std::array<Vec3, 6>& face_area, const int* across) {
   std::array<Vec3, 6> area;
   double mean = 0.0;
   int count = 0;
   for (int f = 0; f < 6; ++f) {
-    if (!internal[f]) continue;
+    if (across[f] < 0) continue;
     area[count] = face_area[f];
     mean += area[count].norm();
     ++count;
@@ -144,6 +145,59 @@ struct FaceUse {
   }
 };
 
+/// Every (hex, face) use of a face, sorted so that the uses of one face are together: by their
+/// smallest point (a counting sort), then within each of those few.
+std::vector<FaceUse> sorted_face_uses(const std::vector<std::array<int, 8>>& hexes, std::size_t point_count) {
+  std::vector<FaceUse> uses(6 * hexes.size());
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, hexes.size(), 1024),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t h = range.begin(); h != range.end(); ++h)
+                        for (int f = 0; f < 6; ++f) {
+                          std::array<std::uint64_t, 4> key;
+                          for (int k = 0; k < 4; ++k) key[k] = static_cast<std::uint32_t>(hexes[h][kHexFaces[f][k]]);
+                          std::sort(key.begin(), key.end());
+                          uses[6 * h + f] = {key[0] << 32 | key[1], key[2] << 32 | key[3], static_cast<int>(h), f};
+                        }
+                    });
+  std::vector<std::size_t> offset(point_count + 1, 0);
+  for (const FaceUse& use : uses) ++offset[(use.high >> 32) + 1];
+  for (std::size_t v = 0; v < point_count; ++v) offset[v + 1] += offset[v];
+  std::vector<FaceUse> by_point(uses.size());
+  std::vector<std::size_t> next(offset.begin(), offset.end() - 1);
+  for (const FaceUse& use : uses) by_point[next[use.high >> 32]++] = use;
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, point_count, 4096),
+                    [&](const tbb::blocked_range<std::size_t>& range) {
+                      for (std::size_t v = range.begin(); v != range.end(); ++v)
+                        std::sort(by_point.begin() + static_cast<std::ptrdiff_t>(offset[v]),
+                                  by_point.begin() + static_cast<std::ptrdiff_t>(offset[v + 1]));
+                    });
+  return by_point;
+}
+
+/// The start of every group of uses of one face, and the end.
+std::vector<std::size_t> face_groups(const std::vector<FaceUse>& uses) {
+  std::vector<std::size_t> starts;
+  starts.reserve(uses.size() / 2 + 1);
+  for (std::size_t i = 0; i < uses.size(); ++i)
+    if (i == 0 || !uses[i].same_face(uses[i - 1])) starts.push_back(i);
+  starts.push_back(uses.size());
+  return starts;
+}
+
+/// Per hex * 6 + face, the use across it (hex * 6 + face) where exactly two hexes share it, else -1.
+std::vector<int> across_of(const std::vector<FaceUse>& uses, const std::vector<std::size_t>& starts,
+                           std::size_t hex_count) {
+  std::vector<int> across(6 * hex_count, -1);
+  for (std::size_t g = 0; g + 1 < starts.size(); ++g) {
+    if (starts[g + 1] - starts[g] != 2) continue;
+    const FaceUse& a = uses[starts[g]];
+    const FaceUse& b = uses[starts[g] + 1];
+    across[6 * a.hex + a.face] = 6 * b.hex + b.face;
+    across[6 * b.hex + b.face] = 6 * a.hex + a.face;
+  }
+  return across;
+}
+
 /// The figures of a range of face groups, merged by the reduction.
 struct Tally {
   std::size_t internal = 0, boundary = 0, non_manifold = 0, severe = 0, errors = 0, negative_tets = 0;
@@ -189,6 +243,11 @@ double face_tets_margin(const std::vector<Vec3>& points, const std::array<int, 8
   return tets_margin(p, face_geometry(p).centre, centre, other_centre);
 }
 
+std::vector<int> faces_across(const std::vector<std::array<int, 8>>& hexes, std::size_t point_count) {
+  const std::vector<FaceUse> uses = sorted_face_uses(hexes, point_count);
+  return across_of(uses, face_groups(uses), hexes.size());
+}
+
 FaceChecks check_faces(const HexMesh& mesh, std::vector<int>* across) {
   const auto& points = mesh.points;
   const auto& hexes = mesh.hexes;
@@ -201,71 +260,28 @@ FaceChecks check_faces(const HexMesh& mesh, std::vector<int>* across) {
   std::vector<Vec3> centres(hexes.size());
   std::vector<std::array<Vec3, 6>> areas(hexes.size());  // each hex's faces' area vectors, outward
   std::vector<char> concave(hexes.size(), 0);
-  std::vector<FaceUse> uses(6 * hexes.size());
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, hexes.size(), 1024),
                     [&](const tbb::blocked_range<std::size_t>& range) {
                       for (std::size_t h = range.begin(); h != range.end(); ++h) {
                         const HexFaces faces = hex_faces_of(points, hexes[h]);
                         centres[h] = centre_of(faces);
                         concave[h] = concave_of(faces);
-                        for (int f = 0; f < 6; ++f) {
-                          areas[h][f] = faces[f].area;
-                          std::array<std::uint64_t, 4> key;
-                          for (int k = 0; k < 4; ++k) key[k] = static_cast<std::uint32_t>(hexes[h][kHexFaces[f][k]]);
-                          std::sort(key.begin(), key.end());
-                          FaceUse& use = uses[6 * h + f];
-                          use.high = key[0] << 32 | key[1];
-                          use.low = key[2] << 32 | key[3];
-                          use.hex = static_cast<int>(h);
-                          use.face = f;
-                        }
+                        for (int f = 0; f < 6; ++f) areas[h][f] = faces[f].area;
                       }
                     });
-  // Sorted by their smallest point (a counting sort), then within each of those few.
-  {
-    std::vector<std::size_t> offset(points.size() + 1, 0);
-    for (const FaceUse& use : uses) ++offset[(use.high >> 32) + 1];
-    for (std::size_t v = 0; v < points.size(); ++v) offset[v + 1] += offset[v];
-    std::vector<FaceUse> by_point(uses.size());
-    std::vector<std::size_t> next(offset.begin(), offset.end() - 1);
-    for (const FaceUse& use : uses) by_point[next[use.high >> 32]++] = use;
-    uses = std::move(by_point);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 4096),
-                      [&](const tbb::blocked_range<std::size_t>& range) {
-                        for (std::size_t v = range.begin(); v != range.end(); ++v)
-                          std::sort(uses.begin() + static_cast<std::ptrdiff_t>(offset[v]),
-                                    uses.begin() + static_cast<std::ptrdiff_t>(offset[v + 1]));
-                      });
-  }
-  if (across != nullptr) {
-    across->assign(6 * hexes.size(), -1);
-    for (std::size_t i = 0; i + 1 < uses.size(); ++i)
-      if (uses[i].same_face(uses[i + 1]) && (i + 2 == uses.size() || !uses[i + 1].same_face(uses[i + 2])) &&
-          (i == 0 || !uses[i - 1].same_face(uses[i]))) {
-        (*across)[6 * uses[i].hex + uses[i].face] = uses[i + 1].hex;
-        (*across)[6 * uses[i + 1].hex + uses[i + 1].face] = uses[i].hex;
-      }
-  }
-  // The start of every group of uses of one face.
-  std::vector<std::size_t> starts;
-  starts.reserve(uses.size() / 2 + 1);
-  for (std::size_t i = 0; i < uses.size(); ++i)
-    if (i == 0 || !uses[i].same_face(uses[i - 1])) starts.push_back(i);
-  starts.push_back(uses.size());
-  // Which faces of each hex lie between two hexes (checkMesh's determinant uses only those).
-  std::vector<char> internal(6 * hexes.size(), 0);
-  for (std::size_t g = 0; g + 1 < starts.size(); ++g)
-    if (starts[g + 1] - starts[g] == 2)
-      for (std::size_t u = starts[g]; u < starts[g + 1]; ++u) internal[6 * uses[u].hex + uses[u].face] = 1;
+  const std::vector<FaceUse> uses = sorted_face_uses(hexes, points.size());
+  const std::vector<std::size_t> starts = face_groups(uses);
+  // The faces between two hexes (checkMesh's determinant uses only those) have a use across.
+  std::vector<int> across_uses = across_of(uses, starts, hexes.size());
   std::vector<char> small_determinant(hexes.size(), 0);
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, hexes.size(), 1024),
                     [&](const tbb::blocked_range<std::size_t>& range) {
                       for (std::size_t h = range.begin(); h != range.end(); ++h)
-                        small_determinant[h] = determinant(areas[h], &internal[6 * h]) < kSmallDeterminant;
+                        small_determinant[h] = determinant(areas[h], &across_uses[6 * h]) < kSmallDeterminant;
                     });
 
   const double cos_severe = std::cos(kSevereNonOrthogonality * std::numbers::pi / 180.0);
-  const Tally tally = tbb::parallel_reduce(
+  const Tally tally = tbb::parallel_deterministic_reduce(
       tbb::blocked_range<std::size_t>(0, starts.size() - 1, 1024), Tally{},
       [&](const tbb::blocked_range<std::size_t>& range, Tally t) {
         for (std::size_t g = range.begin(); g != range.end(); ++g) {
@@ -344,6 +360,7 @@ FaceChecks check_faces(const HexMesh& mesh, std::vector<int>* across) {
   std::sort(checks.failing_hexes.begin(), checks.failing_hexes.end());
   checks.failing_hexes.erase(std::unique(checks.failing_hexes.begin(), checks.failing_hexes.end()),
                              checks.failing_hexes.end());
+  if (across != nullptr) *across = std::move(across_uses);
   return checks;
 }
 

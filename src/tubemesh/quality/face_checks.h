@@ -60,8 +60,12 @@ inline constexpr double kSmallDeterminant = 1e-3;
 /// OpenFOAM's checkMesh threshold for "severely non-orthogonal" faces, in degrees.
 inline constexpr double kSevereNonOrthogonality = 70.0;
 
+/// \brief Per hex * 6 + face (kHexFaces), the face's use by the hex on its other side (that hex
+/// * 6 + its face), -1 where no other hex or more than one uses it.
+[[nodiscard]] std::vector<int> faces_across(const std::vector<std::array<int, 8>>& hexes, std::size_t point_count);
+
 /// \brief The checks of every face of `mesh` (VTK node order), in parallel; `across`, when
-/// given, gets per hex * 6 + face (kHexFaces) the hex on its other side, -1 where none or more.
+/// given, gets faces_across of the mesh (computed on the way).
 /// \throw InvalidInputError when a hex refers to a point index out of range
 [[nodiscard]] FaceChecks check_faces(const HexMesh& mesh, std::vector<int>* across = nullptr);
 
