@@ -12,6 +12,10 @@ nlohmann::json vector_json(const Vec3& v) {
   return nlohmann::json::array({v.x(), v.y(), v.z()});
 }
 
+nlohmann::json min_median_max(double min, double median, double max) {
+  return {{"min", min}, {"median", median}, {"max", max}};
+}
+
 }  // namespace
 
 nlohmann::json input_report(const std::filesystem::path& input, const RepairResult& repaired) {
@@ -110,7 +114,7 @@ nlohmann::json quad_report(const QuadResult& quad) {
           {"points", quad.mesh.points.size()},
           {"cap_quads", cap_quads},
           {"relaxed_points", quad.relaxed_points},
-          {"scaled_jacobian", {{"min", quality.min}, {"median", quality.median}, {"max", quality.max}}},
+          {"scaled_jacobian", min_median_max(quality.min, quality.median, quality.max)},
           {"inverted", quality.inverted},
           {"boundary_loops", topology.boundary_loops},
           {"non_manifold_edges", topology.non_manifold_edges},
@@ -139,7 +143,7 @@ nlohmann::json surface_report(const RefinedSurface& surface, const SurfaceOption
           {"max_fit_error_relative", fit.max_fit_error / diagonal},
           {"approximation_rounds", fit.approximation_rounds},
           {"max_sample_distance_relative", fit.max_sample_distance / diagonal},
-          {"scaled_jacobian", {{"min", quality.min}, {"median", quality.median}, {"max", quality.max}}},
+          {"scaled_jacobian", min_median_max(quality.min, quality.median, quality.max)},
           {"inverted", quality.inverted},
           {"boundary_loops", topology.boundary_loops},
           {"non_manifold_edges", topology.non_manifold_edges},
@@ -153,13 +157,12 @@ namespace {
 nlohmann::json layers_report(const WallLayersResult& layers, const WallLayerOptions& options) {
   nlohmann::json branches = nlohmann::json::array();
   for (const BranchLayers& b : layers.branches)
-    branches.push_back(
-        {{"branch", b.branch},
-         {"wall_quads", b.wall_quads},
-         {"first_layer_within_10_percent", b.within_tenth},
-         {"first_layer", {{"min", b.first_min}, {"median", b.first_median}, {"max", b.first_max}}},
-         {"first_layer_over_requested", {{"min", b.ratio_min}, {"median", b.ratio_median}, {"max", b.ratio_max}}},
-         {"growth", {{"min", b.growth_min}, {"median", b.growth_median}, {"max", b.growth_max}}}});
+    branches.push_back({{"branch", b.branch},
+                        {"wall_quads", b.wall_quads},
+                        {"first_layer_within_10_percent", b.within_tenth},
+                        {"first_layer", min_median_max(b.first_min, b.first_median, b.first_max)},
+                        {"first_layer_over_requested", min_median_max(b.ratio_min, b.ratio_median, b.ratio_max)},
+                        {"growth", min_median_max(b.growth_min, b.growth_median, b.growth_max)}});
   const char* requested = options.first_layer > 0.0          ? "absolute"
                           : options.first_layer_radius > 0.0 ? "x local radius"
                                                              : "graded through the wall hex";
