@@ -25,7 +25,7 @@ IntervalProblem y_junction(double end0, double end1, double end2) {
 
 TEST(IntervalCounts, SumsMatchOnBothContoursOfEveryBranch) {
   const IntervalProblem p = y_junction(10.4, 7.6, 8.2);
-  const std::vector<int> x = solve_interval_counts(p);
+  const std::vector<int> x = solve_interval_counts(p).segments;
   ASSERT_EQ(x.size(), 6u);
   EXPECT_EQ(x[0], x[1] + x[2]);
   EXPECT_EQ(x[1] + x[5], x[3]);
@@ -41,7 +41,7 @@ TEST(IntervalCounts, EveryContourGetsTheMinimum) {
   IntervalProblem p = y_junction(2.0, 1.0, 1.0);
   p.target = {2.0, 0.4, 0.4, 1.0, 1.0, 0.3};
   p.minimum = 8;
-  const std::vector<int> x = solve_interval_counts(p);
+  const std::vector<int> x = solve_interval_counts(p).segments;
   EXPECT_GE(x[0], 8);
   EXPECT_GE(x[1] + x[5], 8);
   EXPECT_GE(x[2] + x[5], 8);
@@ -54,10 +54,32 @@ TEST(IntervalCounts, EvenWhereAsked) {
   p.even = {false, true};
   p.contours = {{{{0}, {1}}}};
   p.where = {"stub"};
-  const std::vector<int> x = solve_interval_counts(p);
+  const std::vector<int> x = solve_interval_counts(p).segments;
   EXPECT_EQ(x[0], x[1]);
   EXPECT_EQ(x[1] % 2, 0);
   EXPECT_EQ(x[1], 8) << "7.2 rounds to the nearest even count";
+}
+
+TEST(IntervalCounts, CoreJunctionsShareOneSpineOfTheRightParity) {
+  // Two Ys joined by the middle branch 1: junction 0 of segments 1, 2, 5 (parent 0, middle 1,
+  // child 2), junction 1 of segments 3, 4, 7 (middle 1, grandchildren 3 and 4); vessel ends 0, 6, 8, 9.
+  IntervalProblem p;
+  p.target = {16.3, 8.2, 8.1, 6.0, 6.2, 4.4, 12.0, 5.0, 10.0, 10.0};
+  p.even.assign(p.target.size(), false);
+  p.contours = {{{{0}, {1, 2}}}, {{{1, 5}, {3, 4}}}, {{{2, 5}, {6}}}, {{{3, 7}, {8}}}, {{{4, 7}, {9}}}};
+  p.where = {"parent", "middle", "child", "grandchild 1", "grandchild 2"};
+  p.core_junctions = {{{1, 2, 5}, {{1, 2}, {1, 5}, {2, 5}}}, {{3, 4, 7}, {{3, 4}, {3, 7}, {4, 7}}}};
+  p.equal_spines = {{0, 1}};
+  const IntervalCounts x = solve_interval_counts(p);
+  ASSERT_EQ(x.spines.size(), 2u);
+  EXPECT_EQ(x.spines[0], x.spines[1]);
+  const int k = x.spines[0];
+  EXPECT_GE(k, 1);
+  for (int s : {1, 2, 5, 3, 4, 7}) {
+    EXPECT_EQ((x.segments[s] - k) % 2, 0) << "segment " << s;
+    EXPECT_GE(x.segments[s], k + 2) << "segment " << s;
+  }
+  EXPECT_EQ(x.segments[1] + x.segments[5], x.segments[3] + x.segments[4]);
 }
 
 TEST(IntervalCounts, AnInfeasibleBranchIsNamed) {
@@ -86,6 +108,12 @@ TEST(IntervalCounts, MalformedProblemsAreRefused) {
   twice.contours[1][0].push_back(twice.contours[1][0].front());  // GLPK itself would abort
   EXPECT_THROW((void)solve_interval_counts(twice), InternalError);
   EXPECT_THROW((void)solve_interval_counts(IntervalProblem{}), InternalError);
+  IntervalProblem core = y_junction(10, 8, 8);
+  core.core_junctions = {{{1, 2, 9}, {}}};
+  EXPECT_THROW((void)solve_interval_counts(core), InternalError);
+  core.core_junctions = {{{1, 2, 5}, {}}};
+  core.equal_spines = {{0, 1}};
+  EXPECT_THROW((void)solve_interval_counts(core), InternalError);
 }
 
 }  // namespace

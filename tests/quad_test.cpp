@@ -99,13 +99,17 @@ TEST(Quad, BlindEndsGetAPoleFreeDiskTemplate) {
         ++cap_quads;
         for (int p : run.quad.mesh.quads[q]) ++valence[p];
       }
-    // Rings of V quads and an n x m centre with 2 (n + m) = V.
-    int V = 0;
+    // Rings of V quads and an n x m centre with 2 (n + m) = V: the O-grid block's, or V / 4 wide.
+    int V = 0, n = 0;
     for (std::size_t b = 0; b < run.decomposition.branches.size(); ++b)
-      if (!run.decomposition.branches[b].cap_triangles.empty()) V = run.parameterization.branches[b].v_intervals;
+      if (!run.decomposition.branches[b].cap_triangles.empty()) {
+        V = run.parameterization.branches[b].v_intervals;
+        n = run.parameterization.branches[b].block_side;
+      }
     ASSERT_GT(V, 0);
     EXPECT_EQ(V % 2, 0);
-    const int n = V / 4, m = V / 2 - n;
+    if (n == 0) n = V / 4;
+    const int m = V / 2 - n;
     EXPECT_EQ((cap_quads - n * m) % V, 0);
     // Both round ends are about hemispheres, whose single ring would be 1.4 x as long as wide.
     const int rings = (cap_quads - n * m) / V;

@@ -33,6 +33,7 @@ struct MeshArgs {
   std::string stop_after;
   std::optional<double> max_distance;
   std::string first_layer;
+  std::string core = "ogrid";
   PipelineOptions options;
 };
 
@@ -187,6 +188,20 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0.01, 1000.0));
   mesh_cmd
+      ->add_option("--core", mesh.core,
+                   "the volume's core: ogrid, a block of hexes in every cross-section inside a ring of them "
+                   "(where every junction is a bifurcation and no branch ends blind; else fan), or fan, the "
+                   "paper's prisms around an axis")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"ogrid", "fan"}));
+  mesh_cmd
+      ->add_option("--radial", mesh.options.hex.radial,
+                   "hex layers of the O-grid's ring, from the wall to the core's block, before subdivision "
+                   "(each level doubles them; 0: half as thick as the wall's quads are wide, 2 at 12 around, "
+                   "more with --density)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 64));
+  mesh_cmd
       ->add_option("--tolerance", mesh.options.surface.tolerance,
                    "largest error of the Catmull-Clark interpolation of the quad points, relative to "
                    "the bounding-box diagonal")
@@ -307,6 +322,7 @@ int main(int argc, char** argv) {
   try {
     if (mesh_cmd->parsed()) {
       parse_first_layer(mesh.first_layer, mesh.options.hex.layers);
+      mesh.options.parameterization.block_core = mesh.core == "ogrid";
       if (!mesh.first_layer.empty() && mesh.options.hex.layers.layers == 0)
         throw InvalidInputError("usage", "--first-layer needs --layers N");
       if (mesh.max_distance) {

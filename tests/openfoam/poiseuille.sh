@@ -231,7 +231,9 @@ PYEOF
 # ---------------------------------------------------------------------------------------------
 # 1. The example and its hex mesh. Exit 4 (a coming version: meshed with defects) still gives a
 # mesh, which is solved on so the figures are there to see, but the check fails at the end.
-"$tubemesh" example cylinder -o "$work/cylinder.stl" >"$work/example.log" 2>&1 ||
+# The example's triangles at 4 x their default density: their chords make the default surface 0.6 %
+# narrower than radius 1 (an error of 2.5 % in dp/dz before any meshing), this one 0.04 %.
+"$tubemesh" example cylinder --density 4 -o "$work/cylinder.stl" >"$work/example.log" 2>&1 ||
   fail "tubemesh example cylinder failed (see $work/example.log)"
 t0=$(now)
 set +e

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <functional>
+#include <numbers>
 #include <optional>
 #include <string>
 #include <utility>
@@ -185,6 +186,9 @@ QuadMesh compact_boundary(const HexResult& hex) {
 HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResult& decomposition,
                          const HexOptions& options, const SurfaceLocator* trimmed_input,
                          const WhileMeasuring& while_measuring) {
+  if (options.radial < 0 || options.radial > 64)
+    throw InvalidInputError(
+        kStage, "the O-grid ring's layers must be between 0 (automatic) and 64, not " + std::to_string(options.radial));
   if (options.levels < 0 || options.levels > 5)
     throw InvalidInputError(
         kStage, "the subdivision levels must be between 0 (automatic) and 5, not " + std::to_string(options.levels));
@@ -205,13 +209,27 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   const auto start = std::chrono::steady_clock::now();
   HexResult result;
   result.diagonal = surface.fit.diagonal;
-  InitialVolume volume = initial_volume(surface, decomposition);
-  result.initial_hexes = volume.shell_hexes;
+  int radial = options.radial;
+  if (radial == 0) {
+    std::vector<int> around;
+    for (const BranchParameterization& branch : surface.parameterization.branches) around.push_back(branch.v_intervals);
+    std::nth_element(around.begin(), around.begin() + around.size() / 2, around.end());
+    // The ring's cells half as thick as the wall's quads are wide: the flow's gradients are
+    // steepest at the wall (Hagen-Poiseuille on the tube: -2.3 % with one layer at 12 around,
+    // -0.5 % with two).
+    radial =
+        std::max(1, static_cast<int>(std::lround(around[around.size() / 2] * (1.0 - kCoreScale) / std::numbers::pi)));
+  }
+  InitialVolume volume = initial_volume(surface, decomposition, radial);
+  result.core = volume.core_hexes > 0 ? "ogrid" : "fan";
+  result.fan_reason = surface.parameterization.fan_reason;
+  result.radial_layers = volume.core_hexes > 0 ? radial : 0;
+  result.initial_hexes = volume.shell_hexes + volume.core_hexes;
   result.initial_prisms = volume.prisms;
   result.initial_tetrahedra = volume.tetrahedra;
 
   // Every cell of the initial volume makes one hex per corner.
-  std::size_t next_count = 8 * static_cast<std::size_t>(volume.shell_hexes) +
+  std::size_t next_count = 8 * static_cast<std::size_t>(result.initial_hexes) +
                            6 * static_cast<std::size_t>(volume.prisms) +
                            4 * static_cast<std::size_t>(volume.tetrahedra);
   const int wanted = options.levels > 0 ? options.levels : options.max_levels;

@@ -33,6 +33,10 @@ struct HexOptions {
   /// when asked for; at most 50M.  The default keeps an ordinary model at a few hundred thousand
   /// to 2 million hexes (a third level of a coronary tree made 9.8 million).
   std::size_t max_hexes = 2'000'000;
+  /// Hex layers of the O-grid's ring from the wall to the core's block before subdivision, at most
+  /// 64; 0: half as thick as the wall's quads are wide (round(V (1 - core scale) / pi) for the
+  /// median branch's V: 2 at 12 around).  Unused by a fan core.
+  int radial = 0;
   WallLayerOptions layers;  ///< graded cells against the wall, after the last level
 };
 
@@ -55,6 +59,9 @@ struct HexResult {
   QualitySummary quality;
   int levels = 0;
   std::string levels_stopped;  ///< why there are no more levels
+  std::string core;            ///< "ogrid" or "fan"
+  std::string fan_reason;      ///< why the core is a fan
+  int radial_layers = 0;       ///< the O-grid ring's layers before subdivision
   int initial_hexes = 0;
   int initial_prisms = 0;
   int initial_tetrahedra = 0;

@@ -2,9 +2,12 @@
 #include "tubemesh/hex/initial_volume.h"
 
 #include <algorithm>
+#include <functional>
 #include <map>
 #include <set>
 #include <string>
+#include <tuple>
+#include <utility>
 
 #include "tubemesh/core/error.h"
 
@@ -13,13 +16,6 @@ namespace tubemesh {
 namespace {
 
 constexpr const char* kStage = "hex";
-
-/// The core's rings are the surface's, shrunk to this fraction about their axis point.  Between
-/// them, a shell of hexes; inside, the paper's prisms.  The prisms' triangles make, in every
-/// cross-section, an interior point of 3 cells (at most sin 120 = 0.87) per triangle and the axis
-/// of V cells; with the prisms only in the core, 14 % of the hexes of two steps touch them instead
-/// of 33 %, and the wall gets a layer of hexes with edges normal to it.
-constexpr double kCoreScale = 0.5;
 
 /// Builds the cells and keeps count.
 class VolumeBuilder {
@@ -78,9 +74,382 @@ class VolumeBuilder {
   std::map<int, int> core_;
 };
 
+/// Per branch and end, the boundary patch of the disk closing it: k for vessel end k - 1 of the
+/// repaired surface (as report.json lists them), kInteriorPoint at a junction or a blind end.
+std::vector<std::array<int, 2>> end_labels(const DecompositionResult& decomposition) {
+  const auto& ends = decomposition.centerline.end_node_of_vessel_end;
+  std::vector<int> patch_uses(ends.size(), 0);
+  std::vector<std::array<int, 2>> label(decomposition.branches.size(), {kInteriorPoint, kInteriorPoint});
+  for (std::size_t b = 0; b < label.size(); ++b)
+    for (int e = 0; e < 2; ++e) {
+      const Contour& contour = decomposition.branches[b].contours[e];
+      if (contour.kind != ContourKind::vessel_end) continue;
+      const auto end = std::find(ends.begin(), ends.end(), contour.node);
+      ensure(end != ends.end(), kStage,
+             describe_branch(decomposition.centerline, static_cast<int>(b)) + " ends at node " +
+                 std::to_string(contour.node) + ", which closes no vessel end");
+      label[b][e] = static_cast<int>(end - ends.begin()) + 1;
+      ensure(++patch_uses[label[b][e] - 1] == 1, kStage,
+             "vessel end " + std::to_string(label[b][e] - 1) + " closes more than one branch");
+    }
+  return label;
+}
+
+/// The O-grid core's rings are pulled this far from the shrunk surface ring onto the straight
+/// lines between its key points (the block's corners, and at a junction the spine's ends), so
+/// that the block's sides are nearly straight and its corners open to about a right angle.
+constexpr double kStraighten = 0.5;
+
+/// Transfinite (Coons) interpolation inside an X x Y grid from its boundary.
+Vec3 coons(const std::function<Vec3(int, int)>& boundary, int X, int Y, int x, int y) {
+  const double s = static_cast<double>(x) / X, t = static_cast<double>(y) / Y;
+  return (1 - t) * boundary(x, 0) + t * boundary(x, Y) + (1 - s) * boundary(0, y) + s * boundary(X, y) -
+         ((1 - s) * (1 - t) * boundary(0, 0) + s * (1 - t) * boundary(X, 0) + (1 - s) * t * boundary(0, Y) +
+          s * t * boundary(X, Y));
+}
+
+/// The O-grid volume: under every surface quad a shell hex down to its ring's core, and inside
+/// every ring's core a block of P x Q cells, swept along the branch.  At a bifurcation the three
+/// branches' blocks meet on three sheets hinged on one spine of P cells from one triple point of
+/// the contours through the junction's centre to the other: each block is the two sheets of its
+/// contour's two segments, glued along the spine.
+class BlockVolume {
+ public:
+  BlockVolume(InitialVolume& volume, const RefinedSurface& surface, const DecompositionResult& decomposition,
+              int shell_layers)
+      : shell_layers_(shell_layers),
+        volume_(volume),
+        surface_(surface),
+        decomposition_(decomposition),
+        builder_(volume),
+        spines_(surface.parameterization.spine_intervals) {}
+
+  void build(const std::vector<std::array<int, 2>>& end_label, const std::map<int, Vec3>& junction_centre) {
+    const QuadResult& quad = surface_.quad;
+    // Triple points: contour points on all three junction rings of their node.
+    for (int b = 0; b < static_cast<int>(quad.grid.size()); ++b)
+      for (int e = 0; e < 2; ++e) {
+        const Contour& contour = decomposition_.branches[b].contours[e];
+        if (contour.kind != ContourKind::junction) continue;
+        const int V = surface_.parameterization.branches[b].v_intervals;
+        const int U = static_cast<int>(quad.grid[b].size()) / V - 1;
+        for (int j = 0; j < V; ++j) ++uses_at_junction_[{contour.node, quad.grid[b][(e == 0 ? 0 : U * V) + j]}];
+      }
+    for (int b = 0; b < static_cast<int>(quad.grid.size()); ++b) build_branch(b, end_label[b], junction_centre);
+  }
+
+ private:
+  struct Block {
+    int V = 0, P = 0, Q = 0, corner = 0;
+
+    /// The ring index of boundary point (x, y), counter-clockwise from the first corner.
+    [[nodiscard]] int ring_index(int x, int y) const {
+      int k = 0;
+      if (y == 0)
+        k = x;
+      else if (x == P)
+        k = P + y;
+      else if (y == Q)
+        k = P + Q + (P - x);
+      else
+        k = 2 * P + Q + (Q - y);
+      return (corner + k) % V;
+    }
+    /// (x, y) of ring index j on the boundary.
+    [[nodiscard]] std::array<int, 2> boundary_point(int j) const {
+      const int k = ((j - corner) % V + V) % V;
+      if (k <= P) return {k, 0};
+      if (k <= P + Q) return {P, k - P};
+      if (k <= 2 * P + Q) return {P - (k - P - Q), Q};
+      return {0, Q - (k - 2 * P - Q)};
+    }
+    [[nodiscard]] bool on_boundary(int x, int y) const { return x == 0 || y == 0 || x == P || y == Q; }
+    [[nodiscard]] int at(int x, int y) const { return y * (P + 1) + x; }
+  };
+
+  /// The core point under surface point ring[j], shared by every ring through it: the ring shrunk
+  /// about `centre` and pulled onto the chord between the key points on either side of j.
+  int core_point(const std::vector<int>& ring, int j, const Vec3& centre, const std::vector<int>& keys, int label) {
+    const auto [at, inserted] = core_.emplace(ring[j], -1);
+    if (!inserted) return at->second;
+    const int V = static_cast<int>(ring.size());
+    const auto shrunk = [&](int k) { return Vec3(centre + kCoreScale * (volume_.cells.points[ring[k % V]] - centre)); };
+    int before = keys.back() - V, after = keys.front() + V;  // the keys around j, unwrapped
+    for (int key : keys) {
+      if (key <= j) before = key;
+      if (key >= j && after == keys.front() + V) after = key;
+    }
+    Vec3 position = shrunk(j);
+    if (after > before) {
+      const Vec3 chord = shrunk((before + V) % V) + (shrunk(after % V) - shrunk((before + V) % V)) *
+                                                        (static_cast<double>(j - before) / (after - before));
+      position = (1.0 - kStraighten) * position + kStraighten * chord;
+    }
+    const int point_label = volume_.cells.point_label[ring[j]] == kRimPoint ? label : kInteriorPoint;
+    at->second = builder_.add_point(position, point_label);
+    return at->second;
+  }
+
+  /// Point `layer` of the shell's layers from surface point p (0) to its core point (the last),
+  /// evenly spaced between them.
+  int shell_point(int p, int layer) {
+    if (layer == 0) return p;
+    const int core = core_.at(p);
+    if (layer == shell_layers_) return core;
+    const auto [at, inserted] = shell_.emplace(std::make_pair(p, layer), -1);
+    if (inserted) {
+      const double t = static_cast<double>(layer) / shell_layers_;
+      const Vec3& from = volume_.cells.points[p];
+      const Vec3 position = from + t * (volume_.cells.points[core] - from);
+      at->second = builder_.add_point(position, volume_.cells.point_label[core]);
+    }
+    return at->second;
+  }
+
+  /// The spine of the junction at `node`: from the triple point with the lower id to the other,
+  /// bending through the junction's centre.
+  const std::vector<int>& spine(int node, int from, int to, const Vec3& centre) {
+    const auto [at, inserted] = spine_points_.emplace(node, std::vector<int>{});
+    if (!inserted) return at->second;
+    const int k = spines_[node];
+    const Vec3 a = volume_.cells.points[core_.at(from)], c = volume_.cells.points[core_.at(to)];
+    const Vec3 control = 2.0 * centre - 0.5 * (a + c);  // the quadratic through the centre at its middle
+    at->second.push_back(core_.at(from));
+    for (int i = 1; i < k; ++i) {
+      const double t = static_cast<double>(i) / k;
+      at->second.push_back(
+          builder_.add_point((1 - t) * (1 - t) * a + 2 * t * (1 - t) * control + t * t * c, kInteriorPoint));
+    }
+    at->second.push_back(core_.at(to));
+    return at->second;
+  }
+
+  void build_branch(int b, std::array<int, 2> label, const std::map<int, Vec3>& junction_centre) {
+    const QuadResult& quad = surface_.quad;
+    const BranchParameterization& branch = surface_.parameterization.branches[b];
+    const std::vector<int>& grid = quad.grid[b];
+    Block block;
+    block.V = branch.v_intervals;
+    block.P = branch.block_side;
+    block.Q = block.V / 2 - block.P;
+    block.corner = branch.block_corner;
+    const int U = static_cast<int>(grid.size()) / block.V - 1;
+    const std::string where = describe_branch(decomposition_.centerline, b);
+    ensure(block.V % 2 == 0 && block.P >= 1 && block.Q >= 1, kStage,
+           where + ": an O-grid block of " + std::to_string(block.P) + " for " + std::to_string(block.V) + " around");
+    const auto& contours = decomposition_.branches[b].contours;
+    if (contours[0].kind == ContourKind::junction && contours[1].kind == ContourKind::junction &&
+        contours[0].node == contours[1].node)
+      throw NotMeshableError(kStage, where +
+                                         " leaves and rejoins one junction with no ring between; the volume "
+                                         "would have no core along it");
+    std::vector<std::vector<int>> blocks(U + 1);
+    for (int i = 0; i <= U; ++i) {
+      const std::vector<int> ring(grid.begin() + static_cast<std::ptrdiff_t>(i) * block.V,
+                                  grid.begin() + static_cast<std::ptrdiff_t>(i + 1) * block.V);
+      const Contour* contour = i == 0 ? &contours[0] : i == U ? &contours[1] : nullptr;
+      const bool junction = contour != nullptr && contour->kind == ContourKind::junction;
+      const int ring_label = contour != nullptr ? label[i == 0 ? 0 : 1] : kInteriorPoint;
+      const Vec3 centre = junction ? junction_centre.at(contour->node) : builder_.centroid(ring);
+      std::vector<int> keys = block_keys(block);
+      std::vector<int> triple;
+      if (junction)
+        for (int j = 0; j < block.V; ++j)
+          if (uses_at_junction_.at({contour->node, ring[j]}) == 3) triple.push_back(j);
+      keys.insert(keys.end(), triple.begin(), triple.end());
+      std::sort(keys.begin(), keys.end());
+      std::vector<int>& ids = blocks[i];
+      ids.assign(static_cast<std::size_t>((block.P + 1) * (block.Q + 1)), -1);
+      for (int j = 0; j < block.V; ++j) {
+        const auto [x, y] = block.boundary_point(j);
+        ids[block.at(x, y)] = core_point(ring, j, centre, keys, ring_label);
+      }
+      if (junction)
+        junction_block(block, ring, triple, contour->node, centre, where, ids);
+      else
+        plain_block(block, ring_label, ids);
+    }
+    for (int i = 0; i < U; ++i) {
+      for (int j = 0; j < block.V; ++j) {
+        const int jn = (j + 1) % block.V;
+        add_shell(
+            {grid[i * block.V + j], grid[i * block.V + jn], grid[(i + 1) * block.V + jn], grid[(i + 1) * block.V + j]},
+            b);
+      }
+      add_block_slab(block, blocks[i], blocks[i + 1], b);
+    }
+    for (int e = 0; e < 2; ++e)
+      if (contours[e].kind == ContourKind::blind_cap) build_cap(b, e, block, blocks[e == 0 ? 0 : U]);
+  }
+
+  static std::vector<int> block_keys(const Block& block) {
+    return {block.corner, (block.corner + block.P) % block.V, (block.corner + block.P + block.Q) % block.V,
+            (block.corner + 2 * block.P + block.Q) % block.V};
+  }
+
+  /// The shell's hexes under the outward surface quad q, down to its points' cores.
+  void add_shell(const std::array<int, 4>& q, int branch) {
+    const auto [a, b, c, d] = q;
+    for (int layer = 0; layer < shell_layers_; ++layer) {
+      const int a0 = shell_point(a, layer), b0 = shell_point(b, layer), c0 = shell_point(c, layer),
+                d0 = shell_point(d, layer);
+      const int a1 = shell_point(a, layer + 1), b1 = shell_point(b, layer + 1), c1 = shell_point(c, layer + 1),
+                d1 = shell_point(d, layer + 1);
+      volume_.cells.add_cell(hex_faces({a0, b0, b1, a1, d0, c0, c1, d1}), branch);
+      ++volume_.shell_hexes;
+    }
+  }
+
+  /// The block's hexes between two rings' blocks, `p` before `q` along the branch.
+  void add_block_slab(const Block& block, const std::vector<int>& p, const std::vector<int>& q, int branch) {
+    for (int y = 0; y < block.Q; ++y)
+      for (int x = 0; x < block.P; ++x) {
+        volume_.cells.add_cell(
+            hex_faces({p[block.at(x, y)], p[block.at(x + 1, y)], p[block.at(x + 1, y + 1)], p[block.at(x, y + 1)],
+                       q[block.at(x, y)], q[block.at(x + 1, y)], q[block.at(x + 1, y + 1)], q[block.at(x, y + 1)]}),
+            branch);
+        ++volume_.core_hexes;
+      }
+  }
+
+  /// A blind end's cap: its rings like the branch's, each with its core and block, then under
+  /// the central grid (the block's P x Q) a slab of shell layers down to the last ring's block.
+  void build_cap(int b, int e, const Block& block, const std::vector<int>& contour_block) {
+    const QuadResult& quad = surface_.quad;
+    const auto cap = std::find_if(quad.caps.begin(), quad.caps.end(), [&](const CapGrid& c) { return c.branch == b; });
+    const std::string where = "the cap of " + describe_branch(decomposition_.centerline, b);
+    ensure(
+        cap != quad.caps.end() && cap->n * cap->m == block.P * block.Q, kStage,
+        where + ": no central grid of the O-grid block's " + std::to_string(block.P) + " x " + std::to_string(block.Q));
+    const int V = block.V, rings = static_cast<int>(cap->rings.size()) - 1;
+    const std::vector<int>& grid = quad.grid[b];
+    const int U = static_cast<int>(grid.size()) / V - 1;
+    std::map<int, int> cap_index;  // contour point -> its index k in the cap's rings
+    for (int k = 0; k < V; ++k) cap_index[cap->rings[0][k]] = k;
+    std::vector<int> k_of_j(V);  // branch ring index j -> cap index k
+    for (int j = 0; j < V; ++j) {
+      const auto found = cap_index.find(grid[(e == 0 ? 0 : U * V) + j]);
+      ensure(found != cap_index.end(), kStage, where + " does not start on its branch's last ring");
+      k_of_j[j] = found->second;
+    }
+    std::vector<std::vector<int>> blocks{contour_block};
+    for (int r = 1; r <= rings; ++r) {
+      std::vector<int> ring(V);
+      for (int j = 0; j < V; ++j) ring[j] = cap->rings[r][k_of_j[j]];
+      const Vec3 centre = builder_.centroid(ring);
+      const std::vector<int> keys = block_keys(block);
+      std::vector<int>& ids = blocks.emplace_back(static_cast<std::size_t>((block.P + 1) * (block.Q + 1)), -1);
+      for (int j = 0; j < V; ++j) {
+        const auto [x, y] = block.boundary_point(j);
+        ids[block.at(x, y)] = core_point(ring, j, centre, keys, kInteriorPoint);
+      }
+      plain_block(block, kInteriorPoint, ids);
+    }
+    for (int r = 0; r < rings; ++r) {
+      for (int k = 0; k < V; ++k) add_shell(quad.mesh.quads[cap->first_quad + r * V + k], b);
+      // Toward the tip along the branch's direction at its second end, against it at its first.
+      add_block_slab(block, e == 1 ? blocks[r] : blocks[r + 1], e == 1 ? blocks[r + 1] : blocks[r], b);
+    }
+    // The central grid's points by (a, b), from its quads, then onto the last block's (x, y).
+    const int n = cap->n, m = cap->m, first = cap->first_quad + rings * V;
+    const auto central = [&](int a, int c) {
+      const auto& q = quad.mesh.quads[first + std::min(a, n - 1) + n * std::min(c, m - 1)];
+      return q[a < n ? (c < m ? 0 : 3) : (c < m ? 1 : 2)];
+    };
+    std::map<int, int> j_of_point;
+    for (int j = 0; j < V; ++j) j_of_point[cap->rings[rings][k_of_j[j]]] = j;
+    const auto block_xy = [&](int a, int c) { return block.boundary_point(j_of_point.at(central(a, c))); };
+    const auto origin = block_xy(0, 0), along_a = block_xy(n, 0), along_c = block_xy(0, m);
+    const std::array<int, 2> step_a{(along_a[0] - origin[0]) / n, (along_a[1] - origin[1]) / n};
+    const std::array<int, 2> step_c{(along_c[0] - origin[0]) / m, (along_c[1] - origin[1]) / m};
+    ensure(std::abs(step_a[0]) + std::abs(step_a[1]) == 1 && std::abs(step_c[0]) + std::abs(step_c[1]) == 1, kStage,
+           where + ": its central grid's corners are not the O-grid block's");
+    const std::vector<int>& last = blocks.back();
+    for (int c = 1; c < m; ++c)
+      for (int a = 1; a < n; ++a)
+        core_[central(a, c)] =
+            last[block.at(origin[0] + a * step_a[0] + c * step_c[0], origin[1] + a * step_a[1] + c * step_c[1])];
+    for (int q = first; q < first + n * m; ++q) add_shell(quad.mesh.quads[q], b);
+  }
+
+  /// A ring's own block: its inside interpolated from its boundary.
+  void plain_block(const Block& block, int label, std::vector<int>& ids) {
+    const auto boundary = [&](int x, int y) { return volume_.cells.points[ids[block.at(x, y)]]; };
+    for (int y = 1; y < block.Q; ++y)
+      for (int x = 1; x < block.P; ++x)
+        ids[block.at(x, y)] = builder_.add_point(coons(boundary, block.P, block.Q, x, y), label);
+  }
+
+  /// A junction ring's block: the spine across it between the triple points, which must sit on
+  /// two opposite sides at one height, and on either side a sheet shared with the branch beyond.
+  void junction_block(const Block& block, const std::vector<int>& ring, const std::vector<int>& triple, int node,
+                      const Vec3& centre, const std::string& where, std::vector<int>& ids) {
+    ensure(triple.size() == 2, kStage,
+           where + ": " + std::to_string(triple.size()) + " points of its junction contour are on all three rings");
+    const auto [x0, y0] = block.boundary_point(triple[0]);
+    const auto [x1, y1] = block.boundary_point(triple[1]);
+    // Along the spine: x when it joins the sides x = 0 and x = P, else y.
+    const bool along_x = (x0 == 0 && x1 == block.P) || (x1 == 0 && x0 == block.P);
+    const bool along_y = (y0 == 0 && y1 == block.Q) || (y1 == 0 && y0 == block.Q);
+    const int length = along_x ? block.P : block.Q, height = along_x ? block.Q : block.P;
+    const int level = along_x ? y0 : x0;
+    ensure(
+        (along_x || along_y) && level == (along_x ? y1 : x1) && level > 0 && level < height && spines_[node] == length,
+        kStage,
+        where + ": its junction contour's triple points (ring points " + std::to_string(triple[0]) + ", " +
+            std::to_string(triple[1]) + ") do not sit across its O-grid block of " + std::to_string(block.P) + " x " +
+            std::to_string(block.Q) + " at one height, for a spine of " + std::to_string(spines_[node]));
+    const auto cell = [&](int along, int across) {
+      return along_x ? block.at(along, across) : block.at(across, along);
+    };
+    // The triple point at along = 0.
+    const int start = ring[(along_x ? x0 : y0) == 0 ? triple[0] : triple[1]];
+    const int other = ring[(along_x ? x0 : y0) == 0 ? triple[1] : triple[0]];
+    const int from = std::min(start, other);
+    const std::vector<int>& line = spine(node, from, std::max(start, other), centre);
+    const auto canonical = [&](int along) { return start == from ? along : length - along; };
+    for (int along = 0; along <= length; ++along) ids[cell(along, level)] = line[canonical(along)];
+    for (const bool low : {true, false}) {
+      const int first = low ? 0 : level, last = low ? level : height;
+      // The sheet is named by its two corners on the block's side away from the spine.
+      const int side = low ? 0 : height;
+      const std::pair<int, int> sheet =
+          std::minmax(ring[block.ring_index(along_x ? 0 : side, along_x ? side : 0)],
+                      ring[block.ring_index(along_x ? length : side, along_x ? side : length)]);
+      const auto boundary = [&](int along, int across) {
+        return volume_.cells.points[ids[cell(along, first + across)]];
+      };
+      for (int across = first + 1; across < last; ++across)
+        for (int along = 1; along < length; ++along) {
+          const int from_side = low ? across : height - across;
+          const auto [at, inserted] =
+              sheet_points_.emplace(std::make_tuple(sheet.first, sheet.second, canonical(along), from_side), -1);
+          if (inserted)
+            at->second =
+                builder_.add_point(coons(boundary, length, last - first, along, across - first), kInteriorPoint);
+          ids[cell(along, across)] = at->second;
+        }
+    }
+  }
+
+  int shell_layers_;
+  InitialVolume& volume_;
+  const RefinedSurface& surface_;
+  const DecompositionResult& decomposition_;
+  VolumeBuilder builder_;
+  std::map<std::pair<int, int>, int> shell_;  // (surface point, layer) -> point between it and its core
+  const std::vector<int>& spines_;
+  std::map<int, int> core_;                                     // surface point -> its core point
+  std::map<std::pair<int, int>, int> uses_at_junction_;         // (node, contour point) -> rings through it
+  std::map<int, std::vector<int>> spine_points_;                // node -> spine, from the lower triple point
+  std::map<std::tuple<int, int, int, int>, int> sheet_points_;  // (sheet's corners, along, from side) -> point
+};
+
 }  // namespace
 
-InitialVolume initial_volume(const RefinedSurface& surface, const DecompositionResult& decomposition) {
+InitialVolume initial_volume(const RefinedSurface& surface, const DecompositionResult& decomposition,
+                             int shell_layers) {
+  ensure(shell_layers >= 1, kStage, "an O-grid shell of " + std::to_string(shell_layers) + " layers");
   const QuadResult& quad = surface.quad;
   const ParameterizationResult& parameterization = surface.parameterization;
   const int branch_count = static_cast<int>(quad.grid.size());
@@ -104,9 +473,7 @@ InitialVolume initial_volume(const RefinedSurface& surface, const DecompositionR
   volume.cells.points = surface.fit.control.points;
   volume.cells.point_label.assign(volume.cells.points.size(), 0);
   VolumeBuilder builder(volume);
-  const auto& ends = decomposition.centerline.end_node_of_vessel_end;
-  volume.end_patches = static_cast<int>(ends.size());
-  std::vector<int> patch_uses(ends.size(), 0);
+  volume.end_patches = static_cast<int>(decomposition.centerline.end_node_of_vessel_end.size());
 
   // One axis point per junction, at the centroid of all its contours' points.
   std::map<int, std::set<int>> junction_points;
@@ -133,6 +500,15 @@ InitialVolume initial_volume(const RefinedSurface& surface, const DecompositionR
       }
     }
   }
+  const std::vector<std::array<int, 2>> end_label = end_labels(decomposition);
+  const auto& branches = parameterization.branches;
+  if (std::all_of(branches.begin(), branches.end(), [](const auto& branch) { return branch.block_side > 0; })) {
+    std::map<int, Vec3> junction_centre;
+    for (const auto& [node, points] : junction_points)
+      junction_centre[node] = builder.centroid({points.begin(), points.end()});
+    BlockVolume(volume, surface, decomposition, shell_layers).build(end_label, junction_centre);
+    return volume;
+  }
   std::map<int, int> junction_axis;
   for (const auto& [node, points] : junction_points)
     junction_axis[node] = builder.add_point(builder.centroid({points.begin(), points.end()}), kInteriorPoint);
@@ -153,17 +529,7 @@ InitialVolume initial_volume(const RefinedSurface& surface, const DecompositionR
         axis[i] = junction_axis.at(contour->node);
         continue;
       }
-      int label = kInteriorPoint;
-      if (contour != nullptr && contour->kind == ContourKind::vessel_end) {
-        const auto end = std::find(ends.begin(), ends.end(), contour->node);
-        ensure(end != ends.end(), kStage,
-               describe_branch(decomposition.centerline, b) + " ends at node " + std::to_string(contour->node) +
-                   ", which closes no vessel end");
-        // Patch k closes vessel end k - 1 of the repaired surface, as report.json lists them.
-        label = static_cast<int>(end - ends.begin()) + 1;
-        ensure(++patch_uses[label - 1] == 1, kStage,
-               "vessel end " + std::to_string(label - 1) + " closes more than one branch");
-      }
+      const int label = contour != nullptr ? end_label[b][i == 0 ? 0 : 1] : kInteriorPoint;
       axis[i] = builder.add_point(builder.centroid(ring), label);
       if (contour != nullptr && contour->kind == ContourKind::blind_cap)
         for (int p : ring) cap_axis[p] = axis[i];

@@ -9,17 +9,31 @@
 
 namespace tubemesh {
 
+/// The core's rings are the surface's, shrunk to this fraction about their centre.  Between them,
+/// the shell's hexes; inside, the O-grid's block or the paper's prisms.  With prisms:  The prisms' triangles make, in
+/// every cross-section, an interior point of 3 cells (at most sin 120 = 0.87) per triangle and the axis of V cells;
+/// with the prisms only in the core, 14 % of the hexes of two steps touch them instead of 33 %, and the wall gets a
+/// layer of hexes with edges normal to it.
+inline constexpr double kCoreScale = 0.5;
+
 /// \brief The volume the solid subdivision starts from.
 struct InitialVolume {
-  CellComplex cells;  ///< the control points first (same indices), then the axis points
+  CellComplex cells;  ///< the control points first (same indices), then the core's points
   int shell_hexes = 0;
+  int core_hexes = 0;  ///< the O-grid core's blocks
   int prisms = 0;
   int tetrahedra = 0;
   /// Vessel-end patches: patch k >= 1 closes vessel end k - 1 of the repaired surface.
   int end_patches = 0;
 };
 
-/// \brief Paper section 4.6: a point on the axis of every circumferential ring of the fitted
+/// \brief The O-grid volume when the parameterization laid one out (every branch has a block):
+/// under every control quad `shell_layers` shell hexes down to its ring's core, the ring shrunk to half about
+/// its centre and pulled toward the chords between the block's corners; inside every core ring
+/// a block of P x Q hexes swept along the branch.  At a bifurcation the three blocks meet on
+/// three sheets hinged on one spine through the junction's centre between the contours' triple
+/// points.  Otherwise (a blind end, a junction of more than three branches):
+/// paper section 4.6: a point on the axis of every circumferential ring of the fitted
 /// control mesh (the ring's centroid), one per junction (the centroid of all its contours'
 /// points), and under each control quad a column between its two rings' axis points.  Beyond the
 /// paper, the column is a hex of a shell (down to the rings shrunk to half about their axis
@@ -31,6 +45,7 @@ struct InitialVolume {
 /// ring's axis point.
 /// \throw NotMeshableError when a branch's two ends meet at one junction with no ring between;
 /// InternalError when the surface and the decomposition disagree
-[[nodiscard]] InitialVolume initial_volume(const RefinedSurface& surface, const DecompositionResult& decomposition);
+[[nodiscard]] InitialVolume initial_volume(const RefinedSurface& surface, const DecompositionResult& decomposition,
+                                           int shell_layers = 1);
 
 }  // namespace tubemesh

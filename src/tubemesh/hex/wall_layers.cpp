@@ -22,6 +22,38 @@ constexpr double kMostOfTheEdge = 0.8;
 // 60 degrees counts as at 60, so that the layers do not run far along it.
 constexpr double kLeastCosine = 0.5;
 
+/// Hexes behind a wall hex along which its inner end may move deeper.
+constexpr int kChainHexes = 8;
+
+/// Moves `inner`, the inner end of wall point w's edge, to arc length `depth` from w along the
+/// chain of edges behind it (`deeper`), and the chain's points after it that lie closer than
+/// twice that evenly between it and the first point beyond; at most halfway along the chain.
+void deepen(std::vector<Vec3>& points, const std::vector<int>& deeper, int w, int inner, double depth) {
+  std::vector<int> chain{w, inner};
+  std::vector<double> arc{0.0, (points[inner] - points[w]).norm()};
+  for (int next = deeper[inner]; next >= 0 && static_cast<int>(chain.size()) <= kChainHexes + 1; next = deeper[next]) {
+    if (std::find(chain.begin(), chain.end(), next) != chain.end()) break;
+    arc.push_back(arc.back() + (points[next] - points[chain.back()]).norm());
+    chain.push_back(next);
+  }
+  std::vector<Vec3> original;
+  for (int v : chain) original.push_back(points[v]);
+  const auto at_arc = [&](double s) {
+    std::size_t i = 1;
+    while (i + 1 < arc.size() && arc[i] < s) ++i;
+    const double t = arc[i] > arc[i - 1] ? std::clamp((s - arc[i - 1]) / (arc[i] - arc[i - 1]), 0.0, 1.0) : 0.0;
+    return Vec3(original[i - 1] + t * (original[i] - original[i - 1]));
+  };
+  depth = std::min(depth, 0.5 * arc.back());
+  if (depth <= arc[1]) return;
+  // The first chain point (after inner) at least twice the depth out stays; those before spread.
+  std::size_t stay = 2;
+  while (stay + 1 < chain.size() && arc[stay] < 2.0 * depth) ++stay;
+  const double end = arc[stay];
+  for (std::size_t i = 1; i < stay; ++i)
+    points[chain[i]] = at_arc(depth + (end - depth) * static_cast<double>(i - 1) / static_cast<double>(stay - 1));
+}
+
 // Per face of kHexFaces, the corner opposite each of its four corners (the hex's edges that
 // leave that face).
 constexpr std::array<std::array<int, 4>, 6> kOpposite = {
@@ -186,8 +218,9 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
                                            " holds an edge leaving the wall but is not on the wall there");
     }
 
-  // Where the layers do not fit in a wall hex's edge, its inner end moves deeper, along the edge
-  // of the hex inside it (at most halfway): each inner point's next point inward.
+  // Where the layers do not fit in a wall hex's edge, its inner end moves deeper along the chain
+  // of hex edges behind it (the O-grid ring's radial line), the points behind it spreading out:
+  // each point's next point inward, walked through up to kChainHexes hexes behind the wall's.
   std::vector<int> deeper(points.size(), -1);
   {
     // kHexFaces' opposite faces: 0 and 1, 2 and 4, 3 and 5.
@@ -195,12 +228,15 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
     const std::vector<int> across = faces_across(hexes, points.size());
     for (std::size_t h = 0; h < original_hexes; ++h) {
       if (wall_face[h] < 0) continue;
-      const int use = across[6 * h + kOppositeFace[wall_face[h]]];
-      if (use < 0) continue;
-      const int g = use / 6, f = use % 6;
-      for (int k = 0; k < 4; ++k) {
-        const int v = hexes[g][kHexFaces[f][k]], next = hexes[g][kOpposite[f][k]];
-        deeper[v] = deeper[v] == -1 || deeper[v] == next ? next : -2;  // -2: ambiguous, stays
+      int use = across[6 * h + kOppositeFace[wall_face[h]]];
+      for (int step = 0; step < kChainHexes && use >= 0; ++step) {
+        const int g = use / 6, f = use % 6;
+        if (wall_face[g] >= 0) break;  // across the vessel to the wall: nothing to move there
+        for (int k = 0; k < 4; ++k) {
+          const int v = hexes[g][kHexFaces[f][k]], next = hexes[g][kOpposite[f][k]];
+          deeper[v] = deeper[v] == -1 || deeper[v] == next ? next : -2;  // -2: ambiguous, stays
+        }
+        use = across[6 * g + kOppositeFace[f]];
       }
     }
   }
@@ -244,11 +280,10 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
     if (first == 0.0) first = length * cosine / cumulative[N + 1];
     requested[w] = first;
     double scale = first / cosine;  // along the edge, per unit of the first layer
-    if (const int next = deeper[partner[w]]; scale * cumulative[N] > kMostOfTheEdge * length && next >= 0) {
-      const Vec3 step = points[next] - points[partner[w]];
+    if (scale * cumulative[N] > kMostOfTheEdge * length && deeper[partner[w]] >= 0) {
       // A hundredth more than needed, so that rounding does not count the point as squeezed.
-      const double move = std::min(1.01 * scale * cumulative[N] / kMostOfTheEdge - length, 0.5 * step.norm());
-      points[partner[w]] += move * step.normalized();
+      const double depth = 1.01 * scale * cumulative[N] / kMostOfTheEdge;
+      deepen(points, deeper, w, partner[w], depth);
       ++result.deepened_points;
       edge = points[partner[w]] - points[w];
       length = edge.norm();

@@ -59,12 +59,12 @@ struct WallLayersResult {
 /// through junctions and, on the vessel ends' patches, up to the rims.  The points of a layer
 /// lie on the hexes' edges leaving the wall, at their thickness measured along the wall's
 /// normal.  Where the edge is too short (the layers would take more than 0.8 of it), its inner
-/// end moves deeper along the next hex's edge, at most halfway; where that is not enough, all of
-/// that point's layers shrink in proportion.  The local radius (for `first_layer_radius`) is the
-/// nearest centerline node's of the hex's branch.
-/// \throw InvalidInputError for options out of range; NotMeshableError when a hex has two wall
-/// faces or a hex off the wall holds an edge leaving it (no sheet to split)
-/// \brief Measures the layers again (`branches`, `within_tenth`, `wall_quads`), after their points moved.
+/// end moves deeper along the chain of edges of the hexes behind it (up to 8, at most halfway
+/// along the chain), the chain's points out to twice that depth spreading evenly behind it;
+/// where that is not enough, all of that point's layers shrink in proportion.  The local radius (for
+/// `first_layer_radius`) is the nearest centerline node's of the hex's branch. \throw InvalidInputError for options out
+/// of range; NotMeshableError when a hex has two wall faces or a hex off the wall holds an edge leaving it (no sheet to
+/// split) \brief Measures the layers again (`branches`, `within_tenth`, `wall_quads`), after their points moved.
 void measure_wall_layers(const std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
                          WallLayersResult& layers);
 

@@ -37,9 +37,10 @@ struct Row {
   double bound;
 };
 
-/// Columns: 1..n the counts, n+1..2n the deviations, then one half-count per even segment.
+/// Columns: 1..n the counts, n+1..2n the deviations, then one half-count per even segment, then
+/// per core junction its spine, its segments' m and its branches' departures from a square block.
 /// `skip` leaves out one branch's equal-sums row (to find which branch makes it infeasible).
-std::optional<std::vector<int>> solve(const IntervalProblem& problem, int skip) {
+std::optional<IntervalCounts> solve(const IntervalProblem& problem, int skip) {
   const int n = static_cast<int>(problem.target.size());
   std::vector<Row> rows;
   std::vector<int> half_count(n, 0);
@@ -53,6 +54,37 @@ std::optional<std::vector<int>> solve(const IntervalProblem& problem, int skip) 
       rows.push_back({{{s + 1, 1.0}, {half_count[s], -2.0}}, GLP_FX, 0.0});
     }
   }
+  struct CoreColumns {
+    int spine = 0;
+    std::vector<int> m;       // per segment of the junction
+    std::vector<int> square;  // per contour of the junction: |4 k - its count|
+    std::vector<double> square_weight;
+  };
+  std::vector<CoreColumns> core(problem.core_junctions.size());
+  for (std::size_t j = 0; j < core.size(); ++j) {
+    const IntervalProblem::CoreJunction& junction = problem.core_junctions[j];
+    core[j].spine = ++columns;
+    for (int s : junction.segments) {
+      core[j].m.push_back(++columns);
+      rows.push_back({{{s + 1, 1.0}, {core[j].m.back(), -2.0}, {core[j].spine, -1.0}}, GLP_FX, 0.0});
+    }
+    for (const std::vector<int>& contour : junction.contours) {
+      core[j].square.push_back(++columns);
+      double target = 0.0;
+      Row above{{{core[j].spine, 4.0}, {columns, -1.0}}, GLP_UP, 0.0};  // d >= 4 k - sum
+      Row below{{{core[j].spine, 4.0}, {columns, 1.0}}, GLP_LO, 0.0};   // d >= sum - 4 k
+      for (int s : contour) {
+        above.terms.emplace_back(s + 1, -1.0);
+        below.terms.emplace_back(s + 1, -1.0);
+        target += problem.target[s];
+      }
+      rows.push_back(above);
+      rows.push_back(below);
+      core[j].square_weight.push_back(0.25 / std::max(target, 1.0));
+    }
+  }
+  for (const auto& [a, b] : problem.equal_spines)
+    rows.push_back({{{core[a].spine, 1.0}, {core[b].spine, -1.0}}, GLP_FX, 0.0});
   for (int b = 0; b < static_cast<int>(problem.contours.size()); ++b) {
     const auto& [first, second] = problem.contours[b];
     for (const auto* contour : {&first, &second}) {
@@ -90,6 +122,18 @@ std::optional<std::vector<int>> solve(const IntervalProblem& problem, int skip) 
       glp_set_col_bnds(lp.get(), half_count[s], GLP_LO, 1.0, 0.0);
     }
   }
+  for (const CoreColumns& junction : core) {
+    for (int column : junction.m) {
+      glp_set_col_kind(lp.get(), column, GLP_IV);
+      glp_set_col_bnds(lp.get(), column, GLP_LO, 1.0, 0.0);
+    }
+    glp_set_col_kind(lp.get(), junction.spine, GLP_IV);
+    glp_set_col_bnds(lp.get(), junction.spine, GLP_LO, 1.0, 0.0);
+    for (std::size_t c = 0; c < junction.square.size(); ++c) {
+      glp_set_col_bnds(lp.get(), junction.square[c], GLP_LO, 0.0, 0.0);
+      glp_set_obj_coef(lp.get(), junction.square[c], junction.square_weight[c]);
+    }
+  }
   glp_add_rows(lp.get(), static_cast<int>(rows.size()));
   std::vector<int> ia{0}, ja{0};
   std::vector<double> ar{0.0};
@@ -125,14 +169,17 @@ std::optional<std::vector<int>> solve(const IntervalProblem& problem, int skip) 
   if (status != GLP_OPT && status != GLP_FEAS)
     throw SolverError(kStage, "GLPK did not solve the interval program of " + std::to_string(n) +
                                   " segments (glp_intopt code " + std::to_string(code) + ")");
-  std::vector<int> count(n);
-  for (int s = 0; s < n; ++s) count[s] = static_cast<int>(std::lround(glp_mip_col_val(lp.get(), s + 1)));
-  return count;
+  IntervalCounts counts;
+  for (int s = 0; s < n; ++s)
+    counts.segments.push_back(static_cast<int>(std::lround(glp_mip_col_val(lp.get(), s + 1))));
+  for (const CoreColumns& junction : core)
+    counts.spines.push_back(static_cast<int>(std::lround(glp_mip_col_val(lp.get(), junction.spine))));
+  return counts;
 }
 
 }  // namespace
 
-std::vector<int> solve_interval_counts(const IntervalProblem& problem) {
+IntervalCounts solve_interval_counts(const IntervalProblem& problem) {
   const int n = static_cast<int>(problem.target.size());
   ensure(static_cast<int>(problem.even.size()) == n && problem.where.size() == problem.contours.size(), kStage,
          "interval program: " + std::to_string(n) + " targets, " + std::to_string(problem.even.size()) +
@@ -149,6 +196,19 @@ std::vector<int> solve_interval_counts(const IntervalProblem& problem) {
       for (int s : contour)
         ensure(s >= 0 && s < n, kStage, "interval program: segment " + std::to_string(s) + " of " + std::to_string(n));
     }
+  const int junctions = static_cast<int>(problem.core_junctions.size());
+  const auto check_segment = [n](int s) {
+    ensure(s >= 0 && s < n, kStage, "interval program: core segment " + std::to_string(s) + " of " + std::to_string(n));
+  };
+  for (const IntervalProblem::CoreJunction& junction : problem.core_junctions) {
+    std::for_each(junction.segments.begin(), junction.segments.end(), check_segment);
+    for (const std::vector<int>& contour : junction.contours)
+      std::for_each(contour.begin(), contour.end(), check_segment);
+  }
+  for (const auto& pair : problem.equal_spines)
+    for (int j : pair)
+      ensure(j >= 0 && j < junctions, kStage,
+             "interval program: core junction " + std::to_string(j) + " of " + std::to_string(junctions));
   glp_term_out(GLP_OFF);
   if (auto count = solve(problem, -1)) return *count;
   for (int b = 0; b < static_cast<int>(problem.contours.size()); ++b)

@@ -16,14 +16,34 @@ struct IntervalProblem {
   std::vector<std::array<std::vector<int>, 2>> contours;
   std::vector<std::string> where;  ///< per branch, where it is (named when the program is infeasible)
   int minimum = 4;                 ///< fewest intervals around any contour
+  /// Junctions whose volume gets an O-grid core (none: no core constraints).  The core's square
+  /// block of every branch is cut across at the junction by a spine of k intervals shared by the
+  /// junction's branches, so each of its segments counts k + 2 m (m >= 1, the rows between the
+  /// spine and the block's side) and k is close to a quarter of every branch's count around.
+  struct CoreJunction {
+    std::vector<int> segments;               ///< its contour segments
+    std::vector<std::vector<int>> contours;  ///< per branch around it, that branch's segments there
+  };
+  std::vector<CoreJunction> core_junctions;
+  /// Pairs of core junctions joined by a branch: the branch's block is swept from one to the
+  /// other, so both spines have one count.
+  std::vector<std::array<int, 2>> equal_spines;
+};
+
+/// \brief The program's solution.
+struct IntervalCounts {
+  std::vector<int> segments;  ///< per segment
+  std::vector<int> spines;    ///< per core junction, its spine's count k
 };
 
 /// \brief Solves the program with GLPK: integer counts, each at least 1, equal sums on both
 /// contours of every branch, at least `minimum` around every contour, and as close as possible
 /// to the targets (the sum of relative deviations is minimised; the paper minimises the total
-/// count within bounds, which ties the result to the bounds' width).
+/// count within bounds, which ties the result to the bounds' width); with core junctions, their
+/// constraints too, a branch's departure from a square block (|4 k - its count|) costing a
+/// quarter of a segment's relative deviation.
 /// \throw NotMeshableError (stage "parameterization") naming a branch whose constraint makes the
 /// program infeasible
-[[nodiscard]] std::vector<int> solve_interval_counts(const IntervalProblem& problem);
+[[nodiscard]] IntervalCounts solve_interval_counts(const IntervalProblem& problem);
 
 }  // namespace tubemesh

@@ -10,6 +10,8 @@
 #include <limits>
 #include <map>
 #include <numbers>
+#include <set>
+#include <string>
 #include <tuple>
 
 #include <tbb/parallel_for.h>
@@ -445,6 +447,53 @@ BranchParameterization map_branch(BranchWork& work, const DecompositionResult& d
   return result;
 }
 
+/// Why the tree's cores must be fans (empty: they can be O-grids): the block template needs
+/// every junction to be a bifurcation whose three contours each have two open segments, one
+/// shared with each of the other branches.
+std::string fan_reason(const DecompositionResult& decomposition, const SegmentTable& table) {
+  const CenterlineResult& centerline = decomposition.centerline;
+  std::map<int, std::vector<std::pair<int, int>>> contours_at;  // junction node -> (branch, end)
+  for (int b = 0; b < static_cast<int>(decomposition.branches.size()); ++b)
+    for (int e = 0; e < 2; ++e) {
+      const Contour& contour = decomposition.branches[b].contours[e];
+      if (contour.kind == ContourKind::junction) contours_at[contour.node].emplace_back(b, e);
+    }
+  for (const auto& [node, contours] : contours_at) {
+    const std::string where = "the junction at " + format_position(centerline.graph.nodes[node].position);
+    if (contours.size() != 3) return where + " joins " + std::to_string(contours.size()) + " branch ends, not 3";
+    for (const auto& [b, e] : contours) {
+      const auto& segments = decomposition.branches[b].contours[e].segments;
+      std::set<int> neighbours;
+      for (const ContourSegment& segment : segments) neighbours.insert(segment.neighbour);
+      neighbours.erase(b);
+      bool closed = false;
+      for (const SegmentUse& use : table.of_branch[b][e]) closed = closed || table.closed[use.id];
+      if (segments.size() != 2 || neighbours.size() != 2 || closed)
+        return where + ": " + describe_branch(centerline, b) + " meets the others along " +
+               std::to_string(segments.size()) + " segment(s)";
+    }
+  }
+  return {};
+}
+
+/// The O-grid block's corners on a junction contour's grid, in the grid's order: a segment of n
+/// intervals has the spine's k intervals in its middle, so corners at (n - k) / 2 and (n + k) / 2
+/// past the segment's start.  The first corner starts a side along the spine.
+std::vector<int> block_corners(const std::vector<SegmentUse>& uses, bool first_contour, const std::vector<int>& count,
+                               int spine) {
+  std::vector<SegmentUse> order = uses;
+  if (!first_contour) std::reverse(order.begin(), order.end());
+  std::vector<int> corners;
+  int start = 0;
+  for (const SegmentUse& use : order) {
+    const int m = (count[use.id] - spine) / 2;
+    corners.push_back(start + m);
+    corners.push_back(start + m + spine);
+    start += count[use.id];
+  }
+  return corners;
+}
+
 /// Runs `job` for every branch, in parallel; when some fail, the error of the lowest branch is
 /// the one thrown, whatever the threads' timing.
 template <typename Job>
@@ -498,8 +547,49 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
     problem.contours.push_back(sums);
     problem.where.push_back(describe_branch(decomposition.centerline, b));
   }
-  result.segment_intervals = solve_interval_counts(problem);
+  // The O-grid core's constraints: per junction its segments; per branch between two junctions
+  // one spine count at both; vessel ends even, so that a lone tube's block has two equal halves.
+  result.fan_reason = options.block_core ? fan_reason(decomposition, table) : "asked for (--core fan)";
+  std::map<int, int> core_junction_of_node;
+  if (result.fan_reason.empty()) {
+    for (int b = 0; b < branch_count; ++b)
+      for (int e = 0; e < 2; ++e) {
+        const Contour& contour = decomposition.branches[b].contours[e];
+        if (contour.kind == ContourKind::vessel_end)
+          for (const SegmentUse& use : table.of_branch[b][e]) problem.even[use.id] = true;
+        if (contour.kind != ContourKind::junction) continue;
+        const auto [found, inserted] =
+            core_junction_of_node.emplace(contour.node, static_cast<int>(problem.core_junctions.size()));
+        if (inserted) problem.core_junctions.emplace_back();
+        IntervalProblem::CoreJunction& junction = problem.core_junctions[found->second];
+        junction.contours.emplace_back();
+        for (const SegmentUse& use : table.of_branch[b][e]) {
+          junction.contours.back().push_back(use.id);
+          if (std::find(junction.segments.begin(), junction.segments.end(), use.id) == junction.segments.end())
+            junction.segments.push_back(use.id);
+        }
+      }
+    for (int b = 0; b < branch_count; ++b) {
+      const auto& contours = decomposition.branches[b].contours;
+      if (contours[0].kind == ContourKind::junction && contours[1].kind == ContourKind::junction)
+        problem.equal_spines.push_back(
+            {core_junction_of_node.at(contours[0].node), core_junction_of_node.at(contours[1].node)});
+    }
+  }
+  const IntervalCounts solution = solve_interval_counts(problem);
+  result.segment_intervals = solution.segments;
   const std::vector<int>& count = result.segment_intervals;
+  // Per branch end, the spine at its junction (0: none).
+  std::vector<std::array<int, 2>> spine(branch_count, {0, 0});
+  if (result.fan_reason.empty()) {
+    result.spine_intervals.assign(decomposition.centerline.graph.nodes.size(), 0);
+    for (const auto& [node, j] : core_junction_of_node) result.spine_intervals[node] = solution.spines[j];
+    for (int b = 0; b < branch_count; ++b)
+      for (int e = 0; e < 2; ++e) {
+        const Contour& contour = decomposition.branches[b].contours[e];
+        if (contour.kind == ContourKind::junction) spine[b][e] = result.spine_intervals[contour.node];
+      }
+  }
   double quads = 0.0;  // refuse a density no machine could mesh before trying
   for (int b = 0; b < branch_count; ++b) {
     double around = 0.0;
@@ -545,6 +635,8 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
   // 3. Per branch: the grids of both contours, v = 0 where the conjugate v of the other
   // contour's v = 0 is (so the grid does not twist), then the harmonic map.
   std::vector<std::array<ContourGrid, 2>> branch_grids(branch_count);
+  std::vector<int> twist(branch_count, 0);
+  std::vector<std::array<int, 2>> block(branch_count, {0, 0});  // first corner, first side
   for (int b = 0; b < branch_count; ++b) {
     const BranchPatch& patch = decomposition.branches[b];
     int total = 0;
@@ -554,6 +646,7 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
     const int reference = free[0] && !free[1] ? 1 : 0;
     const int other = 1 - reference;
     std::array<ContourGrid, 2> grids;
+    std::size_t other_shift = 0;
     const auto& walk = work[b].walk;
     if (free[reference])
       grids[reference] = free_grid(walk[reference], decomposition.mesh.points, walk[reference].natural[0], total,
@@ -570,18 +663,61 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
         throw InternalError(kStage, describe_branch(decomposition.centerline, b) + " has " + std::to_string(total) +
                                         " intervals on one contour and " + std::to_string(grids[other].id.size()) +
                                         " on the other");
-      std::size_t shift = 0;
+      // Between two junctions the O-grid block's corners must meet: only the turns that bring
+      // the other contour's corners onto the reference's are allowed.
+      std::vector<int> wanted, corners;
+      if (spine[b][0] > 0 && spine[b][1] > 0) {
+        wanted = block_corners(table.of_branch[b][reference], reference == 0, count, spine[b][reference]);
+        corners = block_corners(table.of_branch[b][other], other == 0, count, spine[b][other]);
+        std::sort(wanted.begin(), wanted.end());
+      }
+      const auto aligned = [&](int turn) {
+        if (wanted.empty()) return true;
+        std::vector<int> turned;
+        for (int c : corners) turned.push_back(((c - turn) % total + total) % total);
+        std::sort(turned.begin(), turned.end());
+        return turned == wanted;
+      };
+      std::size_t no_twist = 0;
       for (std::size_t k = 1; k < grids[other].arc.size(); ++k)
         if (circular_distance(walk[other].natural_at(grids[other].arc[k]), zero) <
-            circular_distance(walk[other].natural_at(grids[other].arc[shift]), zero))
+            circular_distance(walk[other].natural_at(grids[other].arc[no_twist]), zero))
+          no_twist = k;
+      int shift = -1;
+      for (int k = 0; k < total; ++k) {
+        const int distance = std::min((k - static_cast<int>(no_twist) + total) % total,
+                                      (static_cast<int>(no_twist) - k + total) % total);
+        if (aligned(k) && (shift < 0 || distance < std::abs(twist[b]))) {
           shift = k;
-      rotate_grid(grids[other], shift);
+          twist[b] = distance;
+        }
+      }
+      if (shift < 0)
+        throw InternalError(kStage, describe_branch(decomposition.centerline, b) +
+                                        ": no turn of its second contour's grid brings the O-grid block's corners "
+                                        "together");
+      rotate_grid(grids[other], static_cast<std::size_t>(shift));
+      other_shift = static_cast<std::size_t>(shift);
+    }
+    // The block from a junction's contour (the other's turned by its shift), else a lone tube's.
+    const int at_junction = spine[b][reference] > 0 ? reference : spine[b][other] > 0 ? other : -1;
+    if (at_junction >= 0) {
+      const std::vector<int> corners =
+          block_corners(table.of_branch[b][at_junction], at_junction == 0, count, spine[b][at_junction]);
+      const int turn = at_junction == other ? static_cast<int>(other_shift) : 0;
+      block[b] = {((corners[0] - turn) % total + total) % total, spine[b][at_junction]};
+    } else if (result.fan_reason.empty()) {
+      block[b] = {0, total / 4};  // a lone tube: the most nearly square block of its even count
     }
     branch_grids[b] = std::move(grids);
   }
   result.branches.resize(branch_count);
-  for_each_branch(branch_count,
-                  [&](int b) { result.branches[b] = map_branch(work[b], decomposition, b, branch_grids[b]); });
+  for_each_branch(branch_count, [&](int b) {
+    result.branches[b] = map_branch(work[b], decomposition, b, branch_grids[b]);
+    result.branches[b].block_corner = block[b][0];
+    result.branches[b].block_side = block[b][1];
+    result.branches[b].twist = twist[b];
+  });
   return result;
 }
 

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <string>
 #include <vector>
 
 #include "tubemesh/decomposition/decomposition.h"
@@ -13,6 +14,9 @@ namespace tubemesh {
 struct ParameterizationOptions {
   int circumferential = 12;  ///< fewest intervals around any contour; the median branch gets this many
   double density = 1.0;      ///< scales the number of intervals in both directions (above the minimum)
+  /// Lay the counts out for an O-grid core (a block in every cross-section, cut across at each
+  /// junction by a spine its branches share) where the tree allows it; else the paper's fan.
+  bool block_core = true;
 };
 
 /// \brief One branch cylinder mapped to the unit square, periodic in v.
@@ -31,6 +35,12 @@ struct BranchParameterization {
   std::array<std::vector<int>, 2> contour_grid;
   std::vector<int> seam;  ///< local vertices from the first contour to the second
   int clamped_weights = 0;
+  /// The O-grid core's block: grid index j of its first corner on every ring, and its first
+  /// side's count (the second's is V / 2 minus that); at a junction the first side runs along the
+  /// spine.  0 sides: a fan core.
+  int block_corner = 0;
+  int block_side = 0;
+  int twist = 0;  ///< intervals the second contour's grid was turned by to align the block's corners
 };
 
 struct ParameterizationResult {
@@ -38,6 +48,10 @@ struct ParameterizationResult {
   std::vector<BranchParameterization> branches;  ///< indexed by BranchId
   double element_size = 0.0;           ///< target quad edge length (median contour / circumferential / density)
   std::vector<int> segment_intervals;  ///< per distinct contour segment (twins counted once)
+  /// Per centerline node, the O-grid core's spine count at that junction (0 elsewhere); empty
+  /// when the cores are fans, `fan_reason` then saying why.
+  std::vector<int> spine_intervals;
+  std::string fan_reason;
 };
 
 /// \brief Paper section 4.3.  Circumferential interval counts per contour segment from the
@@ -47,7 +61,8 @@ struct ParameterizationResult {
 /// harmonic u (0 and 1 on the contours) and v (the grid's values on the contours, a jump of 1
 /// across a seam found by Dijkstra with the cost of eq. 3).  Grid points sit where the conjugate
 /// v (natural boundary conditions) puts them, and the v = 0 points of the two contours lie on one
-/// iso-line of it, so the grid does not twist.
+/// iso-line of it, so the grid does not twist, unless a branch between two junctions must turn to
+/// bring its O-grid block's corners together (by the fewest intervals).
 /// U = the branch's length over its mean circumference x V, so quads are about square.
 /// \throw InvalidInputError for options out of range; NotMeshableError when the interval
 /// program is infeasible (naming the branch) or a branch has no room for a seam

@@ -86,9 +86,11 @@ double arc_fraction(const std::vector<Vec3>& points, const std::vector<int>& loo
 }
 
 /// A blind end's disk cap: boundary grid points `ring` (counter-clockwise seen from outside),
-/// a central n x m grid inside, and quads between; new points appended to `mesh`.
+/// a central n x m grid inside, and quads between; new points appended to `mesh`.  With an
+/// O-grid block (`block_side` > 0, its first corner at ring point `block_corner`), the central
+/// grid is the block's P x Q with its corners on the block's, so that the volume closes the block.
 void mesh_cap(const DecompositionResult& decomposition, const BranchPatch& patch, std::vector<int> ring, int branch,
-              QuadResult& result) {
+              int block_corner, int block_side, QuadResult& result) {
   const int V = static_cast<int>(ring.size());
   ensure(V >= 4 && V % 2 == 0, kStage,
          "the cap of " + describe_branch(decomposition.centerline, branch) + " has " + std::to_string(V) +
@@ -119,12 +121,13 @@ void mesh_cap(const DecompositionResult& decomposition, const BranchPatch& patch
   auto turning = [&](int k) { return std::remainder(angle[(k + 1) % V] - angle[k], 2.0 * std::numbers::pi); };
   double total_turn = 0.0;
   for (int k = 0; k < V; ++k) total_turn += turning(k);
-  if (total_turn < 0.0) {
+  const bool reversed = total_turn < 0.0;
+  if (reversed) {
     std::reverse(ring.begin(), ring.end());
     std::reverse(angle.begin(), angle.end());
   }
   // Central rectangle of n x m square cells with its corners at 0.55 of the radius.
-  const int n = std::max(1, V / 4), m = V / 2 - n;
+  const int n = block_side > 0 ? block_side : std::max(1, V / 4), m = V / 2 - n;
   const double cell = 1.1 / std::hypot(n, m);
   std::vector<std::array<double, 2>> centre_grid;  // (n + 1) x (m + 1), index a + (n + 1) b
   for (int b = 0; b <= m; ++b)
@@ -137,18 +140,48 @@ void mesh_cap(const DecompositionResult& decomposition, const BranchPatch& patch
   // Turn the perimeter so that its points face the ring's.
   int shift = 0;
   double best = std::numeric_limits<double>::infinity();
+  // The block's first corner, in the turned ring, must meet a perimeter corner from which the
+  // sides run as the block's do (P then Q along the ring, or Q then P where the ring was reversed).
+  const int block_start = reversed ? V - 1 - block_corner : block_corner;
+  const auto meets_block = [&](int s) {
+    if (block_side <= 0) return true;
+    const int at = (block_start + s) % V;
+    const bool p_next = at == 0 || at == n + m, q_next = at == n || at == 2 * n + m;
+    return (reversed ? q_next : p_next) || (n == m && (p_next || q_next));
+  };
+  // With a block the rectangle also turns in the disk, by the mean of its points' angles off the
+  // ring's, since only a few of the perimeter's turns meet the block.
+  double turn = 0.0;
   for (int s = 0; s < V; ++s) {
+    if (!meets_block(s)) continue;
+    double off = 0.0;
+    if (block_side > 0) {
+      double x = 0.0, y = 0.0;
+      for (int k = 0; k < V; ++k) {
+        const auto& q = centre_grid[perimeter[(k + s) % V]];
+        const double d = angle[k] - std::atan2(q[1], q[0]);
+        x += std::cos(d);
+        y += std::sin(d);
+      }
+      off = std::atan2(y, x);
+    }
     double cost = 0.0;
     for (int k = 0; k < V; ++k) {
       const auto& q = centre_grid[perimeter[(k + s) % V]];
-      cost += std::abs(std::remainder(std::atan2(q[1], q[0]) - angle[k], 2.0 * std::numbers::pi));
+      cost += std::abs(std::remainder(std::atan2(q[1], q[0]) + off - angle[k], 2.0 * std::numbers::pi));
     }
     if (cost < best) {
       best = cost;
       shift = s;
+      turn = off;
     }
   }
   std::rotate(perimeter.begin(), perimeter.begin() + shift, perimeter.end());
+  for (auto& [x, y] : centre_grid) {
+    const double turned_x = std::cos(turn) * x - std::sin(turn) * y;
+    y = std::sin(turn) * x + std::cos(turn) * y;
+    x = turned_x;
+  }
   // Lifts points of the unit disk onto the cap surface, appending them to the mesh.
   auto lift = [&](const std::vector<std::array<double, 2>>& at) {
     std::vector<Location> located(at.size());
@@ -382,7 +415,8 @@ QuadResult build_quad_mesh(const DecompositionResult& decomposition, const Param
       }
     for (int e = 0; e < 2; ++e)
       if (decomposition.branches[b].contours[e].kind == ContourKind::blind_cap)
-        mesh_cap(decomposition, decomposition.branches[b], branch.contour_grid[e], b, result);
+        mesh_cap(decomposition, decomposition.branches[b], branch.contour_grid[e], b, branch.block_corner,
+                 branch.block_side, result);
   }
   result.relaxed_points += slide_junction_contour_points(decomposition, parameterization, result);
   std::vector<std::int32_t> ids(result.quad_branch.begin(), result.quad_branch.end());
