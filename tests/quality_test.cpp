@@ -486,6 +486,19 @@ TEST(QualityFaceChecks, ShearingTheUpperCubeTiltsTheLineBetweenTheCentres) {
   EXPECT_EQ(severe.non_orthogonality_errors, 0u);
 }
 
+TEST(QualityFaceChecks, TheShearedCubesTopIsAsSkewAsItIsShifted) {
+  // The top face's centre lies s off the normal through the cell's centre, whose reach in that
+  // direction is 0.5: OpenFOAM's skewness s / 0.5 / 2 = s; the shared face's s / 4 over 0.5.
+  const FaceChecks mild = check_faces(stacked_cubes(Vec3(1.0, 0.0, 0.0)));
+  EXPECT_NEAR(mild.max_skewness, 1.0, 1e-9);
+  EXPECT_EQ(mild.skewed_faces, 0u);
+  const FaceChecks severe = check_faces(stacked_cubes(Vec3(6.0, 0.0, 0.0)));
+  EXPECT_NEAR(severe.max_skewness, 6.0, 1e-9);
+  EXPECT_EQ(severe.skewed_faces, 1u);
+  EXPECT_TRUE(severe.most_skewed_at.isApprox(Vec3(6.5, 0.5, 2.0), 1e-12));
+  EXPECT_NEAR(check_faces(stacked_cubes()).max_skewness, 0.0, 1e-12);
+}
+
 TEST(QualityFaceChecks, AnInsideOutHexOrAButterflyFaceIsCaught) {
   HexMesh inside_out = stacked_cubes();
   inside_out.hexes[1] = {4, 7, 6, 5, 8, 11, 10, 9};  // uses the shared face in the lower cube's sense

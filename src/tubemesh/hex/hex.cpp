@@ -166,6 +166,11 @@ std::vector<std::string> mesh_warnings(const HexResult& hex) {
                   format_position(faces.first_small_determinant_at).c_str());
     warnings.emplace_back(text);
   }
+  if (faces.skewed_faces > 0) {
+    std::snprintf(text, sizeof text, "%zu face(s) with a skewness over %.0f, the worst (%.2f) at %s",
+                  faces.skewed_faces, kHighSkewness, faces.max_skewness, format_position(faces.most_skewed_at).c_str());
+    warnings.emplace_back(text);
+  }
   if (faces.severely_non_orthogonal > 0) {
     std::snprintf(text, sizeof text, "%zu face(s) over %.0f degrees of non-orthogonality, the worst (%.1f) at %s",
                   faces.severely_non_orthogonal, kSevereNonOrthogonality, faces.max_non_orthogonality,
@@ -173,6 +178,41 @@ std::vector<std::string> mesh_warnings(const HexResult& hex) {
     warnings.emplace_back(text);
   }
   return warnings;
+}
+
+/// Moves every wall point (patch 0, off the rims) along its normal by 4 / (3 n) of the sum of its
+/// n wall edges' sagittas, (n_w - n_v) . (w - v) / 8, signed by the wall's bend: a flat quad
+/// between points on a curved wall lies inside it (outside where it is concave) by 2/3 of its
+/// edges' sagitta on average, so the moved wall encloses what the curved one does.  On a tube of
+/// N quads around, the points move out by (pi / N)^2 / 3 of the radius, as an equal-area polygon's.
+void offset_for_chords(SubdividedMesh& mesh) {
+  std::vector<Vec3>& points = mesh.points;
+  std::vector<Vec3> normal(points.size(), Vec3::Zero());
+  std::vector<std::pair<int, int>> edges;
+  for (std::size_t q = 0; q < mesh.boundary.quads.size(); ++q) {
+    if (mesh.boundary_patch[q] != 0) continue;
+    const auto& c = mesh.boundary.quads[q];
+    const Vec3 n = (points[c[2]] - points[c[0]]).cross(points[c[3]] - points[c[1]]);
+    for (int k = 0; k < 4; ++k) {
+      normal[c[k]] += n;
+      edges.emplace_back(std::minmax(c[k], c[(k + 1) % 4]));
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
+  for (Vec3& n : normal)
+    if (n.squaredNorm() > 0.0) n.normalize();
+  std::vector<double> sagitta_sum(points.size(), 0.0);
+  std::vector<int> valence(points.size(), 0);
+  for (const auto& [a, b] : edges) {
+    const double sagitta = (normal[b] - normal[a]).dot(points[b] - points[a]) / 8.0;
+    for (int v : {a, b}) {
+      sagitta_sum[v] += sagitta;
+      ++valence[v];
+    }
+  }
+  for (std::size_t v = 0; v < points.size(); ++v)
+    if (mesh.point_label[v] == 0 && valence[v] > 0) points[v] += 4.0 / (3.0 * valence[v]) * sagitta_sum[v] * normal[v];
 }
 
 }  // namespace
@@ -192,6 +232,10 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   if (options.levels < 0 || options.levels > 5)
     throw InvalidInputError(
         kStage, "the subdivision levels must be between 0 (automatic) and 5, not " + std::to_string(options.levels));
+  if (options.min_levels < 1 || options.min_levels > options.max_levels)
+    throw InvalidInputError(kStage, "the fewest automatic levels must be between 1 and the most (" +
+                                        std::to_string(options.max_levels) + "), not " +
+                                        std::to_string(options.min_levels));
   if (options.max_levels < 1 || options.max_levels > 5)
     throw InvalidInputError(
         kStage, "the most subdivision levels must be between 1 and 5, not " + std::to_string(options.max_levels));
@@ -279,6 +323,7 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     const double volume_error = std::abs(boundary_volume(mesh.points, mesh.boundary.quads) / input_volume - 1.0);
     result.level_volume_error.push_back(volume_error);
     char text[240];
+    if (level < options.min_levels) continue;
     if (now <= options.max_distance && volume_error <= kVolumeTarget) {
       std::snprintf(text, sizeof text,
                     "level %d: the wall within %.3f %% of the diagonal (aim %.3f %%) and the volume within %.2f %% "
@@ -303,7 +348,16 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   }
   if (options.levels > 0) result.levels_stopped = "the levels asked for";
   cells = {};
+  // The boundary onto the limit surface, which the fit made close to the input: the subdivided
+  // wall lies off it (outside a convex wall: the tube's radius 0.12 % too large at the defaults,
+  // -0.5 % in Hagen-Poiseuille's pressure gradient); then the wall's points out by the chords'
+  // sagitta, so that its flat quads enclose the curved wall's volume (on the limit, 48 quads
+  // around the tube left it 0.16 % narrower, +0.55 %).  The poor hexes that made relax again.
   result.limit_deviation = max_limit_deviation(mesh);
+  mesh.points = limit_positions(mesh);
+  offset_for_chords(mesh);
+  result.relaxed_points +=
+      relax_poor_hexes(mesh.points, mesh.hexes, mesh.point_label, kRelaxBelow, kRelaxRounds, onto_wall);
   result.mended = mend_solver_faces(mesh.points, mesh.hexes, mesh.point_label, kMendRounds);
   if (options.layers.layers > 0) {
     const auto wall_quads =

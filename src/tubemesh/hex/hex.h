@@ -22,8 +22,11 @@ struct HexOptions {
   /// Solid subdivision steps; 0: until the wall is within `max_distance` of the input (the
   /// paper's rule) and the enclosed volume within 1 % of the input's, or a step brought the wall
   /// less than a twentieth closer (that step is kept; the fitted surface's own distance is as
-  /// close as it gets); at least 1, at most max_levels.
+  /// close as it gets); at least min_levels, at most max_levels.
   int levels = 0;
+  /// The automatic levels' fewest: with one, a denser surface (--density 2) met the wall's aim a
+  /// level sooner and the volume came out no finer; with two, --density refines it throughout.
+  int min_levels = 2;
   int max_levels = 3;
   double max_distance = 0.004;  ///< the levels' aim, x the bounding-box diagonal of the trimmed input
   /// A wall farther than this from the input (x the diagonal) is a defect of the mesh; above
@@ -81,8 +84,8 @@ struct HexResult {
   /// inverted hexes, a wall farther than max_wall_distance, faces a solver refuses.  Empty: none.
   std::vector<std::string> defects;
   /// What checkMesh -allGeometry also fails but solvers run with (concave cells, cell
-  /// determinants under 0.001, as thin wall layers have by the rims; faces over 70 degrees of
-  /// non-orthogonality), one sentence each.
+  /// determinants under 0.001, as thin wall layers have by the rims; faces with a skewness over
+  /// 4; faces over 70 degrees of non-orthogonality), one sentence each.
   std::vector<std::string> warnings;
   double subdivision_seconds =
       0.0;  ///< building, subdividing, relaxing, mending and layering, without the measurements

@@ -333,7 +333,7 @@ CellComplex as_complex(SubdividedMesh mesh) {
   return cells;
 }
 
-double max_limit_deviation(const SubdividedMesh& mesh) {
+std::vector<Vec3> limit_positions(const SubdividedMesh& mesh) {
   const auto& quads = mesh.boundary.quads;
   const std::size_t n_points = mesh.points.size();
   std::vector<Vec3> edge_sum(n_points, Vec3::Zero()), diagonal_sum(n_points, Vec3::Zero());
@@ -352,19 +352,24 @@ double max_limit_deviation(const SubdividedMesh& mesh) {
           if (rim_count[a]++ < 2) rim_neighbours[a][rim_count[a] - 1] = b;
       }
     }
-  double deviation = 0.0;
+  std::vector<Vec3> limit = mesh.points;
   for (std::size_t v = 0; v < n_points; ++v) {
     if (valence[v] == 0) continue;
-    Vec3 limit;
     if (mesh.point_label[v] == kRimPoint) {
       if (rim_count[v] != 2) continue;
-      limit = (mesh.points[rim_neighbours[v][0]] + 4.0 * mesh.points[v] + mesh.points[rim_neighbours[v][1]]) / 6.0;
+      limit[v] = (mesh.points[rim_neighbours[v][0]] + 4.0 * mesh.points[v] + mesh.points[rim_neighbours[v][1]]) / 6.0;
     } else {
       const double n = valence[v];
-      limit = (n * n * mesh.points[v] + 4.0 * edge_sum[v] + diagonal_sum[v]) / (n * (n + 5.0));
+      limit[v] = (n * n * mesh.points[v] + 4.0 * edge_sum[v] + diagonal_sum[v]) / (n * (n + 5.0));
     }
-    deviation = std::max(deviation, (limit - mesh.points[v]).norm());
   }
+  return limit;
+}
+
+double max_limit_deviation(const SubdividedMesh& mesh) {
+  const std::vector<Vec3> limit = limit_positions(mesh);
+  double deviation = 0.0;
+  for (std::size_t v = 0; v < limit.size(); ++v) deviation = std::max(deviation, (limit[v] - mesh.points[v]).norm());
   return deviation;
 }
 

@@ -58,8 +58,12 @@ struct SubdividedMesh {
 /// \brief The hexes of `mesh` as a complex, for the next step.
 [[nodiscard]] CellComplex as_complex(SubdividedMesh mesh);
 
+/// \brief The Catmull-Clark limit positions of the boundary's points (limit masks of the all-quad
+/// boundary, creases by the curve rule); every other point as it is.
+[[nodiscard]] std::vector<Vec3> limit_positions(const SubdividedMesh& mesh);
+
 /// \brief The largest distance of a boundary point of `mesh` from its Catmull-Clark limit
-/// position (limit masks of the all-quad boundary, creases by the curve rule).
+/// position.
 [[nodiscard]] double max_limit_deviation(const SubdividedMesh& mesh);
 
 }  // namespace tubemesh

@@ -237,6 +237,8 @@ nlohmann::json hex_report(const HexResult& hex, const HexOptions& options) {
             {"non_orthogonality_mean_deg", hex.faces.mean_non_orthogonality},
             {"severely_non_orthogonal", hex.faces.severely_non_orthogonal},
             {"non_orthogonality_errors", hex.faces.non_orthogonality_errors},
+            {"skewness_max", hex.faces.max_skewness},
+            {"skewed_faces", hex.faces.skewed_faces},
             {"negative_face_tets", hex.faces.negative_face_tets},
             {"concave_cells", hex.faces.concave_cells},
             {"small_determinant_cells", hex.faces.small_determinant_cells}}},

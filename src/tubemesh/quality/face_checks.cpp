@@ -199,10 +199,34 @@ std::vector<int> across_of(const std::vector<FaceUse>& uses, const std::vector<s
 }
 
 /// The figures of a range of face groups, merged by the reduction.
+/// OpenFOAM's face skewness (primitiveMeshTools::faceSkewness): how far the face centre lies
+/// from where the line between the cell centres (at a boundary face, the face's normal through
+/// the cell centre) crosses the face, over the distance from the centre to the face's edge in that
+/// direction (at least 0.2 of the centres' distance; 0.4 of the normal's at a boundary).
+double face_skewness(const std::array<Vec3, 4>& p, const FaceGeometry& face, const Vec3& own, const Vec3* neighbour) {
+  constexpr double kTiny = 1e-300;
+  const Vec3 to_face = face.centre - own;
+  Vec3 d;
+  double least = 0.0;
+  if (neighbour != nullptr) {
+    d = *neighbour - own;
+    least = 0.2 * d.norm();
+  } else {
+    const Vec3 normal = face.area / (face.area.norm() + kTiny);
+    d = normal * normal.dot(to_face);
+    least = 0.4 * d.norm();
+  }
+  const Vec3 skew = to_face - (face.area.dot(to_face) / (face.area.dot(d) + kTiny)) * d;
+  const Vec3 direction = skew / (skew.norm() + kTiny);
+  double reach = least + kTiny;
+  for (const Vec3& corner : p) reach = std::max(reach, std::abs(direction.dot(corner - face.centre)));
+  return skew.norm() / reach;
+}
+
 struct Tally {
-  std::size_t internal = 0, boundary = 0, non_manifold = 0, severe = 0, errors = 0, negative_tets = 0;
-  double max_angle = -1.0, cosine_sum = 0.0;
-  Vec3 worst_at = Vec3::Zero();
+  std::size_t internal = 0, boundary = 0, non_manifold = 0, severe = 0, errors = 0, negative_tets = 0, skewed = 0;
+  double max_angle = -1.0, cosine_sum = 0.0, max_skewness = 0.0;
+  Vec3 worst_at = Vec3::Zero(), most_skewed_at = Vec3::Zero();
   std::size_t first_negative = SIZE_MAX;
   Vec3 first_negative_at = Vec3::Zero();
   std::vector<int> failing;  // hexes
@@ -214,6 +238,11 @@ struct Tally {
     severe += o.severe;
     errors += o.errors;
     negative_tets += o.negative_tets;
+    skewed += o.skewed;
+    if (o.max_skewness > max_skewness) {
+      max_skewness = o.max_skewness;
+      most_skewed_at = o.most_skewed_at;
+    }
     failing.insert(failing.end(), o.failing.begin(), o.failing.end());
     cosine_sum += o.cosine_sum;
     if (o.max_angle > max_angle) {
@@ -290,8 +319,10 @@ FaceChecks check_faces(const HexMesh& mesh, std::vector<int>* across) {
           const std::array<Vec3, 4> p = face_points(points, hexes[own.hex], own.face);
           const FaceGeometry geometry = face_geometry(p);
           bool tets = true;
+          double skewness = 0.0;
           if (count == 1) {
             tets = tets_margin(p, geometry.centre, centres[own.hex], nullptr) > 0.0;
+            skewness = face_skewness(p, geometry, centres[own.hex], nullptr);
             ++t.boundary;
           } else if (count == 2) {
             ++t.internal;
@@ -299,6 +330,7 @@ FaceChecks check_faces(const HexMesh& mesh, std::vector<int>* across) {
             // The two hexes must use the face in opposite senses.
             if (areas[other.hex][other.face].dot(geometry.area) >= 0.0) ++t.non_manifold;
             tets = tets_margin(p, geometry.centre, centres[own.hex], &centres[other.hex]) > 0.0;
+            skewness = face_skewness(p, geometry, centres[own.hex], &centres[other.hex]);
             const Vec3 d = centres[other.hex] - centres[own.hex];
             const double denominator = d.norm() * geometry.area.norm();
             const double cosine = denominator > 0.0 ? std::clamp(d.dot(geometry.area) / denominator, -1.0, 1.0) : -1.0;
@@ -312,6 +344,11 @@ FaceChecks check_faces(const HexMesh& mesh, std::vector<int>* across) {
             }
           } else {
             ++t.non_manifold;
+          }
+          if (skewness > kHighSkewness) ++t.skewed;
+          if (skewness > t.max_skewness) {
+            t.max_skewness = skewness;
+            t.most_skewed_at = geometry.centre;
           }
           if (!tets) {
             ++t.negative_tets;
@@ -340,6 +377,9 @@ FaceChecks check_faces(const HexMesh& mesh, std::vector<int>* across) {
   checks.severely_non_orthogonal = tally.severe;
   checks.non_orthogonality_errors = tally.errors;
   checks.worst_non_orthogonal_at = tally.worst_at;
+  checks.max_skewness = tally.max_skewness;
+  checks.skewed_faces = tally.skewed;
+  checks.most_skewed_at = tally.most_skewed_at;
   checks.negative_face_tets = tally.negative_tets;
   checks.first_negative_face_tet_at = tally.first_negative_at;
   checks.concave_cells = static_cast<std::size_t>(std::count(concave.begin(), concave.end(), 1));

@@ -24,6 +24,11 @@ struct FaceChecks {
   std::size_t severely_non_orthogonal = 0;      ///< internal faces above kSevereNonOrthogonality
   std::size_t non_orthogonality_errors = 0;     ///< internal faces at 90 degrees or more (OpenFOAM fails them)
   Vec3 worst_non_orthogonal_at = Vec3::Zero();  ///< that face's centre
+  /// OpenFOAM's face skewness: the face centre's distance from where the line between the cell
+  /// centres crosses the face, over the face's reach in that direction.
+  double max_skewness = 0.0;
+  std::size_t skewed_faces = 0;        ///< faces above kHighSkewness (checkMesh fails them)
+  Vec3 most_skewed_at = Vec3::Zero();  ///< the most skewed face's centre
   /// Faces that a solver cannot split into tetrahedra of positive volume with the cells on
   /// either side (checkMesh's "face tets"): neither from the face centre nor along a diagonal.
   std::size_t negative_face_tets = 0;
@@ -56,6 +61,9 @@ inline constexpr double kSmallDeterminant = 1e-3;
 /// \brief checkMesh's concave cell (using face planes): another face's centre not behind the
 /// plane of one of the hex's faces.
 [[nodiscard]] bool is_concave(const std::vector<Vec3>& points, const std::array<int, 8>& hex);
+
+/// OpenFOAM's checkMesh threshold for "highly skew faces" (primitiveMesh::skewThreshold_).
+inline constexpr double kHighSkewness = 4.0;
 
 /// OpenFOAM's checkMesh threshold for "severely non-orthogonal" faces, in degrees.
 inline constexpr double kSevereNonOrthogonality = 70.0;
