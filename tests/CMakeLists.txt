@@ -15,7 +15,9 @@ gtest_discover_tests(tubemesh_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 # Flow on the hex mesh, judged by OpenFOAM (Debian's, installed by scripts/setup.sh): steady
 # laminar Hagen-Poiseuille on the straight tube; the script prints the pressure gradient's error
 # and checkMesh's verdict, and fails above the given error or when the solver does not converge.
-foreach(poiseuille_case "defaults;2" "wall-layers;1;--layers;4")
+# Within 0.5 % of the analytic gradient at the defaults and with wall layers, within 0.3 % at
+# --density 2 (312k cells, about 5 minutes of simpleFoam on one core).
+foreach(poiseuille_case "defaults;0.5" "wall-layers;0.5;--layers;4" "density-2;0.3;--density;2")
   list(POP_FRONT poiseuille_case poiseuille_name poiseuille_max_error)
   add_test(NAME OpenFOAM.Poiseuille.${poiseuille_name}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/openfoam/poiseuille.sh $<TARGET_FILE:tubemesh_cli>

@@ -257,6 +257,54 @@ TEST(Hex, MoreLevelsComeCloserToTheLimitSurface) {
   }
 }
 
+/// The most hexes sharing one point of the mesh.
+std::size_t most_hexes_at_a_point(const HexMesh& mesh) {
+  std::vector<std::size_t> uses(mesh.points.size(), 0);
+  for (const auto& hex : mesh.hexes)
+    for (int v : hex) ++uses[v];
+  return *std::max_element(uses.begin(), uses.end());
+}
+
+TEST(HexOGrid, BifurcationsGetABlockCoreWithNoCrowdedAxisAndOthersTheFanSayingWhy) {
+  // The fan's axis points are shared by 2 V hexes (24 at 12 around); an O-grid's points by 8,
+  // the block's corners and the spines' points by 6, the junction's centre and triple points by
+  // a few more.
+  for (const char* name : {"cylinder", "y", "stub", "loop"}) {
+    SCOPED_TRACE(name);
+    const HexRun run = meshed(testing::soup_of(synth::make_example(name).surface));
+    EXPECT_EQ(run.hex.core, "ogrid");
+    EXPECT_EQ(run.hex.fan_reason, "");
+    EXPECT_EQ(run.hex.initial_prisms, 0);
+    EXPECT_LE(most_hexes_at_a_point(run.hex.mesh), 12u);
+    EXPECT_EQ(run.hex.radial_layers, 2);
+    EXPECT_EQ(run.hex.quality.inverted, 0u);
+  }
+  const HexRun trifurcation = meshed(testing::soup_of(synth::make_example("trifurcation").surface));
+  EXPECT_EQ(trifurcation.hex.core, "fan");
+  EXPECT_NE(trifurcation.hex.fan_reason.find("joins 4 branch ends"), std::string::npos) << trifurcation.hex.fan_reason;
+  EXPECT_GE(most_hexes_at_a_point(trifurcation.hex.mesh), 24u);
+}
+
+TEST(HexOGrid, TheRadialLayersRefineTheRingAcrossOnly) {
+  const HexRun plain = meshed(testing::soup_of(synth::make_example("cylinder").surface));
+  HexOptions three;
+  three.radial = 3;
+  three.levels = plain.hex.levels;
+  const HexResult more = build_hex_mesh(plain.surface, plain.decomposition, three);
+  EXPECT_EQ(more.radial_layers, 3);
+  // One more hex under each of the wall's initial quads, 8^L hexes each after L levels, while
+  // the wall's quads are 4^L each: 2^L more hexes per wall quad, and the wall itself unchanged.
+  const auto wall_quads = [](const HexResult& hex) {
+    return static_cast<std::size_t>(std::count(hex.boundary_patch.begin(), hex.boundary_patch.end(), 0));
+  };
+  EXPECT_EQ(wall_quads(more), wall_quads(plain.hex));
+  EXPECT_EQ(more.mesh.hexes.size() - plain.hex.mesh.hexes.size(),
+            wall_quads(plain.hex) * (std::size_t{1} << plain.hex.levels));
+  HexOptions bad;
+  bad.radial = 65;
+  EXPECT_THROW((void)build_hex_mesh(plain.surface, plain.decomposition, bad), InvalidInputError);
+}
+
 TEST(HexMendFaces, TheQuadfurcationsFacesThatASolverRefusesAreMended) {
   // Its last level has warped faces of thin hexes around the 5-way junction's axis point, which
   // OpenFOAM's checkMesh fails ("face tets").
