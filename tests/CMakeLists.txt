@@ -23,5 +23,5 @@ foreach(poiseuille_case "defaults;0.5" "wall-layers;0.5;--layers;4" "density-2;0
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/openfoam/poiseuille.sh $<TARGET_FILE:tubemesh_cli>
                    ${CMAKE_CURRENT_BINARY_DIR}/poiseuille/${poiseuille_name} ${poiseuille_case})
   set_tests_properties(OpenFOAM.Poiseuille.${poiseuille_name} PROPERTIES
-    ENVIRONMENT "POISEUILLE_MAX_ERROR=${poiseuille_max_error}" TIMEOUT 900)
+    ENVIRONMENT "POISEUILLE_MAX_ERROR=${poiseuille_max_error}" TIMEOUT 900 COST 1000)  # long: start first
 endforeach()

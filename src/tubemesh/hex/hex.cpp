@@ -25,8 +25,9 @@ constexpr const char* kStage = "hex";
 
 // Hexes under this get their inner corners moved (relax_hexes.h).  Where a junction's crotch or a
 // tight bend bends the wall within a few cells, the averaging leaves a cell next to the wall
-// sheared flat (gmsh_cerebral 0.01, the coronary phantom -0.01 before).
-constexpr double kRelaxBelow = 0.3;
+// sheared flat (gmsh_cerebral 0.01, the coronary phantom -0.01 before).  0.4 rather than 0.3 lifts
+// the O-grid's junction cells (the carotid's worst 0.39 -> 0.47, bypass_v2012a's 0.30 -> 0.40).
+constexpr double kRelaxBelow = 0.4;
 constexpr int kRelaxRounds = 10;
 
 // Sweeps of mend_solver_faces at most (each stops early once no face fails, or none was mended).

@@ -97,7 +97,10 @@ nlohmann::json parameterization_report(const ParameterizationResult& parameteriz
   nlohmann::json branches = nlohmann::json::array();
   int clamped = 0;
   for (const BranchParameterization& branch : parameterization.branches) {
-    branches.push_back({{"u_intervals", branch.u_intervals()}, {"v_intervals", branch.v_intervals}});
+    branches.push_back({{"u_intervals", branch.u_intervals()},
+                        {"v_intervals", branch.v_intervals},
+                        {"block", {branch.block_side, branch.v_intervals / 2 - branch.block_side}},
+                        {"twist", branch.twist}});
     clamped += branch.clamped_weights;
   }
   return {{"element_size", parameterization.element_size},
