@@ -108,11 +108,11 @@ Vec3 coons(const std::function<Vec3(int, int)>& boundary, int X, int Y, int x, i
           s * t * boundary(X, Y));
 }
 
-/// The O-grid volume: under every surface quad a shell hex down to its ring's core, and inside
-/// every ring's core a block of P x Q cells, swept along the branch.  At a bifurcation the three
-/// branches' blocks meet on three sheets hinged on one spine of P cells from one triple point of
-/// the contours through the junction's centre to the other: each block is the two sheets of its
-/// contour's two segments, glued along the spine.
+/// The O-grid volume: under every surface quad the shell's hexes down to its ring's core, and
+/// inside every ring's core a block of P x Q cells, swept along the branch.  At a bifurcation the
+/// three branches' blocks meet on three sheets hinged on one spine of k cells (a side of every
+/// block there) from one triple point of the contours through the junction's centre to the other:
+/// each block is the two sheets of its contour's two segments, glued along the spine.
 class BlockVolume {
  public:
   BlockVolume(InitialVolume& volume, const RefinedSurface& surface, const DecompositionResult& decomposition,
@@ -163,7 +163,6 @@ class BlockVolume {
       if (k <= 2 * P + Q) return {P - (k - P - Q), Q};
       return {0, Q - (k - 2 * P - Q)};
     }
-    [[nodiscard]] bool on_boundary(int x, int y) const { return x == 0 || y == 0 || x == P || y == Q; }
     [[nodiscard]] int at(int x, int y) const { return y * (P + 1) + x; }
   };
 
