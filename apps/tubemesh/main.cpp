@@ -184,7 +184,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(4, 10000));
   mesh_cmd
       ->add_option("--density", mesh.options.parameterization.density,
-                   "scales the number of quads along and around every branch (above the minimum)")
+                   "scales the number of cells along, around and (through --radial's default) across every "
+                   "branch (above the minimum)")
       ->capture_default_str()
       ->check(CLI::Range(0.01, 1000.0));
   mesh_cmd

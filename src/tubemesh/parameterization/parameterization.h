@@ -13,7 +13,9 @@ namespace tubemesh {
 /// input's units.
 struct ParameterizationOptions {
   int circumferential = 12;  ///< fewest intervals around any contour; the median branch gets this many
-  double density = 1.0;      ///< scales the number of intervals in both directions (above the minimum)
+  /// Scales the number of intervals in both directions (above the minimum), and so the hex
+  /// volume's ring across (HexOptions::radial's default follows the count around).
+  double density = 1.0;
   /// Lay the counts out for an O-grid core (a block in every cross-section, cut across at each
   /// junction by a spine its branches share) where the tree allows it; else the paper's fan.
   bool block_core = true;
