@@ -549,7 +549,7 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
   }
   // The O-grid core's constraints: per junction its segments; per branch between two junctions
   // one spine count at both; vessel ends even, so that a lone tube's block has two equal halves.
-  result.fan_reason = options.block_core ? fan_reason(decomposition, table) : "asked for (--core fan)";
+  result.fan_reason = options.block_core ? fan_reason(decomposition, table) : "asked for (block_core off, --core fan)";
   std::map<int, int> core_junction_of_node;
   if (result.fan_reason.empty()) {
     for (int b = 0; b < branch_count; ++b)
