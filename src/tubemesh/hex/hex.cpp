@@ -188,21 +188,14 @@ std::vector<std::string> mesh_warnings(const HexResult& hex) {
 /// N quads around, the points move out by (pi / N)^2 / 3 of the radius, as an equal-area polygon's.
 void offset_for_chords(SubdividedMesh& mesh) {
   std::vector<Vec3>& points = mesh.points;
-  std::vector<Vec3> normal(points.size(), Vec3::Zero());
+  const std::vector<Vec3> normal = wall_normals(mesh);
   std::vector<std::pair<int, int>> edges;
-  for (std::size_t q = 0; q < mesh.boundary.quads.size(); ++q) {
-    if (mesh.boundary_patch[q] != 0) continue;
-    const auto& c = mesh.boundary.quads[q];
-    const Vec3 n = (points[c[2]] - points[c[0]]).cross(points[c[3]] - points[c[1]]);
-    for (int k = 0; k < 4; ++k) {
-      normal[c[k]] += n;
-      edges.emplace_back(std::minmax(c[k], c[(k + 1) % 4]));
-    }
-  }
+  for (std::size_t q = 0; q < mesh.boundary.quads.size(); ++q)
+    if (mesh.boundary_patch[q] == 0)
+      for (int k = 0; k < 4; ++k)
+        edges.emplace_back(std::minmax(mesh.boundary.quads[q][k], mesh.boundary.quads[q][(k + 1) % 4]));
   std::sort(edges.begin(), edges.end());
   edges.erase(std::unique(edges.begin(), edges.end()), edges.end());
-  for (Vec3& n : normal)
-    if (n.squaredNorm() > 0.0) n.normalize();
   std::vector<double> sagitta_sum(points.size(), 0.0);
   std::vector<int> valence(points.size(), 0);
   for (const auto& [a, b] : edges) {
@@ -354,8 +347,10 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   // -0.5 % in Hagen-Poiseuille's pressure gradient); then the wall's points out by the chords'
   // sagitta, so that its flat quads enclose the curved wall's volume (on the limit, 48 quads
   // around the tube left it 0.16 % narrower, +0.55 %).  The poor hexes that made relax again.
-  result.limit_deviation = max_limit_deviation(mesh);
-  mesh.points = limit_positions(mesh);
+  std::vector<Vec3> limit = limit_positions(mesh);
+  for (std::size_t v = 0; v < limit.size(); ++v)
+    result.limit_deviation = std::max(result.limit_deviation, (limit[v] - mesh.points[v]).norm());
+  mesh.points = std::move(limit);
   offset_for_chords(mesh);
   result.relaxed_points +=
       relax_poor_hexes(mesh.points, mesh.hexes, mesh.point_label, kRelaxBelow, kRelaxRounds, onto_wall);

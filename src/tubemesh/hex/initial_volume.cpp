@@ -258,11 +258,7 @@ class BlockVolume {
       keys.insert(keys.end(), triple.begin(), triple.end());
       std::sort(keys.begin(), keys.end());
       std::vector<int>& ids = blocks[i];
-      ids.assign(static_cast<std::size_t>((block.P + 1) * (block.Q + 1)), -1);
-      for (int j = 0; j < block.V; ++j) {
-        const auto [x, y] = block.boundary_point(j);
-        ids[block.at(x, y)] = core_point(ring, j, centre, keys, ring_label);
-      }
+      ids = ring_core(block, ring, centre, keys, ring_label);
       if (junction)
         junction_block(block, ring, triple, contour->node, centre, where, ids);
       else
@@ -284,6 +280,17 @@ class BlockVolume {
   static std::vector<int> block_keys(const Block& block) {
     return {block.corner, (block.corner + block.P) % block.V, (block.corner + block.P + block.Q) % block.V,
             (block.corner + 2 * block.P + block.Q) % block.V};
+  }
+
+  /// A ring's block with only its boundary filled: the ring's core points (the inside is -1).
+  std::vector<int> ring_core(const Block& block, const std::vector<int>& ring, const Vec3& centre,
+                             const std::vector<int>& keys, int label) {
+    std::vector<int> ids(static_cast<std::size_t>((block.P + 1) * (block.Q + 1)), -1);
+    for (int j = 0; j < block.V; ++j) {
+      const auto [x, y] = block.boundary_point(j);
+      ids[block.at(x, y)] = core_point(ring, j, centre, keys, label);
+    }
+    return ids;
   }
 
   /// The shell's hexes under the outward surface quad q, down to its points' cores.
@@ -336,12 +343,7 @@ class BlockVolume {
       std::vector<int> ring(V);
       for (int j = 0; j < V; ++j) ring[j] = cap->rings[r][k_of_j[j]];
       const Vec3 centre = builder_.centroid(ring);
-      const std::vector<int> keys = block_keys(block);
-      std::vector<int>& ids = blocks.emplace_back(static_cast<std::size_t>((block.P + 1) * (block.Q + 1)), -1);
-      for (int j = 0; j < V; ++j) {
-        const auto [x, y] = block.boundary_point(j);
-        ids[block.at(x, y)] = core_point(ring, j, centre, keys, kInteriorPoint);
-      }
+      std::vector<int>& ids = blocks.emplace_back(ring_core(block, ring, centre, block_keys(block), kInteriorPoint));
       plain_block(block, kInteriorPoint, ids);
     }
     for (int r = 0; r < rings; ++r) {

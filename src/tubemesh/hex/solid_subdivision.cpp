@@ -366,6 +366,20 @@ std::vector<Vec3> limit_positions(const SubdividedMesh& mesh) {
   return limit;
 }
 
+std::vector<Vec3> wall_normals(const SubdividedMesh& mesh) {
+  const std::vector<Vec3>& points = mesh.points;
+  std::vector<Vec3> normal(points.size(), Vec3::Zero());
+  for (std::size_t q = 0; q < mesh.boundary.quads.size(); ++q) {
+    if (mesh.boundary_patch[q] != 0) continue;
+    const auto& c = mesh.boundary.quads[q];
+    const Vec3 n = 0.5 * (points[c[2]] - points[c[0]]).cross(points[c[3]] - points[c[1]]);
+    for (int v : c) normal[v] += n;
+  }
+  for (Vec3& n : normal)
+    if (n.squaredNorm() > 0.0) n.normalize();
+  return normal;
+}
+
 double max_limit_deviation(const SubdividedMesh& mesh) {
   const std::vector<Vec3> limit = limit_positions(mesh);
   double deviation = 0.0;

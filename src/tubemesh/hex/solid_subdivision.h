@@ -62,6 +62,10 @@ struct SubdividedMesh {
 /// boundary, creases by the curve rule); every other point as it is.
 [[nodiscard]] std::vector<Vec3> limit_positions(const SubdividedMesh& mesh);
 
+/// \brief Per point of `mesh`, the outward unit normal of the wall (boundary patch 0) there, from
+/// the area vectors of its wall quads; zero off the wall.
+[[nodiscard]] std::vector<Vec3> wall_normals(const SubdividedMesh& mesh);
+
 /// \brief The largest distance of a boundary point of `mesh` from its Catmull-Clark limit
 /// position.
 [[nodiscard]] double max_limit_deviation(const SubdividedMesh& mesh);

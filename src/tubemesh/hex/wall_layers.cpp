@@ -241,14 +241,7 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
     }
   }
 
-  // Normals at the wall's points (area-weighted, outward).
-  std::vector<Vec3> normal(points.size(), Vec3::Zero());
-  for (std::size_t q = 0; q < mesh.boundary.quads.size(); ++q) {
-    if (mesh.boundary_patch[q] != 0) continue;
-    const auto& c = mesh.boundary.quads[q];
-    const Vec3 n = 0.5 * (points[c[2]] - points[c[0]]).cross(points[c[3]] - points[c[1]]);
-    for (int v : c) normal[v] += n;
-  }
+  const std::vector<Vec3> normal = wall_normals(mesh);
 
   // Cumulative thickness of the first k layers in units of the first: 1, 1 + G, ...
   std::vector<double> cumulative(N + 2, 0.0);
@@ -262,7 +255,7 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
     if (partner[w] < 0) continue;
     Vec3 edge = points[partner[w]] - points[w];
     double length = edge.norm();
-    const Vec3 inward = -normal[w].normalized();
+    const Vec3 inward = -normal[w];
     ensure(length > 0.0 && std::isfinite(inward.squaredNorm()), kStage,
            "wall layers: a degenerate wall hex at " + format_position(points[w]));
     Vec3 along = edge / length;
