@@ -281,8 +281,25 @@ TEST(HexOGrid, BifurcationsGetABlockCoreWithNoCrowdedAxisAndOthersTheFanSayingWh
   }
   const HexRun trifurcation = meshed(testing::soup_of(synth::make_example("trifurcation").surface));
   EXPECT_EQ(trifurcation.hex.core, "fan");
-  EXPECT_NE(trifurcation.hex.fan_reason.find("joins 4 branch ends"), std::string::npos) << trifurcation.hex.fan_reason;
+  EXPECT_NE(trifurcation.hex.fan_reason.find("not as a chain of bifurcations"), std::string::npos)
+      << trifurcation.hex.fan_reason;
   EXPECT_GE(most_hexes_at_a_point(trifurcation.hex.mesh), 24u);
+}
+
+TEST(HexOGrid, AChainOfBifurcationsGetsParallelSpines) {
+  // gmsh_aorta2's aortic junction joins 4 branch ends as two bifurcations side by side: the
+  // two iliacs' contours meet the aorta's and the middle branch's along 2 segments, those two
+  // each other along a band on either side.
+  TUBEMESH_REQUIRE_REAL_DATA();
+  const HexRun run = meshed(read_polygon_soup(testing::real_data_dir() / "gmsh_aorta2.stl"));
+  EXPECT_EQ(run.hex.core, "ogrid");
+  EXPECT_EQ(run.hex.fan_reason, "");
+  EXPECT_EQ(run.hex.initial_prisms, 0);
+  EXPECT_LE(most_hexes_at_a_point(run.hex.mesh), 12u);
+  EXPECT_EQ(run.hex.quality.inverted, 0u);
+  EXPECT_GE(run.hex.quality.min, 0.3);
+  std::printf("gmsh_aorta2's chain: min scaled Jacobian %.3f, at most %zu hexes at a point\n", run.hex.quality.min,
+              most_hexes_at_a_point(run.hex.mesh));
 }
 
 TEST(HexOGrid, TheRadialLayersRefineTheRingAcrossOnly) {

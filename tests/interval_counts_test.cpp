@@ -68,7 +68,7 @@ TEST(IntervalCounts, CoreJunctionsShareOneSpineOfTheRightParity) {
   p.even.assign(p.target.size(), false);
   p.contours = {{{{0}, {1, 2}}}, {{{1, 5}, {3, 4}}}, {{{2, 5}, {6}}}, {{{3, 7}, {8}}}, {{{4, 7}, {9}}}};
   p.where = {"parent", "middle", "child", "grandchild 1", "grandchild 2"};
-  p.core_junctions = {{{1, 2, 5}, {{1, 2}, {1, 5}, {2, 5}}}, {{3, 4, 7}, {{3, 4}, {3, 7}, {4, 7}}}};
+  p.core_junctions = {{{1, 2, 5}, {}, {{1, 2}, {1, 5}, {2, 5}}}, {{3, 4, 7}, {}, {{3, 4}, {3, 7}, {4, 7}}}};
   p.equal_spines = {{0, 1}};
   const IntervalCounts x = solve_interval_counts(p);
   ASSERT_EQ(x.spines.size(), 2u);
@@ -80,6 +80,27 @@ TEST(IntervalCounts, CoreJunctionsShareOneSpineOfTheRightParity) {
     EXPECT_GE(x.segments[s], k + 2) << "segment " << s;
   }
   EXPECT_EQ(x.segments[1] + x.segments[5], x.segments[3] + x.segments[4]);
+}
+
+TEST(IntervalCounts, AChainJunctionsBandHasOneCountOnBothSides) {
+  // Four branch ends as two bifurcations side by side: left (segments 1, 2) and right (3, 4)
+  // each meet the middle (1, 5, 3, 6) and the parent (2, 5, 4, 6); the middle and the parent meet
+  // along a band, segment 5 in front and 6 behind.  Vessel ends 0 (parent), 7, 8, 9.  Alone,
+  // 5 and 6 would round to 3 and 2.
+  IntervalProblem p;
+  p.target = {20.0, 7.0, 7.5, 7.2, 6.8, 3.1, 2.2, 14.0, 14.0, 18.0};
+  p.even.assign(p.target.size(), false);
+  p.contours = {{{{1, 2}, {7}}}, {{{3, 4}, {8}}}, {{{1, 5, 3, 6}, {9}}}, {{{2, 5, 4, 6}, {0}}}};
+  p.where = {"left", "right", "middle", "parent"};
+  p.core_junctions = {{{1, 2, 3, 4}, {{5, 6}}, {{1, 2}, {3, 4}, {1, 5, 3, 6}, {2, 5, 4, 6}}}};
+  const IntervalCounts x = solve_interval_counts(p);
+  const int k = x.spines.at(0);
+  for (int s : {1, 2, 3, 4}) {
+    EXPECT_EQ((x.segments[s] - k) % 2, 0) << "segment " << s;
+    EXPECT_GE(x.segments[s], k + 2) << "segment " << s;
+  }
+  EXPECT_EQ(x.segments[5], x.segments[6]);
+  EXPECT_GE(x.segments[5], 1);
 }
 
 TEST(IntervalCounts, AnInfeasibleBranchIsNamed) {
@@ -109,9 +130,9 @@ TEST(IntervalCounts, MalformedProblemsAreRefused) {
   EXPECT_THROW((void)solve_interval_counts(twice), InternalError);
   EXPECT_THROW((void)solve_interval_counts(IntervalProblem{}), InternalError);
   IntervalProblem core = y_junction(10, 8, 8);
-  core.core_junctions = {{{1, 2, 9}, {}}};
+  core.core_junctions = {{{1, 2, 9}, {}, {}}};
   EXPECT_THROW((void)solve_interval_counts(core), InternalError);
-  core.core_junctions = {{{1, 2, 5}, {}}};
+  core.core_junctions = {{{1, 2, 5}, {}, {}}};
   core.equal_spines = {{0, 1}};
   EXPECT_THROW((void)solve_interval_counts(core), InternalError);
 }

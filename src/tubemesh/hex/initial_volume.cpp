@@ -133,7 +133,9 @@ class BlockVolume {
         if (contour.kind != ContourKind::junction) continue;
         const int V = surface_.parameterization.branches[b].v_intervals;
         const int U = static_cast<int>(quad.grid[b].size()) / V - 1;
-        for (int j = 0; j < V; ++j) ++uses_at_junction_[{contour.node, quad.grid[b][(e == 0 ? 0 : U * V) + j]}];
+        const auto row = quad.grid[b].begin() + (e == 0 ? 0 : static_cast<std::ptrdiff_t>(U) * V);
+        for (int j = 0; j < V; ++j) ++uses_at_junction_[{contour.node, row[j]}];
+        rings_at_junction_[contour.node].emplace_back(row, row + V);
       }
     for (int b = 0; b < static_cast<int>(quad.grid.size()); ++b) build_branch(b, end_label[b], junction_centre);
   }
@@ -205,11 +207,18 @@ class BlockVolume {
     return at->second;
   }
 
-  /// The spine of the junction at `node`: from the triple point with the lower id to the other,
-  /// bending through the junction's centre.
-  const std::vector<int>& spine(int node, int from, int to, const Vec3& centre) {
-    const auto [at, inserted] = spine_points_.emplace(node, std::vector<int>{});
+  /// The spine from triple point `from` to `to` (the lower id first) at the junction at `node`,
+  /// bending through the centre of the contours it separates: at a bifurcation the junction's
+  /// centre, in a chain the three contours through both its ends.
+  const std::vector<int>& spine(int node, int from, int to) {
+    const auto [at, inserted] = spine_points_.emplace(std::make_pair(from, to), std::vector<int>{});
     if (!inserted) return at->second;
+    std::set<int> around;
+    for (const std::vector<int>& ring : rings_at_junction_.at(node))
+      if (std::find(ring.begin(), ring.end(), from) != ring.end() &&
+          std::find(ring.begin(), ring.end(), to) != ring.end())
+        around.insert(ring.begin(), ring.end());
+    const Vec3 centre = builder_.centroid({around.begin(), around.end()});
     const int k = spines_[node];
     const Vec3 a = volume_.cells.points[core_.at(from)], c = volume_.cells.points[core_.at(to)];
     const Vec3 control = 2.0 * centre - 0.5 * (a + c);  // the quadratic through the centre at its middle
@@ -260,7 +269,7 @@ class BlockVolume {
       std::vector<int>& ids = blocks[i];
       ids = ring_core(block, ring, centre, keys, ring_label);
       if (junction)
-        junction_block(block, ring, triple, contour->node, centre, where, ids);
+        junction_block(block, ring, triple, contour->node, where, ids);
       else
         plain_block(block, ring_label, ids);
     }
@@ -381,50 +390,77 @@ class BlockVolume {
         ids[block.at(x, y)] = builder_.add_point(coons(boundary, block.P, block.Q, x, y), label);
   }
 
-  /// A junction ring's block: the spine across it between the triple points, which must sit on
-  /// two opposite sides at one height, and on either side a sheet shared with the branch beyond.
+  /// A junction ring's block: the spines across it, each between two triple points on opposite
+  /// sides at one height, all along one direction; between the block's side and the first or last
+  /// spine a sheet shared with the branch beyond, between two spines a band shared likewise.
   void junction_block(const Block& block, const std::vector<int>& ring, const std::vector<int>& triple, int node,
-                      const Vec3& centre, const std::string& where, std::vector<int>& ids) {
-    ensure(triple.size() == 2, kStage,
-           where + ": " + std::to_string(triple.size()) + " points of its junction contour are on all three rings");
+                      const std::string& where, std::vector<int>& ids) {
+    const auto fail = [&](const std::string& problem) {
+      std::string points;
+      for (int j : triple) points += (points.empty() ? "" : ", ") + std::to_string(j);
+      throw InternalError(kStage, where + ": its junction contour's triple points (ring points " + points + ") " +
+                                      problem + ", in its O-grid block of " + std::to_string(block.P) + " x " +
+                                      std::to_string(block.Q) + " for spines of " + std::to_string(spines_[node]));
+    };
+    if (triple.empty() || triple.size() % 2 != 0) fail("are not in pairs");
+    // Along the spines: x when they join the sides x = 0 and x = P, else y.
     const auto [x0, y0] = block.boundary_point(triple[0]);
-    const auto [x1, y1] = block.boundary_point(triple[1]);
-    // Along the spine: x when it joins the sides x = 0 and x = P, else y.
-    const bool along_x = (x0 == 0 && x1 == block.P) || (x1 == 0 && x0 == block.P);
-    const bool along_y = (y0 == 0 && y1 == block.Q) || (y1 == 0 && y0 == block.Q);
+    const bool along_x = x0 == 0 || x0 == block.P;
     const int length = along_x ? block.P : block.Q, height = along_x ? block.Q : block.P;
-    const int level = along_x ? y0 : x0;
-    ensure(
-        (along_x || along_y) && level == (along_x ? y1 : x1) && level > 0 && level < height && spines_[node] == length,
-        kStage,
-        where + ": its junction contour's triple points (ring points " + std::to_string(triple[0]) + ", " +
-            std::to_string(triple[1]) + ") do not sit across its O-grid block of " + std::to_string(block.P) + " x " +
-            std::to_string(block.Q) + " at one height, for a spine of " + std::to_string(spines_[node]));
+    if (spines_[node] != length) fail("do not span the block");
+    std::map<int, std::array<int, 2>> level;  // height -> the triple points at along = 0 and = length
+    for (int j : triple) {
+      const auto [x, y] = block.boundary_point(j);
+      const int along = along_x ? x : y, across = along_x ? y : x;
+      if ((along != 0 && along != length) || across <= 0 || across >= height) fail("do not sit on two opposite sides");
+      auto& pair = level.try_emplace(across, std::array<int, 2>{-1, -1}).first->second;
+      if (pair[along == 0 ? 0 : 1] >= 0) fail("are not one on each side at every height");
+      pair[along == 0 ? 0 : 1] = ring[j];
+    }
     const auto cell = [&](int along, int across) {
       return along_x ? block.at(along, across) : block.at(across, along);
     };
-    // The triple point at along = 0.
-    const int start = ring[(along_x ? x0 : y0) == 0 ? triple[0] : triple[1]];
-    const int other = ring[(along_x ? x0 : y0) == 0 ? triple[1] : triple[0]];
-    const int from = std::min(start, other);
-    const std::vector<int>& line = spine(node, from, std::max(start, other), centre);
-    const auto canonical = [&](int along) { return start == from ? along : length - along; };
-    for (int along = 0; along <= length; ++along) ids[cell(along, level)] = line[canonical(along)];
-    for (const bool low : {true, false}) {
-      const int first = low ? 0 : level, last = low ? level : height;
-      // The sheet is named by its two corners on the block's side away from the spine.
-      const int side = low ? 0 : height;
-      const std::pair<int, int> sheet =
-          std::minmax(ring[block.ring_index(along_x ? 0 : side, along_x ? side : 0)],
-                      ring[block.ring_index(along_x ? length : side, along_x ? side : length)]);
+    // Each spine from its lower triple point: canonical(spine, along) is its index there.
+    std::vector<int> heights, spine_key;
+    for (const auto& [across, pair] : level) {
+      if (pair[0] < 0 || pair[1] < 0) fail("are not one on each side at every height");
+      const std::vector<int>& line = spine(node, std::min(pair[0], pair[1]), std::max(pair[0], pair[1]));
+      for (int along = 0; along <= length; ++along)
+        ids[cell(along, across)] = line[pair[0] < pair[1] ? along : length - along];
+      heights.push_back(across);
+      spine_key.push_back(std::min(pair[0], pair[1]));
+    }
+    const auto canonical = [&](std::size_t s, int along) {
+      return level.at(heights[s])[0] == spine_key[s] ? along : length - along;
+    };
+    // Region r lies between heights r - 1 and r (the block's sides are -1 and the last).
+    for (std::size_t r = 0; r <= heights.size(); ++r) {
+      const int first = r == 0 ? 0 : heights[r - 1], last = r == heights.size() ? height : heights[r];
+      std::tuple<int, int, int> sheet;  // a hinged sheet by its corners on the block's side, a band by its spines
+      std::size_t reference = 0;        // the spine its points are counted along and from
+      if (r == 0 || r == heights.size()) {
+        const int side = r == 0 ? 0 : height;
+        const auto corners = std::minmax(ring[block.ring_index(along_x ? 0 : side, along_x ? side : 0)],
+                                         ring[block.ring_index(along_x ? length : side, along_x ? side : length)]);
+        sheet = {corners.first, corners.second, 0};
+        reference = r == 0 ? 0 : heights.size() - 1;
+      } else {
+        sheet = {std::min(spine_key[r - 1], spine_key[r]), std::max(spine_key[r - 1], spine_key[r]), 1};
+        reference = spine_key[r - 1] < spine_key[r] ? r - 1 : r;
+      }
       const auto boundary = [&](int along, int across) {
         return volume_.cells.points[ids[cell(along, first + across)]];
       };
       for (int across = first + 1; across < last; ++across)
         for (int along = 1; along < length; ++along) {
-          const int from_side = low ? across : height - across;
+          // Hinged sheets count their rows from the block's side, bands from their reference spine.
+          const int from = r == 0                ? across
+                           : r == heights.size() ? height - across
+                                                 : std::abs(across - heights[reference]);
           const auto [at, inserted] =
-              sheet_points_.emplace(std::make_tuple(sheet.first, sheet.second, canonical(along), from_side), -1);
+              sheet_points_.emplace(std::make_tuple(std::get<0>(sheet), std::get<1>(sheet), std::get<2>(sheet),
+                                                    canonical(reference, along), from),
+                                    -1);
           if (inserted)
             at->second =
                 builder_.add_point(coons(boundary, length, last - first, along, across - first), kInteriorPoint);
@@ -440,10 +476,11 @@ class BlockVolume {
   VolumeBuilder builder_;
   std::map<std::pair<int, int>, int> shell_;  // (surface point, layer) -> point between it and its core
   const std::vector<int>& spines_;
-  std::map<int, int> core_;                                     // surface point -> its core point
-  std::map<std::pair<int, int>, int> uses_at_junction_;         // (node, contour point) -> rings through it
-  std::map<int, std::vector<int>> spine_points_;                // node -> spine, from the lower triple point
-  std::map<std::tuple<int, int, int, int>, int> sheet_points_;  // (sheet's corners, along, from side) -> point
+  std::map<int, int> core_;                                          // surface point -> its core point
+  std::map<std::pair<int, int>, int> uses_at_junction_;              // (node, contour point) -> rings through it
+  std::map<int, std::vector<std::vector<int>>> rings_at_junction_;   // node -> its contours' surface points
+  std::map<std::pair<int, int>, std::vector<int>> spine_points_;     // its triple points -> spine, from the first
+  std::map<std::tuple<int, int, int, int, int>, int> sheet_points_;  // (sheet, along, from side) -> point
 };
 
 }  // namespace

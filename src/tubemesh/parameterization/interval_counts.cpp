@@ -68,6 +68,7 @@ std::optional<IntervalCounts> solve(const IntervalProblem& problem, int skip) {
       core[j].m.push_back(++columns);
       rows.push_back({{{s + 1, 1.0}, {core[j].m.back(), -2.0}, {core[j].spine, -1.0}}, GLP_FX, 0.0});
     }
+    for (const auto& [a, b] : junction.bands) rows.push_back({{{a + 1, 1.0}, {b + 1, -1.0}}, GLP_FX, 0.0});
     for (const std::vector<int>& contour : junction.contours) {
       core[j].square.push_back(++columns);
       double target = 0.0;
@@ -202,6 +203,7 @@ IntervalCounts solve_interval_counts(const IntervalProblem& problem) {
   };
   for (const IntervalProblem::CoreJunction& junction : problem.core_junctions) {
     std::for_each(junction.segments.begin(), junction.segments.end(), check_segment);
+    for (const auto& band : junction.bands) std::for_each(band.begin(), band.end(), check_segment);
     for (const std::vector<int>& contour : junction.contours)
       std::for_each(contour.begin(), contour.end(), check_segment);
   }

@@ -17,11 +17,14 @@ struct IntervalProblem {
   std::vector<std::string> where;  ///< per branch, where it is (named when the program is infeasible)
   int minimum = 4;                 ///< fewest intervals around any contour
   /// Junctions whose volume gets an O-grid core (none: no core constraints).  The core's square
-  /// block of every branch is cut across at the junction by a spine of k intervals shared by the
-  /// junction's branches, so each of its segments counts k + 2 m (m >= 1, the rows between the
-  /// spine and the block's side) and k is close to a quarter of every branch's count around.
+  /// block of every branch is cut across at the junction by spines of k intervals, parallel and
+  /// all of one count k (a bifurcation has one, a chain of n branch ends n - 2).  A sheet hinged
+  /// on one spine meets the wall along one segment of k + 2 m (m >= 1, the rows between the spine
+  /// and the block's side); a band between two spines meets it along two segments of one count
+  /// (its rows).  k is close to a quarter of every branch's count around.
   struct CoreJunction {
-    std::vector<int> segments;               ///< its contour segments
+    std::vector<int> segments;               ///< its hinged sheets' segments
+    std::vector<std::array<int, 2>> bands;   ///< per band, its two segments
     std::vector<std::vector<int>> contours;  ///< per branch around it, that branch's segments there
   };
   std::vector<CoreJunction> core_junctions;

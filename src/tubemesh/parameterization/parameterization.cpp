@@ -447,11 +447,22 @@ BranchParameterization map_branch(BranchWork& work, const DecompositionResult& d
   return result;
 }
 
-/// Why the tree's cores must be fans (empty: they can be O-grids): the block template needs
-/// every junction to be a bifurcation whose three contours each have two open segments, one
-/// shared with each of the other branches.
-std::string fan_reason(const DecompositionResult& decomposition, const SegmentTable& table) {
+/// The O-grid cores' layout: why the tree's cores must be fans (empty: they can be O-grids), and
+/// which segments bound a band between two spines.
+struct CoreLayout {
+  std::string fan_reason;
+  std::vector<bool> in_band;                                // per distinct segment
+  std::map<int, std::vector<std::array<int, 2>>> bands_at;  // junction node -> its bands' segments
+};
+
+/// The block template cuts every junction contour's block across by parallel spines: a junction
+/// is a chain of bifurcations.  Around each contour, two neighbours meet it once (the sheets
+/// hinged on its first and last spine, which hold the block's corners), and the others twice, in
+/// mirrored order on its two sides (the bands between consecutive spines, one segment each side).
+CoreLayout core_layout(const DecompositionResult& decomposition, const SegmentTable& table) {
   const CenterlineResult& centerline = decomposition.centerline;
+  CoreLayout layout;
+  layout.in_band.assign(table.chain.size(), false);
   std::map<int, std::vector<std::pair<int, int>>> contours_at;  // junction node -> (branch, end)
   for (int b = 0; b < static_cast<int>(decomposition.branches.size()); ++b)
     for (int e = 0; e < 2; ++e) {
@@ -460,32 +471,65 @@ std::string fan_reason(const DecompositionResult& decomposition, const SegmentTa
     }
   for (const auto& [node, contours] : contours_at) {
     const std::string where = "the junction at " + format_position(centerline.graph.nodes[node].position);
-    if (contours.size() != 3) return where + " joins " + std::to_string(contours.size()) + " branch ends, not 3";
     for (const auto& [b, e] : contours) {
       const auto& segments = decomposition.branches[b].contours[e].segments;
-      std::set<int> neighbours;
-      for (const ContourSegment& segment : segments) neighbours.insert(segment.neighbour);
-      neighbours.erase(b);
+      const int n = static_cast<int>(segments.size());
+      std::map<int, int> meetings;  // neighbour -> segments along it
       bool closed = false;
+      for (const ContourSegment& segment : segments) ++meetings[segment.neighbour];
       for (const SegmentUse& use : table.of_branch[b][e]) closed = closed || table.closed[use.id];
-      if (segments.size() != 2 || neighbours.size() != 2 || closed)
-        return where + ": " + describe_branch(centerline, b) + " meets the others along " +
-               std::to_string(segments.size()) + " segment(s)";
+      std::vector<int> once;
+      for (int k = 0; k < n; ++k)
+        if (meetings[segments[k].neighbour] == 1) once.push_back(k);
+      bool chain = !closed && !meetings.contains(b) && once.size() == 2 &&
+                   std::all_of(meetings.begin(), meetings.end(), [](const auto& m) { return m.second <= 2; });
+      // The segments strictly between the two met once, either way round.
+      const auto between = [&](int from, int to) {
+        std::vector<int> ks;
+        for (int k = (from + 1) % n; k != to; k = (k + 1) % n) ks.push_back(k);
+        return ks;
+      };
+      std::vector<int> one_side, other_side;
+      if (chain) {
+        one_side = between(once[0], once[1]);
+        other_side = between(once[1], once[0]);
+        std::reverse(other_side.begin(), other_side.end());
+        chain = one_side.size() == other_side.size();
+        for (std::size_t k = 0; chain && k < one_side.size(); ++k)
+          chain = segments[one_side[k]].neighbour == segments[other_side[k]].neighbour;
+      }
+      if (!chain)
+        return {where + ": " + describe_branch(centerline, b) + " meets the others along " + std::to_string(n) +
+                    " segment(s), not as a chain of bifurcations",
+                {},
+                {}};
+      auto& bands = layout.bands_at[node];
+      for (std::size_t k = 0; k < one_side.size(); ++k) {
+        const int x = table.of_branch[b][e][one_side[k]].id, y = table.of_branch[b][e][other_side[k]].id;
+        layout.in_band[x] = layout.in_band[y] = true;
+        const std::array<int, 2> band{std::min(x, y), std::max(x, y)};
+        if (std::find(bands.begin(), bands.end(), band) == bands.end()) bands.push_back(band);
+      }
     }
   }
-  return {};
+  return layout;
 }
 
-/// The O-grid block's corners on a junction contour's grid, in the grid's order: a segment of n
-/// intervals has the spine's k intervals in its middle, so corners at (n - k) / 2 and (n + k) / 2
-/// past the segment's start.  The first corner starts a side along the spine.
+/// The O-grid block's corners on a junction contour's grid, in the grid's order: a hinged
+/// sheet's segment of n intervals has the spine's k intervals in its middle, so corners at
+/// (n - k) / 2 and (n + k) / 2 past the segment's start; a band's segments have none.  The first
+/// corner starts a side along the spine.
 std::vector<int> block_corners(const std::vector<SegmentUse>& uses, bool first_contour, const std::vector<int>& count,
-                               int spine) {
+                               int spine, const std::vector<bool>& in_band) {
   std::vector<SegmentUse> order = uses;
   if (!first_contour) std::reverse(order.begin(), order.end());
   std::vector<int> corners;
   int start = 0;
   for (const SegmentUse& use : order) {
+    if (in_band[use.id]) {
+      start += count[use.id];
+      continue;
+    }
     const int m = (count[use.id] - spine) / 2;
     corners.push_back(start + m);
     corners.push_back(start + m + spine);
@@ -549,7 +593,9 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
   }
   // The O-grid core's constraints: per junction its segments; per branch between two junctions
   // one spine count at both; vessel ends even, so that a lone tube's block has two equal halves.
-  result.fan_reason = options.block_core ? fan_reason(decomposition, table) : "asked for (block_core off, --core fan)";
+  const CoreLayout layout = options.block_core ? core_layout(decomposition, table)
+                                               : CoreLayout{"asked for (block_core off, --core fan)", {}, {}};
+  result.fan_reason = layout.fan_reason;
   std::map<int, int> core_junction_of_node;
   if (result.fan_reason.empty()) {
     for (int b = 0; b < branch_count; ++b)
@@ -563,9 +609,11 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
         if (inserted) problem.core_junctions.emplace_back();
         IntervalProblem::CoreJunction& junction = problem.core_junctions[found->second];
         junction.contours.emplace_back();
+        if (inserted) junction.bands = layout.bands_at.at(contour.node);
         for (const SegmentUse& use : table.of_branch[b][e]) {
           junction.contours.back().push_back(use.id);
-          if (std::find(junction.segments.begin(), junction.segments.end(), use.id) == junction.segments.end())
+          if (!layout.in_band[use.id] &&
+              std::find(junction.segments.begin(), junction.segments.end(), use.id) == junction.segments.end())
             junction.segments.push_back(use.id);
         }
       }
@@ -667,8 +715,9 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
       // the other contour's corners onto the reference's are allowed.
       std::vector<int> wanted, corners;
       if (spine[b][0] > 0 && spine[b][1] > 0) {
-        wanted = block_corners(table.of_branch[b][reference], reference == 0, count, spine[b][reference]);
-        corners = block_corners(table.of_branch[b][other], other == 0, count, spine[b][other]);
+        wanted =
+            block_corners(table.of_branch[b][reference], reference == 0, count, spine[b][reference], layout.in_band);
+        corners = block_corners(table.of_branch[b][other], other == 0, count, spine[b][other], layout.in_band);
         std::sort(wanted.begin(), wanted.end());
       }
       const auto aligned = [&](int turn) {
@@ -702,8 +751,8 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
     // The block from a junction's contour (the other's turned by its shift), else a lone tube's.
     const int at_junction = spine[b][reference] > 0 ? reference : spine[b][other] > 0 ? other : -1;
     if (at_junction >= 0) {
-      const std::vector<int> corners =
-          block_corners(table.of_branch[b][at_junction], at_junction == 0, count, spine[b][at_junction]);
+      const std::vector<int> corners = block_corners(table.of_branch[b][at_junction], at_junction == 0, count,
+                                                     spine[b][at_junction], layout.in_band);
       const int turn = at_junction == other ? static_cast<int>(other_shift) : 0;
       block[b] = {((corners[0] - turn) % total + total) % total, spine[b][at_junction]};
     } else if (result.fan_reason.empty()) {
