@@ -279,11 +279,25 @@ TEST(HexOGrid, BifurcationsGetABlockCoreWithNoCrowdedAxisAndOthersTheFanSayingWh
     EXPECT_EQ(run.hex.radial_layers, 2);
     EXPECT_EQ(run.hex.quality.inverted, 0u);
   }
-  const HexRun trifurcation = meshed(testing::soup_of(synth::make_example("trifurcation").surface));
-  EXPECT_EQ(trifurcation.hex.core, "fan");
-  EXPECT_NE(trifurcation.hex.fan_reason.find("not as a chain of bifurcations"), std::string::npos)
-      << trifurcation.hex.fan_reason;
-  EXPECT_GE(most_hexes_at_a_point(trifurcation.hex.mesh), 24u);
+  const HexRun quadfurcation = meshed(testing::soup_of(synth::make_example("quadfurcation").surface));
+  EXPECT_EQ(quadfurcation.hex.core, "fan");
+  EXPECT_NE(quadfurcation.hex.fan_reason.find("neither a chain of bifurcations nor two crossing spines"),
+            std::string::npos)
+      << quadfurcation.hex.fan_reason;
+  EXPECT_GE(most_hexes_at_a_point(quadfurcation.hex.mesh), 24u);
+}
+
+TEST(HexOGrid, ATrifurcationGetsTwoCrossingSpines) {
+  // Each of the 4 branch ends meets the other three: the junction's centre is where the two
+  // spines cross, shared by the 4 blocks' 4 hexes each.
+  const HexRun run = meshed(testing::soup_of(synth::make_example("trifurcation").surface));
+  EXPECT_EQ(run.hex.core, "ogrid");
+  EXPECT_EQ(run.hex.fan_reason, "");
+  EXPECT_EQ(run.hex.quality.inverted, 0u);
+  EXPECT_LE(most_hexes_at_a_point(run.hex.mesh), 16u);
+  EXPECT_GE(run.hex.quality.min, 0.3);
+  std::printf("trifurcation: min scaled Jacobian %.3f, at most %zu hexes at a point\n", run.hex.quality.min,
+              most_hexes_at_a_point(run.hex.mesh));
 }
 
 TEST(HexOGrid, AChainOfBifurcationsGetsParallelSpines) {

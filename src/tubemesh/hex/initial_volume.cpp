@@ -269,7 +269,7 @@ class BlockVolume {
       std::vector<int>& ids = blocks[i];
       ids = ring_core(block, ring, centre, keys, ring_label);
       if (junction)
-        junction_block(block, ring, triple, contour->node, where, ids);
+        junction_block(block, ring, triple, contour->node, centre, where, ids);
       else
         plain_block(block, ring_label, ids);
     }
@@ -390,11 +390,88 @@ class BlockVolume {
         ids[block.at(x, y)] = builder_.add_point(coons(boundary, block.P, block.Q, x, y), label);
   }
 
+  /// The half-spine from the centre of the junction at `node` (index 0) straight to triple point
+  /// t's core point (index `length`).
+  const std::vector<int>& half_spine(int node, int t, int length, const Vec3& centre, const std::string& where) {
+    const auto [at, inserted] = half_spine_points_.emplace(t, std::vector<int>{});
+    if (inserted) {
+      const auto [middle, created] = centre_point_.emplace(node, -1);
+      if (created) middle->second = builder_.add_point(centre, kInteriorPoint);
+      const Vec3 from = volume_.cells.points[middle->second], to = volume_.cells.points[core_.at(t)];
+      at->second.push_back(middle->second);
+      for (int i = 1; i < length; ++i)
+        at->second.push_back(
+            builder_.add_point(from + (static_cast<double>(i) / length) * (to - from), kInteriorPoint));
+      at->second.push_back(core_.at(t));
+    }
+    if (static_cast<int>(at->second.size()) != length + 1)
+      throw InternalError(kStage, where + ": a half-spine of " + std::to_string(length) + " intervals, of " +
+                                      std::to_string(at->second.size() - 1) + " in another branch's block");
+    return at->second;
+  }
+
+  /// A block at two crossing spines: the whole spine across it between the triple points `ends`
+  /// (at along = 0 and along = length, height `level`), through the centre at `middle` where half
+  /// of the other spine leaves it at a right angle for `arm`, on the side `arm_side`; beyond the
+  /// spine the sheet hinged on it, on either side of the half the two sheets it shares with one
+  /// half each.
+  void crossing_block(const Block& block, const std::vector<int>& ring, bool along_x, std::array<int, 2> ends,
+                      int level, int middle, int arm, int arm_side, int node, const Vec3& centre,
+                      const std::string& where, std::vector<int>& ids) {
+    const int length = along_x ? block.P : block.Q, height = along_x ? block.Q : block.P;
+    const auto cell = [&](int along, int across) {
+      return along_x ? block.at(along, across) : block.at(across, along);
+    };
+    const auto ring_point = [&](int along, int across) {
+      return ring[along_x ? block.ring_index(along, across) : block.ring_index(across, along)];
+    };
+    const std::vector<int>& before = half_spine(node, ends[0], middle, centre, where);
+    const std::vector<int>& after = half_spine(node, ends[1], length - middle, centre, where);
+    const std::vector<int>& half = half_spine(node, arm, std::abs(arm_side - level), centre, where);
+    for (int along = 0; along <= length; ++along)
+      ids[cell(along, level)] = along <= middle ? before[middle - along] : after[along - middle];
+    for (int across = std::min(level, arm_side); across <= std::max(level, arm_side); ++across)
+      ids[cell(middle, across)] = half[std::abs(across - level)];
+    const auto fill = [&](int along0, int along1, int across0, int across1, const auto& key) {
+      const auto boundary = [&](int along, int across) {
+        return volume_.cells.points[ids[cell(along0 + along, across0 + across)]];
+      };
+      for (int across = across0 + 1; across < across1; ++across)
+        for (int along = along0 + 1; along < along1; ++along) {
+          const auto [at, inserted] = sheet_points_.emplace(key(along, across), -1);
+          if (inserted)
+            at->second = builder_.add_point(
+                coons(boundary, along1 - along0, across1 - across0, along - along0, across - across0), kInteriorPoint);
+          ids[cell(along, across)] = at->second;
+        }
+    };
+    // The hinged sheet, by its corners on the block's far side, counted along the spine from its
+    // lower triple point and from that side.
+    const int far = arm_side == 0 ? height : 0;
+    const std::pair<int, int> corners =
+        std::minmax(ring_point(0, far), ring_point(length, far));  // by value: minmax returns references
+    fill(0, length, std::min(level, far), std::max(level, far), [&](int along, int across) {
+      return std::make_tuple(corners.first, corners.second, 0, ends[0] < ends[1] ? along : length - along,
+                             std::abs(across - far));
+    });
+    // The two sheets of one half each, by their block corner, counted from the centre along the
+    // halves in the order of their triple points.
+    for (const bool first : {true, false}) {
+      const int end = first ? ends[0] : ends[1];
+      const int corner = ring_point(first ? 0 : length, arm_side);
+      fill(first ? 0 : middle, first ? middle : length, std::min(level, arm_side), std::max(level, arm_side),
+           [&](int along, int across) {
+             const int on_spine = std::abs(along - middle), on_half = std::abs(across - level);
+             return std::make_tuple(corner, -1, 2, end < arm ? on_spine : on_half, end < arm ? on_half : on_spine);
+           });
+    }
+  }
+
   /// A junction ring's block: the spines across it, each between two triple points on opposite
   /// sides at one height, all along one direction; between the block's side and the first or last
   /// spine a sheet shared with the branch beyond, between two spines a band shared likewise.
   void junction_block(const Block& block, const std::vector<int>& ring, const std::vector<int>& triple, int node,
-                      const std::string& where, std::vector<int>& ids) {
+                      const Vec3& centre, const std::string& where, std::vector<int>& ids) {
     const auto fail = [&](const std::string& problem) {
       std::string points;
       for (int j : triple) points += (points.empty() ? "" : ", ") + std::to_string(j);
@@ -402,6 +479,30 @@ class BlockVolume {
                                       problem + ", in its O-grid block of " + std::to_string(block.P) + " x " +
                                       std::to_string(block.Q) + " for spines of " + std::to_string(spines_[node]));
     };
+    if (triple.size() == 3) {
+      // Crossing spines: two triple points face each other across the block, the third is on a
+      // side between them.
+      for (int t = 0; t < 3; ++t) {
+        const auto [xa, ya] = block.boundary_point(triple[(t + 1) % 3]);
+        const auto [xb, yb] = block.boundary_point(triple[(t + 2) % 3]);
+        const auto [xc, yc] = block.boundary_point(triple[t]);
+        for (const bool along_x : {true, false}) {
+          const int length = along_x ? block.P : block.Q, height = along_x ? block.Q : block.P;
+          const int along_a = along_x ? xa : ya, along_b = along_x ? xb : yb, across_a = along_x ? ya : xa,
+                    across_b = along_x ? yb : xb, along_c = along_x ? xc : yc, across_c = along_x ? yc : xc;
+          if (along_a + along_b != length || along_a * along_b != 0 || across_a != across_b || across_a <= 0 ||
+              across_a >= height || (across_c != 0 && across_c != height) || along_c <= 0 || along_c >= length)
+            continue;
+          const std::array<int, 2> ends =
+              along_a == 0 ? std::array<int, 2>{ring[triple[(t + 1) % 3]], ring[triple[(t + 2) % 3]]}
+                           : std::array<int, 2>{ring[triple[(t + 2) % 3]], ring[triple[(t + 1) % 3]]};
+          crossing_block(block, ring, along_x, ends, across_a, along_c, ring[triple[t]], across_c, node, centre, where,
+                         ids);
+          return;
+        }
+      }
+      fail("are not a spine across and half a spine to a side between");
+    }
     if (triple.empty() || triple.size() % 2 != 0) fail("are not in pairs");
     // Along the spines: x when they join the sides x = 0 and x = P, else y.
     const auto [x0, y0] = block.boundary_point(triple[0]);
@@ -480,6 +581,8 @@ class BlockVolume {
   std::map<std::pair<int, int>, int> uses_at_junction_;              // (node, contour point) -> rings through it
   std::map<int, std::vector<std::vector<int>>> rings_at_junction_;   // node -> its contours' surface points
   std::map<std::pair<int, int>, std::vector<int>> spine_points_;     // its triple points -> spine, from the first
+  std::map<int, std::vector<int>> half_spine_points_;                // triple point -> half-spine from the centre
+  std::map<int, int> centre_point_;                                  // node -> the crossing spines' centre
   std::map<std::tuple<int, int, int, int, int>, int> sheet_points_;  // (sheet, along, from side) -> point
 };
 

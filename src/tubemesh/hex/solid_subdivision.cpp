@@ -236,7 +236,17 @@ SubdividedMesh subdivide(const CellComplex& cells) {
     if (topology.face_uses[f] != 1) continue;
     const int at = topology.occurrence_start[topology.face_occurrence[f]];
     int patch = 0;
-    for (int i = 0; i < cells.data[at]; ++i) patch = std::max(patch, cells.point_label[cells.data[at + 1 + i]]);
+    Vec3 centre = Vec3::Zero();
+    bool inside = false;  // a point inside the volume: the face is a crack between cells, not wall
+    for (int i = 0; i < cells.data[at]; ++i) {
+      const int v = cells.data[at + 1 + i];
+      patch = std::max(patch, cells.point_label[v]);
+      inside = inside || cells.point_label[v] == kInteriorPoint;
+      centre += cells.points[v] / cells.data[at];
+    }
+    if (inside)
+      throw InternalError(kStage, "the volume is cracked: a face at " + format_position(centre) +
+                                      " bounds one cell but has a point inside the volume");
     boundary_faces.push_back(f);
     boundary_patch.push_back(patch);
   }

@@ -38,7 +38,8 @@ struct Row {
 };
 
 /// Columns: 1..n the counts, n+1..2n the deviations, then one half-count per even segment, then
-/// per core junction its spine, its segments' m and its branches' departures from a square block.
+/// per core junction its spine lengths, its hinged sheets' m and its contours' departures from a
+/// square block.
 /// `skip` leaves out one branch's equal-sums row (to find which branch makes it infeasible).
 std::optional<IntervalCounts> solve(const IntervalProblem& problem, int skip) {
   const int n = static_cast<int>(problem.target.size());
@@ -55,26 +56,35 @@ std::optional<IntervalCounts> solve(const IntervalProblem& problem, int skip) {
     }
   }
   struct CoreColumns {
-    int spine = 0;
-    std::vector<int> m;       // per segment of the junction
-    std::vector<int> square;  // per contour of the junction: |4 k - its count|
+    std::vector<int> lengths;
+    std::vector<int> m;       // per hinged sheet
+    std::vector<int> square;  // per contour of the junction: |4 side - its count|
     std::vector<double> square_weight;
   };
   std::vector<CoreColumns> core(problem.core_junctions.size());
   for (std::size_t j = 0; j < core.size(); ++j) {
     const IntervalProblem::CoreJunction& junction = problem.core_junctions[j];
-    core[j].spine = ++columns;
-    for (int s : junction.segments) {
-      core[j].m.push_back(++columns);
-      rows.push_back({{{s + 1, 1.0}, {core[j].m.back(), -2.0}, {core[j].spine, -1.0}}, GLP_FX, 0.0});
+    for (int l = 0; l < junction.lengths; ++l) core[j].lengths.push_back(++columns);
+    for (const IntervalProblem::Sheet& sheet : junction.sheets) {
+      Row row{{{sheet.segment + 1, 1.0}}, GLP_FX, 0.0};
+      for (int l : sheet.lengths) row.terms.emplace_back(core[j].lengths[l], -1.0);
+      if (sheet.hinged) {
+        core[j].m.push_back(++columns);
+        row.terms.emplace_back(columns, -2.0);
+      }
+      rows.push_back(row);
     }
     for (const auto& [a, b] : junction.bands) rows.push_back({{{a + 1, 1.0}, {b + 1, -1.0}}, GLP_FX, 0.0});
-    for (const std::vector<int>& contour : junction.contours) {
+    for (std::size_t c = 0; c < junction.contours.size(); ++c) {
       core[j].square.push_back(++columns);
       double target = 0.0;
-      Row above{{{core[j].spine, 4.0}, {columns, -1.0}}, GLP_UP, 0.0};  // d >= 4 k - sum
-      Row below{{{core[j].spine, 4.0}, {columns, 1.0}}, GLP_LO, 0.0};   // d >= sum - 4 k
-      for (int s : contour) {
+      Row above{{{columns, -1.0}}, GLP_UP, 0.0};  // d >= 4 side - sum
+      Row below{{{columns, 1.0}}, GLP_LO, 0.0};   // d >= sum - 4 side
+      for (int l : junction.sides[c]) {
+        above.terms.emplace_back(core[j].lengths[l], 4.0);
+        below.terms.emplace_back(core[j].lengths[l], 4.0);
+      }
+      for (int s : junction.contours[c]) {
         above.terms.emplace_back(s + 1, -1.0);
         below.terms.emplace_back(s + 1, -1.0);
         target += problem.target[s];
@@ -84,8 +94,24 @@ std::optional<IntervalCounts> solve(const IntervalProblem& problem, int skip) {
       core[j].square_weight.push_back(0.25 / std::max(target, 1.0));
     }
   }
-  for (const auto& [a, b] : problem.equal_spines)
-    rows.push_back({{{core[a].spine, 1.0}, {core[b].spine, -1.0}}, GLP_FX, 0.0});
+  for (const auto& ends : problem.equal_sides) {
+    Row equal{{}, GLP_FX, 0.0};
+    for (int e = 0; e < 2; ++e) {
+      const auto [j, c] = ends[e];
+      for (int l : problem.core_junctions[j].sides[c])
+        equal.terms.emplace_back(core[j].lengths[l], e == 0 ? 1.0 : -1.0);
+    }
+    std::sort(equal.terms.begin(), equal.terms.end());  // one column twice (a loop) is summed
+    std::vector<std::pair<int, double>> merged;
+    for (const auto& term : equal.terms) {
+      if (!merged.empty() && merged.back().first == term.first)
+        merged.back().second += term.second;
+      else
+        merged.push_back(term);
+    }
+    std::erase_if(merged, [](const auto& term) { return term.second == 0.0; });
+    if (!merged.empty()) rows.push_back({merged, GLP_FX, 0.0});
+  }
   for (int b = 0; b < static_cast<int>(problem.contours.size()); ++b) {
     const auto& [first, second] = problem.contours[b];
     for (const auto* contour : {&first, &second}) {
@@ -128,8 +154,10 @@ std::optional<IntervalCounts> solve(const IntervalProblem& problem, int skip) {
       glp_set_col_kind(lp.get(), column, GLP_IV);
       glp_set_col_bnds(lp.get(), column, GLP_LO, 1.0, 0.0);
     }
-    glp_set_col_kind(lp.get(), junction.spine, GLP_IV);
-    glp_set_col_bnds(lp.get(), junction.spine, GLP_LO, 1.0, 0.0);
+    for (int column : junction.lengths) {
+      glp_set_col_kind(lp.get(), column, GLP_IV);
+      glp_set_col_bnds(lp.get(), column, GLP_LO, 1.0, 0.0);
+    }
     for (std::size_t c = 0; c < junction.square.size(); ++c) {
       glp_set_col_bnds(lp.get(), junction.square[c], GLP_LO, 0.0, 0.0);
       glp_set_obj_coef(lp.get(), junction.square[c], junction.square_weight[c]);
@@ -173,8 +201,11 @@ std::optional<IntervalCounts> solve(const IntervalProblem& problem, int skip) {
   IntervalCounts counts;
   for (int s = 0; s < n; ++s)
     counts.segments.push_back(static_cast<int>(std::lround(glp_mip_col_val(lp.get(), s + 1))));
-  for (const CoreColumns& junction : core)
-    counts.spines.push_back(static_cast<int>(std::lround(glp_mip_col_val(lp.get(), junction.spine))));
+  for (const CoreColumns& junction : core) {
+    counts.lengths.emplace_back();
+    for (int column : junction.lengths)
+      counts.lengths.back().push_back(static_cast<int>(std::lround(glp_mip_col_val(lp.get(), column))));
+  }
   return counts;
 }
 
@@ -202,15 +233,29 @@ IntervalCounts solve_interval_counts(const IntervalProblem& problem) {
     ensure(s >= 0 && s < n, kStage, "interval program: core segment " + std::to_string(s) + " of " + std::to_string(n));
   };
   for (const IntervalProblem::CoreJunction& junction : problem.core_junctions) {
-    std::for_each(junction.segments.begin(), junction.segments.end(), check_segment);
+    const auto check_length = [&](int l) {
+      ensure(l >= 0 && l < junction.lengths, kStage,
+             "interval program: spine length " + std::to_string(l) + " of " + std::to_string(junction.lengths));
+    };
+    ensure(junction.lengths >= 1 && junction.sides.size() == junction.contours.size(), kStage,
+           "interval program: a core junction of " + std::to_string(junction.lengths) + " spine lengths, " +
+               std::to_string(junction.contours.size()) + " contours and " + std::to_string(junction.sides.size()) +
+               " block sides");
+    for (const IntervalProblem::Sheet& sheet : junction.sheets) {
+      check_segment(sheet.segment);
+      std::for_each(sheet.lengths.begin(), sheet.lengths.end(), check_length);
+    }
     for (const auto& band : junction.bands) std::for_each(band.begin(), band.end(), check_segment);
     for (const std::vector<int>& contour : junction.contours)
       std::for_each(contour.begin(), contour.end(), check_segment);
+    for (const std::vector<int>& side : junction.sides) std::for_each(side.begin(), side.end(), check_length);
   }
-  for (const auto& pair : problem.equal_spines)
-    for (int j : pair)
-      ensure(j >= 0 && j < junctions, kStage,
-             "interval program: core junction " + std::to_string(j) + " of " + std::to_string(junctions));
+  for (const auto& ends : problem.equal_sides)
+    for (const auto& [j, c] : ends)
+      ensure(j >= 0 && j < junctions && c >= 0 && c < static_cast<int>(problem.core_junctions[j].contours.size()),
+             kStage,
+             "interval program: contour " + std::to_string(c) + " of core junction " + std::to_string(j) + " of " +
+                 std::to_string(junctions));
   glp_term_out(GLP_OFF);
   if (auto count = solve(problem, -1)) return *count;
   for (int b = 0; b < static_cast<int>(problem.contours.size()); ++b)

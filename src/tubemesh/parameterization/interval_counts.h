@@ -16,34 +16,42 @@ struct IntervalProblem {
   std::vector<std::array<std::vector<int>, 2>> contours;
   std::vector<std::string> where;  ///< per branch, where it is (named when the program is infeasible)
   int minimum = 4;                 ///< fewest intervals around any contour
-  /// Junctions whose volume gets an O-grid core (none: no core constraints).  The core's square
-  /// block of every branch is cut across at the junction by spines of k intervals, parallel and
-  /// all of one count k (a bifurcation has one, a chain of n branch ends n - 2).  A sheet hinged
-  /// on one spine meets the wall along one segment of k + 2 m (m >= 1, the rows between the spine
-  /// and the block's side); a band between two spines meets it along two segments of one count
-  /// (its rows).  k is close to a quarter of every branch's count around.
+  /// Junctions whose volume gets an O-grid core (none: no core constraints).  Every branch's
+  /// block is cut at the junction by spines made of spine lengths (at least 1 each): a bifurcation
+  /// or a chain of them has parallel spines of one length k; two spines crossing at the centre
+  /// have a length per half.  A sheet meets the wall along one segment that counts its spine
+  /// lengths, plus 2 m (m >= 1, its rows) when it is hinged on its spine (its two halves in line);
+  /// a band between two parallel spines meets it along two segments of one count (its rows).  A
+  /// contour's block has the side of its spine's lengths, close to a quarter of its count around.
+  struct Sheet {
+    int segment = -1;
+    std::vector<int> lengths;  ///< the junction's spine lengths it spans
+    bool hinged = true;
+  };
   struct CoreJunction {
-    std::vector<int> segments;               ///< its hinged sheets' segments
+    int lengths = 1;                         ///< spine lengths
+    std::vector<Sheet> sheets;               ///< every segment of the junction but the bands'
     std::vector<std::array<int, 2>> bands;   ///< per band, its two segments
-    std::vector<std::vector<int>> contours;  ///< per branch around it, that branch's segments there
+    std::vector<std::vector<int>> contours;  ///< per branch end around it, that contour's segments
+    std::vector<std::vector<int>> sides;     ///< per branch end, the lengths of its block's side
   };
   std::vector<CoreJunction> core_junctions;
-  /// Pairs of core junctions joined by a branch: the branch's block is swept from one to the
-  /// other, so both spines have one count.
-  std::vector<std::array<int, 2>> equal_spines;
+  /// Per branch between two core junctions, (junction, contour) at either end: the branch's block
+  /// is swept from one to the other, so both block sides have one count.
+  std::vector<std::array<std::array<int, 2>, 2>> equal_sides;
 };
 
 /// \brief The program's solution.
 struct IntervalCounts {
-  std::vector<int> segments;  ///< per segment
-  std::vector<int> spines;    ///< per core junction, its spine's count k
+  std::vector<int> segments;              ///< per segment
+  std::vector<std::vector<int>> lengths;  ///< per core junction, its spine lengths
 };
 
 /// \brief Solves the program with GLPK: integer counts, each at least 1, equal sums on both
 /// contours of every branch, at least `minimum` around every contour, and as close as possible
 /// to the targets (the sum of relative deviations is minimised; the paper minimises the total
 /// count within bounds, which ties the result to the bounds' width); with core junctions, their
-/// constraints too, a branch's departure from a square block (|4 k - its count|) costing a
+/// constraints too, a branch's departure from a square block (|4 side - its count|) costing a
 /// quarter of a segment's relative deviation.
 /// \throw NotMeshableError (stage "parameterization") naming a branch whose constraint makes the
 /// program infeasible

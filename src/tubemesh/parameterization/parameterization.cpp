@@ -447,18 +447,64 @@ BranchParameterization map_branch(BranchWork& work, const DecompositionResult& d
   return result;
 }
 
-/// The O-grid cores' layout: why the tree's cores must be fans (empty: they can be O-grids), and
-/// which segments bound a band between two spines.
-struct CoreLayout {
-  std::string fan_reason;
-  std::vector<bool> in_band;                                // per distinct segment
-  std::map<int, std::vector<std::array<int, 2>>> bands_at;  // junction node -> its bands' segments
+/// How one junction's blocks are cut.  Parallel spines (a bifurcation, or a chain of them side by
+/// side), or two spines crossing at the junction's centre (4 branch ends, each meeting the other
+/// three): then each contour's block holds one spine across and a half of the other, at a right
+/// angle, and the sheet on the far side of the whole spine is hinged on it.
+struct JunctionLayout {
+  bool crossing = false;
+  std::vector<std::array<int, 2>> bands;  // parallel: per band, its two segments
+  std::map<int, int> half_spine;          // crossing: triple point (mesh point) -> its half's length index
+  std::set<int> hinged;                   // crossing: the two segments whose ends' halves are in line
 };
 
-/// The block template cuts every junction contour's block across by parallel spines: a junction
-/// is a chain of bifurcations.  Around each contour, two neighbours meet it once (the sheets
-/// hinged on its first and last spine, which hold the block's corners), and the others twice, in
-/// mirrored order on its two sides (the bands between consecutive spines, one segment each side).
+/// The O-grid cores' layout: why the tree's cores must be fans (empty: they can be O-grids), and
+/// per junction how its blocks are cut.
+struct CoreLayout {
+  std::string fan_reason;
+  std::vector<bool> in_band;         // per distinct segment
+  std::map<int, JunctionLayout> at;  // junction node -> its layout
+};
+
+/// Two spines crossing: the pair of opposite sheets (no branch in common) hinged on them is the
+/// pair of longest segments, where the blocks' sides along the spines want to be.
+std::string crossing_layout(const DecompositionResult& decomposition, const SegmentTable& table,
+                            const std::vector<std::pair<int, int>>& contours, JunctionLayout& layout) {
+  std::map<int, std::pair<int, int>> branches_of;  // segment -> the two branches it joins
+  for (const auto& [b, e] : contours)
+    for (std::size_t k = 0; k < table.of_branch[b][e].size(); ++k) {
+      const int id = table.of_branch[b][e][k].id;
+      branches_of[id] = std::minmax(b, decomposition.branches[b].contours[e].segments[k].neighbour);
+    }
+  std::map<int, int> uses;  // triple point -> segments ending there
+  for (const auto& [id, pair] : branches_of) {
+    ++uses[table.chain[id].front()];
+    ++uses[table.chain[id].back()];
+  }
+  if (branches_of.size() != 6 || uses.size() != 4 ||
+      std::any_of(uses.begin(), uses.end(), [](const auto& u) { return u.second != 3; }))
+    return "its 4 contours meet along " + std::to_string(branches_of.size()) + " segments with " +
+           std::to_string(uses.size()) + " triple points, not 6 and 4";
+  double best = -1.0;
+  for (const auto& [x, xb] : branches_of)
+    for (const auto& [y, yb] : branches_of) {
+      const bool opposite =
+          xb.first != yb.first && xb.first != yb.second && xb.second != yb.first && xb.second != yb.second;
+      if (x < y && opposite && table.length[x] + table.length[y] > best) {
+        best = table.length[x] + table.length[y];
+        layout.hinged = {x, y};
+      }
+    }
+  layout.crossing = true;
+  for (const auto& [point, count] : uses) layout.half_spine.emplace(point, static_cast<int>(layout.half_spine.size()));
+  return {};
+}
+
+/// The block template cuts every junction contour's block by spines.  Parallel spines: around
+/// each contour, two neighbours meet it once (the sheets hinged on its first and last spine,
+/// which hold the block's corners), and the others twice, in mirrored order on its two sides (the
+/// bands between consecutive spines, one segment each side).  Otherwise two crossing spines, at a
+/// junction of 4 branch ends that each meet the other three once.
 CoreLayout core_layout(const DecompositionResult& decomposition, const SegmentTable& table) {
   const CenterlineResult& centerline = decomposition.centerline;
   CoreLayout layout;
@@ -471,6 +517,10 @@ CoreLayout core_layout(const DecompositionResult& decomposition, const SegmentTa
     }
   for (const auto& [node, contours] : contours_at) {
     const std::string where = "the junction at " + format_position(centerline.graph.nodes[node].position);
+    JunctionLayout& junction = layout.at[node];
+    bool parallel = true, crossing = contours.size() == 4;
+    std::string why;
+    std::vector<std::array<int, 2>> bands;
     for (const auto& [b, e] : contours) {
       const auto& segments = decomposition.branches[b].contours[e].segments;
       const int n = static_cast<int>(segments.size());
@@ -481,7 +531,9 @@ CoreLayout core_layout(const DecompositionResult& decomposition, const SegmentTa
       std::vector<int> once;
       for (int k = 0; k < n; ++k)
         if (meetings[segments[k].neighbour] == 1) once.push_back(k);
-      bool chain = !closed && !meetings.contains(b) && once.size() == 2 &&
+      const bool plain = !closed && !meetings.contains(b);
+      crossing = crossing && plain && n == 3 && once.size() == 3;
+      bool chain = plain && once.size() == 2 &&
                    std::all_of(meetings.begin(), meetings.end(), [](const auto& m) { return m.second <= 2; });
       // The segments strictly between the two met once, either way round.
       const auto between = [&](int from, int to) {
@@ -498,43 +550,69 @@ CoreLayout core_layout(const DecompositionResult& decomposition, const SegmentTa
         for (std::size_t k = 0; chain && k < one_side.size(); ++k)
           chain = segments[one_side[k]].neighbour == segments[other_side[k]].neighbour;
       }
-      if (!chain)
-        return {where + ": " + describe_branch(centerline, b) + " meets the others along " + std::to_string(n) +
-                    " segment(s), not as a chain of bifurcations",
-                {},
-                {}};
-      auto& bands = layout.bands_at[node];
-      for (std::size_t k = 0; k < one_side.size(); ++k) {
+      if (!chain && parallel)
+        why = describe_branch(centerline, b) + " meets the others along " + std::to_string(n) + " segment(s)";
+      parallel = parallel && chain;
+      for (std::size_t k = 0; chain && k < one_side.size(); ++k) {
         const int x = table.of_branch[b][e][one_side[k]].id, y = table.of_branch[b][e][other_side[k]].id;
-        layout.in_band[x] = layout.in_band[y] = true;
-        const std::array<int, 2> band{std::min(x, y), std::max(x, y)};
-        if (std::find(bands.begin(), bands.end(), band) == bands.end()) bands.push_back(band);
+        bands.push_back({std::min(x, y), std::max(x, y)});
       }
     }
+    if (parallel) {
+      for (const auto& band : bands) {
+        layout.in_band[band[0]] = layout.in_band[band[1]] = true;
+        if (std::find(junction.bands.begin(), junction.bands.end(), band) == junction.bands.end())
+          junction.bands.push_back(band);
+      }
+      continue;
+    }
+    if (crossing) {
+      const std::string problem = crossing_layout(decomposition, table, contours, junction);
+      if (problem.empty()) continue;
+      why = problem;
+    }
+    return {where + ": " + why + ", neither a chain of bifurcations nor two crossing spines", {}, {}};
   }
   return layout;
 }
 
-/// The O-grid block's corners on a junction contour's grid, in the grid's order: a hinged
-/// sheet's segment of n intervals has the spine's k intervals in its middle, so corners at
-/// (n - k) / 2 and (n + k) / 2 past the segment's start; a band's segments have none.  The first
-/// corner starts a side along the spine.
-std::vector<int> block_corners(const std::vector<SegmentUse>& uses, bool first_contour, const std::vector<int>& count,
-                               int spine, const std::vector<bool>& in_band) {
+/// The O-grid block's corners on a junction contour's grid, in the grid's order, the first one
+/// starting a side of `side` intervals (along the spine).  Parallel spines: a hinged sheet's
+/// segment of n intervals has the side's intervals in its middle, so corners at (n - side) / 2
+/// and (n + side) / 2 past the segment's start; a band's segments have none.  Crossing spines:
+/// the hinged sheet's segment from triple point i to j likewise with the halves l_i + l_j in its
+/// middle; another sheet's segment from i to j, a corner l_j past i (the sheet is l_i x l_j).
+std::vector<int> block_corners(const SegmentTable& table, const std::vector<SegmentUse>& uses, bool first_contour,
+                               const std::vector<int>& count, int side, const JunctionLayout& junction,
+                               const std::vector<int>& lengths, const std::vector<bool>& in_band) {
   std::vector<SegmentUse> order = uses;
   if (!first_contour) std::reverse(order.begin(), order.end());
   std::vector<int> corners;
   int start = 0;
   for (const SegmentUse& use : order) {
-    if (in_band[use.id]) {
-      start += count[use.id];
-      continue;
+    const int n = count[use.id];
+    if (junction.crossing) {
+      const std::vector<int>& chain = table.chain[use.id];
+      const bool from_front = use.forward == first_contour;
+      const int i = lengths[junction.half_spine.at(from_front ? chain.front() : chain.back())];
+      const int j = lengths[junction.half_spine.at(from_front ? chain.back() : chain.front())];
+      if (junction.hinged.contains(use.id)) {
+        corners.push_back(start + (n - i - j) / 2);
+        corners.push_back(start + (n + i + j) / 2);
+      } else {
+        corners.push_back(start + j);
+      }
+    } else if (!in_band[use.id]) {
+      corners.push_back(start + (n - side) / 2);
+      corners.push_back(start + (n + side) / 2);
     }
-    const int m = (count[use.id] - spine) / 2;
-    corners.push_back(start + m);
-    corners.push_back(start + m + spine);
-    start += count[use.id];
+    start += n;
   }
+  for (std::size_t c = 0; c < corners.size(); ++c)
+    if ((corners[(c + 1) % corners.size()] - corners[c] + start) % start == side) {
+      std::rotate(corners.begin(), corners.begin() + static_cast<std::ptrdiff_t>(c), corners.end());
+      break;
+    }
   return corners;
 }
 
@@ -591,12 +669,14 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
     problem.contours.push_back(sums);
     problem.where.push_back(describe_branch(decomposition.centerline, b));
   }
-  // The O-grid core's constraints: per junction its segments; per branch between two junctions
-  // one spine count at both; vessel ends even, so that a lone tube's block has two equal halves.
+  // The O-grid core's constraints: per junction its sheets and bands; per branch between two
+  // junctions one block side at both; vessel ends even, so that a lone tube's block has two
+  // equal halves.
   const CoreLayout layout = options.block_core ? core_layout(decomposition, table)
                                                : CoreLayout{"asked for (block_core off, --core fan)", {}, {}};
   result.fan_reason = layout.fan_reason;
   std::map<int, int> core_junction_of_node;
+  std::vector<std::array<std::array<int, 2>, 2>> core_of_end(branch_count, {{{-1, -1}, {-1, -1}}});
   if (result.fan_reason.empty()) {
     for (int b = 0; b < branch_count; ++b)
       for (int e = 0; e < 2; ++e) {
@@ -608,36 +688,50 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
             core_junction_of_node.emplace(contour.node, static_cast<int>(problem.core_junctions.size()));
         if (inserted) problem.core_junctions.emplace_back();
         IntervalProblem::CoreJunction& junction = problem.core_junctions[found->second];
+        const JunctionLayout& cut = layout.at.at(contour.node);
+        if (inserted) {
+          junction.bands = cut.bands;
+          junction.lengths = cut.crossing ? static_cast<int>(cut.half_spine.size()) : 1;
+        }
+        core_of_end[b][e] = {found->second, static_cast<int>(junction.contours.size())};
         junction.contours.emplace_back();
-        if (inserted) junction.bands = layout.bands_at.at(contour.node);
+        junction.sides.push_back({0});
         for (const SegmentUse& use : table.of_branch[b][e]) {
           junction.contours.back().push_back(use.id);
-          if (!layout.in_band[use.id] &&
-              std::find(junction.segments.begin(), junction.segments.end(), use.id) == junction.segments.end())
-            junction.segments.push_back(use.id);
+          const std::vector<int>& chain = table.chain[use.id];
+          std::vector<int> spanned{0};
+          if (cut.crossing) {
+            spanned = {cut.half_spine.at(chain.front()), cut.half_spine.at(chain.back())};
+            if (cut.hinged.contains(use.id)) junction.sides.back() = spanned;
+          }
+          const auto known = [&](const IntervalProblem::Sheet& sheet) { return sheet.segment == use.id; };
+          if (!layout.in_band[use.id] && std::none_of(junction.sheets.begin(), junction.sheets.end(), known))
+            junction.sheets.push_back({use.id, spanned, !cut.crossing || cut.hinged.contains(use.id)});
         }
       }
-    for (int b = 0; b < branch_count; ++b) {
-      const auto& contours = decomposition.branches[b].contours;
-      if (contours[0].kind == ContourKind::junction && contours[1].kind == ContourKind::junction)
-        problem.equal_spines.push_back(
-            {core_junction_of_node.at(contours[0].node), core_junction_of_node.at(contours[1].node)});
-    }
+    for (int b = 0; b < branch_count; ++b)
+      if (core_of_end[b][0][0] >= 0 && core_of_end[b][1][0] >= 0) problem.equal_sides.push_back(core_of_end[b]);
   }
   const IntervalCounts solution = solve_interval_counts(problem);
   result.segment_intervals = solution.segments;
   const std::vector<int>& count = result.segment_intervals;
-  // Per branch end, the spine at its junction (0: none).
+  // Per branch end, its block's side along the spine at its junction (0: none).
   std::vector<std::array<int, 2>> spine(branch_count, {0, 0});
   if (result.fan_reason.empty()) {
     result.spine_intervals.assign(decomposition.centerline.graph.nodes.size(), 0);
-    for (const auto& [node, j] : core_junction_of_node) result.spine_intervals[node] = solution.spines[j];
+    for (const auto& [node, j] : core_junction_of_node)
+      if (!layout.at.at(node).crossing) result.spine_intervals[node] = solution.lengths[j][0];
     for (int b = 0; b < branch_count; ++b)
-      for (int e = 0; e < 2; ++e) {
-        const Contour& contour = decomposition.branches[b].contours[e];
-        if (contour.kind == ContourKind::junction) spine[b][e] = result.spine_intervals[contour.node];
-      }
+      for (int e = 0; e < 2; ++e)
+        if (const auto [j, c] = core_of_end[b][e]; j >= 0)
+          for (int l : problem.core_junctions[j].sides[c]) spine[b][e] += solution.lengths[j][l];
   }
+  // The block's corners on the contour at branch b's end e, its first corner first.
+  const auto corners_at = [&](int b, int e) {
+    const int j = core_of_end[b][e][0];
+    return block_corners(table, table.of_branch[b][e], e == 0, count, spine[b][e],
+                         layout.at.at(decomposition.branches[b].contours[e].node), solution.lengths[j], layout.in_band);
+  };
   double quads = 0.0;  // refuse a density no machine could mesh before trying
   for (int b = 0; b < branch_count; ++b) {
     double around = 0.0;
@@ -715,9 +809,8 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
       // the other contour's corners onto the reference's are allowed.
       std::vector<int> wanted, corners;
       if (spine[b][0] > 0 && spine[b][1] > 0) {
-        wanted =
-            block_corners(table.of_branch[b][reference], reference == 0, count, spine[b][reference], layout.in_band);
-        corners = block_corners(table.of_branch[b][other], other == 0, count, spine[b][other], layout.in_band);
+        wanted = corners_at(b, reference);
+        corners = corners_at(b, other);
         std::sort(wanted.begin(), wanted.end());
       }
       const auto aligned = [&](int turn) {
@@ -751,8 +844,7 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
     // The block from a junction's contour (the other's turned by its shift), else a lone tube's.
     const int at_junction = spine[b][reference] > 0 ? reference : spine[b][other] > 0 ? other : -1;
     if (at_junction >= 0) {
-      const std::vector<int> corners = block_corners(table.of_branch[b][at_junction], at_junction == 0, count,
-                                                     spine[b][at_junction], layout.in_band);
+      const std::vector<int> corners = corners_at(b, at_junction);
       const int turn = at_junction == other ? static_cast<int>(other_shift) : 0;
       block[b] = {((corners[0] - turn) % total + total) % total, spine[b][at_junction]};
     } else if (result.fan_reason.empty()) {
