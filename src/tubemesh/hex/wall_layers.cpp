@@ -18,6 +18,12 @@ constexpr const char* kStage = "hex";
 
 // The layers take at most this share of a wall hex's edge; the rest stays one cell.
 constexpr double kMostOfTheEdge = 0.8;
+// The first layer is at least this many times as thick as its wall quads' warp.
+constexpr double kWarpLayers = 1.25;
+// A first layer is thickened to at most this many times the request.
+constexpr double kMostThickening = 3.0;
+// Passes that spread a thickened first layer to the wall points around.
+constexpr int kThickeningPasses = 4;
 // Thickness is measured along the wall's normal; an edge leaving the wall more obliquely than
 // 60 degrees counts as at 60, so that the layers do not run far along it.
 constexpr double kLeastCosine = 0.5;
@@ -26,8 +32,9 @@ constexpr double kLeastCosine = 0.5;
 constexpr int kChainHexes = 8;
 
 /// Moves `inner`, the inner end of wall point w's edge, to arc length `depth` from w along the
-/// chain of edges behind it (`deeper`), and the chain's points after it that lie closer than
-/// twice that evenly between it and the first point beyond; at most halfway along the chain.
+/// chain of edges behind it (`deeper`), at most halfway along the chain; the chain's points
+/// beyond it are mapped linearly onto what is left up to the chain's last point, which stays, so
+/// that neighbouring chains of one length move alike.
 void deepen(std::vector<Vec3>& points, const std::vector<int>& deeper, int w, int inner, double depth) {
   std::vector<int> chain{w, inner};
   std::vector<double> arc{0.0, (points[inner] - points[w]).norm()};
@@ -45,13 +52,10 @@ void deepen(std::vector<Vec3>& points, const std::vector<int>& deeper, int w, in
     return Vec3(original[i - 1] + t * (original[i] - original[i - 1]));
   };
   depth = std::min(depth, 0.5 * arc.back());
-  if (depth <= arc[1]) return;
-  // The first chain point (after inner) at least twice the depth out stays; those before spread.
-  std::size_t stay = 2;
-  while (stay + 1 < chain.size() && arc[stay] < 2.0 * depth) ++stay;
-  const double end = arc[stay];
-  for (std::size_t i = 1; i < stay; ++i)
-    points[chain[i]] = at_arc(depth + (end - depth) * static_cast<double>(i - 1) / static_cast<double>(stay - 1));
+  if (depth <= arc[1] || chain.size() < 3) return;
+  const double end = arc.back();
+  for (std::size_t i = 1; i + 1 < chain.size(); ++i)
+    points[chain[i]] = at_arc(depth + (end - depth) * (arc[i] - arc[1]) / (end - arc[1]));
 }
 
 // Per face of kHexFaces, the corner opposite each of its four corners (the hex's edges that
@@ -242,24 +246,33 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
   }
 
   const std::vector<Vec3> normal = wall_normals(mesh);
+  // Each wall point's thinnest sound first layer: a solver splits a face between two layer cells
+  // along a diagonal (OpenFOAM's face tets), which the face's warp (its diagonals' distance
+  // apart) lifts into the thinner cell; past half its thickness the split fails.
+  std::vector<double> least(points.size(), 0.0);
+  for (std::size_t q = 0; q < mesh.boundary.quads.size(); ++q) {
+    if (mesh.boundary_patch[q] != 0) continue;
+    const auto [a, b, c, d] = mesh.boundary.quads[q];
+    const Vec3 across = (points[c] - points[a]).cross(points[d] - points[b]);
+    if (!(across.norm() > 0.0)) continue;
+    const double warp = std::abs(across.normalized().dot(0.5 * (points[a] + points[c] - points[b] - points[d])));
+    for (int v : mesh.boundary.quads[q]) least[v] = std::max(least[v], kWarpLayers * warp);
+  }
 
   // Cumulative thickness of the first k layers in units of the first: 1, 1 + G, ...
   std::vector<double> cumulative(N + 2, 0.0);
   for (int k = 1; k <= N + 1; ++k) cumulative[k] = cumulative[k - 1] + std::pow(G, k - 1);
   const LocalRadius radius(centerline);
 
-  // The layers' points: layer k of wall point w is point first_new[w] + k - 1.
-  std::vector<int> first_new(points.size(), -1);
-  std::vector<double> requested(points.size(), 0.0);
+  // Per wall point the first layer asked for, and the one built: at least `least`, the
+  // thickening spread to the points around so that the layers' faces do not buckle where it
+  // starts.
+  std::vector<double> requested(points.size(), 0.0), thickness(points.size(), 0.0);
   for (int w = 0; w < static_cast<int>(partner.size()); ++w) {
     if (partner[w] < 0) continue;
-    Vec3 edge = points[partner[w]] - points[w];
-    double length = edge.norm();
-    const Vec3 inward = -normal[w];
-    ensure(length > 0.0 && std::isfinite(inward.squaredNorm()), kStage,
+    const Vec3 edge = points[partner[w]] - points[w];
+    ensure(edge.norm() > 0.0 && std::isfinite(normal[w].squaredNorm()), kStage,
            "wall layers: a degenerate wall hex at " + format_position(points[w]));
-    Vec3 along = edge / length;
-    const double cosine = std::max(along.dot(inward), kLeastCosine);
     double first = options.first_layer;
     if (first == 0.0 && options.first_layer_radius > 0.0) {
       const double r = radius.at(points[w], point_branch[w]);
@@ -270,9 +283,38 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
       first = options.first_layer_radius * r;
     }
     // By default the layers and the rest of the hex's edge grow by G throughout.
-    if (first == 0.0) first = length * cosine / cumulative[N + 1];
+    if (first == 0.0)
+      first = edge.norm() * std::max(edge.normalized().dot(-normal[w]), kLeastCosine) / cumulative[N + 1];
     requested[w] = first;
-    double scale = first / cosine;  // along the edge, per unit of the first layer
+    thickness[w] = std::clamp(least[w], first, kMostThickening * first);
+  }
+  {
+    std::vector<std::vector<int>> around(points.size());
+    for (std::size_t q = 0; q < mesh.boundary.quads.size(); ++q)
+      if (mesh.boundary_patch[q] == 0)
+        for (int j = 0; j < 4; ++j) around[mesh.boundary.quads[q][j]].push_back(mesh.boundary.quads[q][(j + 1) % 4]);
+    for (int pass = 0; pass < kThickeningPasses; ++pass) {
+      std::vector<double> spread = thickness;
+      for (int w = 0; w < static_cast<int>(partner.size()); ++w) {
+        if (partner[w] < 0 || around[w].empty()) continue;
+        double mean = 0.0;  // of the neighbours' thickening, as a ratio to their requests
+        for (int v : around[w]) mean += thickness[v] / requested[v] / static_cast<double>(around[w].size());
+        spread[w] = std::clamp(mean * requested[w], thickness[w], kMostThickening * requested[w]);
+      }
+      thickness = std::move(spread);
+    }
+  }
+
+  // The layers' points: layer k of wall point w is point first_new[w] + k - 1.
+  std::vector<int> first_new(points.size(), -1);
+  for (int w = 0; w < static_cast<int>(partner.size()); ++w) {
+    if (partner[w] < 0) continue;
+    Vec3 edge = points[partner[w]] - points[w];
+    double length = edge.norm();
+    Vec3 along = edge / length;
+    const double cosine = std::max(along.dot(-normal[w]), kLeastCosine);
+    if (thickness[w] > 1.01 * requested[w]) ++result.thickened_points;
+    double scale = thickness[w] / cosine;  // along the edge, per unit of the first layer
     if (scale * cumulative[N] > kMostOfTheEdge * length && deeper[partner[w]] >= 0) {
       // A hundredth more than needed, so that rounding does not count the point as squeezed.
       const double depth = 1.01 * scale * cumulative[N] / kMostOfTheEdge;

@@ -45,10 +45,11 @@ struct WallLayersResult {
   int layers = 0;
   int split_hexes = 0;  ///< the wall's hexes, each now layers + 1
   int wall_quads = 0;
-  int within_tenth = 0;     ///< wall quads whose first layer is within 10 % of the request
-  int deepened_points = 0;  ///< wall points whose hex edge was too short: its inner end moved deeper
-  int squeezed_points = 0;  ///< of those, the ones still too short, whose layers shrank
-  int mended_before = 0;    ///< hexes on failing faces once the layers are in (hex.h mends them)
+  int within_tenth = 0;      ///< wall quads whose first layer is within 10 % of the request
+  int deepened_points = 0;   ///< wall points whose hex edge was too short: its inner end moved deeper
+  int squeezed_points = 0;   ///< of those, the ones still too short, whose layers shrank
+  int thickened_points = 0;  ///< wall points whose first layer was thickened against their quads' warp
+  int mended_before = 0;     ///< hexes on failing faces once the layers are in (hex.h mends them)
   int mended_after = 0;
   std::vector<BranchLayers> branches;
   std::vector<LayeredQuad> quads;  ///< one per wall quad
@@ -58,20 +59,25 @@ struct WallLayersResult {
 /// `layers` graded cells and what is left of it: a conforming split of the wall's sheet of hexes
 /// through junctions and, on the vessel ends' patches, up to the rims.  The points of a layer
 /// lie on the hexes' edges leaving the wall, at their thickness measured along the wall's
-/// normal.  Where the edge is too short (the layers would take more than 0.8 of it), its inner
-/// end moves deeper along the chain of edges of the hexes behind it (up to 8, at most halfway
-/// along the chain), the chain's points out to twice that depth spreading evenly behind it;
-/// where that is not enough, all of that point's layers shrink in proportion.  The local radius (for
-/// `first_layer_radius`) is the nearest centerline node's of the hex's branch. \throw InvalidInputError for options out
-/// of range; NotMeshableError when a hex has two wall faces or a hex off the wall holds an edge leaving it (no sheet to
-/// split) \brief Measures the layers again (`branches`, `within_tenth`, `wall_quads`), after their points moved.
+/// normal.  A first layer thinner than 1.25 x the warp of its wall quads (the distance between
+/// their diagonals) would fail a solver's face tets; it is thickened to that, at most 3 x the
+/// request, and the thickening spread over 4 rings of wall points around.  Where an edge is too
+/// short (the layers would take more than 0.8 of it), its inner end moves deeper along the chain
+/// of edges of the hexes behind it (up to 8, at most halfway along the chain), the chain's points
+/// behind it mapped linearly onto what is left; where that is not enough, all of that point's
+/// layers shrink in proportion.  The local radius (for `first_layer_radius`) is the nearest
+/// centerline node's of the hex's branch.
+/// \throw InvalidInputError for options out of range; NotMeshableError when a hex has two wall
+/// faces or a hex off the wall holds an edge leaving it (no sheet to split)
+[[nodiscard]] WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& centerline,
+                                               const WallLayerOptions& options);
+
+/// \brief Measures the layers again (`branches`, `within_tenth`, `wall_quads`), after their
+/// points moved.
 void measure_wall_layers(const std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& hexes,
                          WallLayersResult& layers);
 
 /// \throw InvalidInputError for options out of range
 void check_wall_layer_options(const WallLayerOptions& options);
-
-[[nodiscard]] WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& centerline,
-                                               const WallLayerOptions& options);
 
 }  // namespace tubemesh

@@ -50,8 +50,9 @@ struct ParameterizationResult {
   std::vector<BranchParameterization> branches;  ///< indexed by BranchId
   double element_size = 0.0;           ///< target quad edge length (median contour / circumferential / density)
   std::vector<int> segment_intervals;  ///< per distinct contour segment (twins counted once)
-  /// Per centerline node, the O-grid core's spine count at that junction (0 elsewhere); empty
-  /// when the cores are fans, `fan_reason` then saying why.
+  /// Per centerline node, the O-grid core's spine count at a junction of parallel spines (0 at
+  /// crossing spines, whose blocks give their halves, and elsewhere); empty when the cores are
+  /// fans, `fan_reason` then saying why.
   std::vector<int> spine_intervals;
   std::string fan_reason;
 };

@@ -178,6 +178,7 @@ nlohmann::json layers_report(const WallLayersResult& layers, const WallLayerOpti
           {"first_layer_within_10_percent", layers.within_tenth},
           {"deepened_points", layers.deepened_points},
           {"squeezed_points", layers.squeezed_points},
+          {"thickened_points", layers.thickened_points},
           {"mended_hexes_before", layers.mended_before},
           {"mended_hexes_after", layers.mended_after},
           {"branches", branches}};
