@@ -677,6 +677,7 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
   result.fan_reason = layout.fan_reason;
   std::map<int, int> core_junction_of_node;
   std::vector<std::array<std::array<int, 2>, 2>> core_of_end(branch_count, {{{-1, -1}, {-1, -1}}});
+  const std::vector<bool> fan_even = problem.even;
   if (result.fan_reason.empty()) {
     for (int b = 0; b < branch_count; ++b)
       for (int e = 0; e < 2; ++e) {
@@ -712,7 +713,20 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
     for (int b = 0; b < branch_count; ++b)
       if (core_of_end[b][0][0] >= 0 && core_of_end[b][1][0] >= 0) problem.equal_sides.push_back(core_of_end[b]);
   }
-  const IntervalCounts solution = solve_interval_counts(problem);
+  IntervalCounts solution;
+  try {
+    solution = solve_interval_counts(problem);
+  } catch (const NotMeshableError& error) {
+    if (problem.core_junctions.empty()) throw;
+    // The O-grid's constraints can leave no counts where the fan's leave some.
+    result.fan_reason = std::string("the O-grid's interval counts do not exist: ") + error.what();
+    problem.core_junctions.clear();
+    problem.equal_sides.clear();
+    problem.even = fan_even;
+    core_of_end.assign(branch_count, {{{-1, -1}, {-1, -1}}});
+    core_junction_of_node.clear();
+    solution = solve_interval_counts(problem);
+  }
   result.segment_intervals = solution.segments;
   const std::vector<int>& count = result.segment_intervals;
   // Per branch end, its block's side along the spine at its junction (0: none).
