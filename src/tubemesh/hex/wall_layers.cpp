@@ -248,7 +248,8 @@ WallLayersResult add_wall_layers(SubdividedMesh& mesh, const CenterlineGraph& ce
   const std::vector<Vec3> normal = wall_normals(mesh);
   // Each wall point's thinnest sound first layer: a solver splits a face between two layer cells
   // along a diagonal (OpenFOAM's face tets), which the face's warp (its diagonals' distance
-  // apart) lifts into the thinner cell; past half its thickness the split fails.
+  // apart) lifts by half of it toward the thinner cell, whose centre is half its thickness away:
+  // past a warp of the thickness the split fails.
   std::vector<double> least(points.size(), 0.0);
   for (std::size_t q = 0; q < mesh.boundary.quads.size(); ++q) {
     if (mesh.boundary_patch[q] != 0) continue;
