@@ -170,11 +170,11 @@ struct HexRun {
   HexResult hex;
 };
 
-HexRun meshed(const PolygonSoup& soup, const HexOptions& options = {}) {
+HexRun meshed(const PolygonSoup& soup, const HexOptions& options = {}, const ParameterizationOptions& cores = {}) {
   HexRun run;
   run.input = repair_surface(soup);
   run.decomposition = decompose(run.input, extract_centerline(run.input));
-  const ParameterizationResult parameterization = parameterize(run.decomposition);
+  const ParameterizationResult parameterization = parameterize(run.decomposition, cores);
   run.surface = fit_refined_surface(run.decomposition, parameterization,
                                     build_quad_mesh(run.decomposition, parameterization), {});
   run.hex = build_hex_mesh(run.surface, run.decomposition, options);
@@ -279,12 +279,29 @@ TEST(HexOGrid, BifurcationsGetABlockCoreWithNoCrowdedAxisAndOthersTheFanSayingWh
     EXPECT_EQ(run.hex.radial_layers, 2);
     EXPECT_EQ(run.hex.quality.inverted, 0u);
   }
-  const HexRun quadfurcation = meshed(testing::soup_of(synth::make_example("quadfurcation").surface));
-  EXPECT_EQ(quadfurcation.hex.core, "fan");
-  EXPECT_NE(quadfurcation.hex.fan_reason.find("neither a chain of bifurcations nor two crossing spines"),
-            std::string::npos)
-      << quadfurcation.hex.fan_reason;
-  EXPECT_GE(most_hexes_at_a_point(quadfurcation.hex.mesh), 24u);
+  // A junction of 6 branch ends (random tree 2 of 9 branches with 5-way splits) keeps the fan.
+  synth::ExampleOptions six;
+  six.seed = 2;
+  six.branches = 9;
+  six.max_furcation = 5;
+  const HexRun fan = meshed(testing::soup_of(synth::make_example("random", six).surface));
+  EXPECT_EQ(fan.hex.core, "fan");
+  EXPECT_NE(fan.hex.fan_reason.find("not a chain of bifurcations nor spines crossing inside"), std::string::npos)
+      << fan.hex.fan_reason;
+  EXPECT_GE(most_hexes_at_a_point(fan.hex.mesh), 24u);
+}
+
+TEST(HexOGrid, AQuadfurcationGetsALongSpineCrossedTwice) {
+  // 5 branch ends, two of which do not meet: a prism, those two on top and below, the long spine
+  // between the other three crossed by one spine at each end.
+  const HexRun run = meshed(testing::soup_of(synth::make_example("quadfurcation").surface));
+  EXPECT_EQ(run.hex.core, "ogrid");
+  EXPECT_EQ(run.hex.fan_reason, "");
+  EXPECT_EQ(run.hex.quality.inverted, 0u);
+  EXPECT_LE(most_hexes_at_a_point(run.hex.mesh), 16u);
+  EXPECT_GE(run.hex.quality.min, 0.3);
+  std::printf("quadfurcation: min scaled Jacobian %.3f, at most %zu hexes at a point\n", run.hex.quality.min,
+              most_hexes_at_a_point(run.hex.mesh));
 }
 
 TEST(HexOGrid, ATrifurcationGetsTwoCrossingSpines) {
@@ -337,9 +354,11 @@ TEST(HexOGrid, TheRadialLayersRefineTheRingAcrossOnly) {
 }
 
 TEST(HexMendFaces, TheQuadfurcationsFacesThatASolverRefusesAreMended) {
-  // Its last level has warped faces of thin hexes around the 5-way junction's axis point, which
-  // OpenFOAM's checkMesh fails ("face tets").
-  const HexRun run = meshed(testing::soup_of(synth::make_example("quadfurcation").surface));
+  // With the fan, its last level has warped faces of thin hexes around the 5-way junction's axis
+  // point, which OpenFOAM's checkMesh fails ("face tets").
+  ParameterizationOptions fan;
+  fan.block_core = false;
+  const HexRun run = meshed(testing::soup_of(synth::make_example("quadfurcation").surface), {}, fan);
   const MendedFaces& mended = run.hex.mended;
   ASSERT_GT(mended.failing_before, 0) << "the case must start with failing faces";
   EXPECT_EQ(mended.failing_after, 0);

@@ -122,7 +122,9 @@ class BlockVolume {
         surface_(surface),
         decomposition_(decomposition),
         builder_(volume),
-        spines_(surface.parameterization.spine_intervals) {}
+        spines_(surface.parameterization.spine_intervals),
+        half_spines_(surface.parameterization.half_spines),
+        inner_pieces_(surface.parameterization.inner_pieces) {}
 
   void build(const std::vector<std::array<int, 2>>& end_label, const std::map<int, Vec3>& junction_centre) {
     const QuadResult& quad = surface_.quad;
@@ -269,7 +271,7 @@ class BlockVolume {
       std::vector<int>& ids = blocks[i];
       ids = ring_core(block, ring, centre, keys, ring_label);
       if (junction)
-        junction_block(block, ring, triple, contour->node, centre, where, ids);
+        junction_block(block, ring, triple, contour->node, where, ids);
       else
         plain_block(block, ring_label, ids);
     }
@@ -390,88 +392,122 @@ class BlockVolume {
         ids[block.at(x, y)] = builder_.add_point(coons(boundary, block.P, block.Q, x, y), label);
   }
 
-  /// The half-spine from the centre of the junction at `node` (index 0) straight to triple point
-  /// t's core point (index `length`).
-  const std::vector<int>& half_spine(int node, int t, int length, const Vec3& centre, const std::string& where) {
-    const auto [at, inserted] = half_spine_points_.emplace(t, std::vector<int>{});
-    if (inserted) {
-      const auto [middle, created] = centre_point_.emplace(node, -1);
-      if (created) middle->second = builder_.add_point(centre, kInteriorPoint);
-      const Vec3 from = volume_.cells.points[middle->second], to = volume_.cells.points[core_.at(t)];
-      at->second.push_back(middle->second);
-      for (int i = 1; i < length; ++i)
-        at->second.push_back(
-            builder_.add_point(from + (static_cast<double>(i) / length) * (to - from), kInteriorPoint));
-      at->second.push_back(core_.at(t));
-    }
-    if (static_cast<int>(at->second.size()) != length + 1)
-      throw InternalError(kStage, where + ": a half-spine of " + std::to_string(length) + " intervals, of " +
-                                      std::to_string(at->second.size() - 1) + " in another branch's block");
+  /// The point of inner node `inner` of the junction at `node`: the centroid of the contours
+  /// around it (those through a triple point hanging on it).
+  int inner_point(int node, int inner) {
+    const auto [at, inserted] = inner_point_.emplace(inner, -1);
+    if (!inserted) return at->second;
+    std::set<int> around;
+    for (const std::vector<int>& ring : rings_at_junction_.at(node))
+      if (std::any_of(ring.begin(), ring.end(), [&](int p) {
+            const auto hang = half_spines_.find(p);
+            return hang != half_spines_.end() && hang->second[0] == inner && uses_at_junction_.at({node, p}) == 3;
+          }))
+        around.insert(ring.begin(), ring.end());
+    at->second = builder_.add_point(builder_.centroid({around.begin(), around.end()}), kInteriorPoint);
     return at->second;
   }
 
-  /// A block at two crossing spines: the whole spine across it between the triple points `ends`
-  /// (at along = 0 and along = length, height `level`), through the centre at `middle` where half
-  /// of the other spine leaves it at a right angle for `arm`, on the side `arm_side`; beyond the
-  /// spine the sheet hinged on it, on either side of the half the two sheets it shares with one
-  /// half each.
-  void crossing_block(const Block& block, const std::vector<int>& ring, bool along_x, std::array<int, 2> ends,
-                      int level, int middle, int arm, int arm_side, int node, const Vec3& centre,
-                      const std::string& where, std::vector<int>& ids) {
-    const int length = along_x ? block.P : block.Q, height = along_x ? block.Q : block.P;
-    const auto cell = [&](int along, int across) {
-      return along_x ? block.at(along, across) : block.at(across, along);
-    };
-    const auto ring_point = [&](int along, int across) {
-      return ring[along_x ? block.ring_index(along, across) : block.ring_index(across, along)];
-    };
-    const std::vector<int>& before = half_spine(node, ends[0], middle, centre, where);
-    const std::vector<int>& after = half_spine(node, ends[1], length - middle, centre, where);
-    const std::vector<int>& half = half_spine(node, arm, std::abs(arm_side - level), centre, where);
-    for (int along = 0; along <= length; ++along)
-      ids[cell(along, level)] = along <= middle ? before[middle - along] : after[along - middle];
-    for (int across = std::min(level, arm_side); across <= std::max(level, arm_side); ++across)
-      ids[cell(middle, across)] = half[std::abs(across - level)];
-    const auto fill = [&](int along0, int along1, int across0, int across1, const auto& key) {
-      const auto boundary = [&](int along, int across) {
-        return volume_.cells.points[ids[cell(along0 + along, across0 + across)]];
-      };
-      for (int across = across0 + 1; across < across1; ++across)
-        for (int along = along0 + 1; along < along1; ++along) {
-          const auto [at, inserted] = sheet_points_.emplace(key(along, across), -1);
-          if (inserted)
-            at->second = builder_.add_point(
-                coons(boundary, along1 - along0, across1 - across0, along - along0, across - across0), kInteriorPoint);
-          ids[cell(along, across)] = at->second;
-        }
-    };
-    // The hinged sheet, by its corners on the block's far side, counted along the spine from its
-    // lower triple point and from that side.
-    const int far = arm_side == 0 ? height : 0;
-    const std::pair<int, int> corners =
-        std::minmax(ring_point(0, far), ring_point(length, far));  // by value: minmax returns references
-    fill(0, length, std::min(level, far), std::max(level, far), [&](int along, int across) {
-      return std::make_tuple(corners.first, corners.second, 0, ends[0] < ends[1] ? along : length - along,
-                             std::abs(across - far));
-    });
-    // The two sheets of one half each, by their block corner, counted from the centre along the
-    // halves in the order of their triple points.
-    for (const bool first : {true, false}) {
-      const int end = first ? ends[0] : ends[1];
-      const int corner = ring_point(first ? 0 : length, arm_side);
-      fill(first ? 0 : middle, first ? middle : length, std::min(level, arm_side), std::max(level, arm_side),
-           [&](int along, int across) {
-             const int on_spine = std::abs(along - middle), on_half = std::abs(across - level);
-             return std::make_tuple(corner, -1, 2, end < arm ? on_spine : on_half, end < arm ? on_half : on_spine);
-           });
+  /// The straight line of `length` intervals from point `from` to point `to`, its inner points
+  /// made once (by the key) and shared: from's end first.
+  std::vector<int> straight(std::map<std::pair<int, int>, std::vector<int>>& made, int from, int to, int length,
+                            const std::string& where) {
+    const bool forward = from < to;
+    const auto [at, inserted] = made.emplace(std::minmax(from, to), std::vector<int>{});
+    if (inserted) {
+      const Vec3 a = volume_.cells.points[std::min(from, to)], b = volume_.cells.points[std::max(from, to)];
+      at->second.push_back(std::min(from, to));
+      for (int i = 1; i < length; ++i)
+        at->second.push_back(builder_.add_point(a + (static_cast<double>(i) / length) * (b - a), kInteriorPoint));
+      at->second.push_back(std::max(from, to));
     }
+    if (static_cast<int>(at->second.size()) != length + 1)
+      throw InternalError(kStage, where + ": a spine of " + std::to_string(length) + " intervals, of " +
+                                      std::to_string(at->second.size() - 1) + " in another branch's block");
+    std::vector<int> line = at->second;
+    if (!forward) std::reverse(line.begin(), line.end());
+    return line;
+  }
+
+  /// A junction ring's block where spines cross inside: every triple point's half-spine runs
+  /// straight in from its side to the inner node it hangs on, inner nodes in the block are joined
+  /// by their pieces, and every rectangle left between them is a sheet shared with the block
+  /// across it, its points found by its corners.
+  void inner_block(const Block& block, const std::vector<int>& ring, const std::vector<int>& triple, int node,
+                   const std::string& where, std::vector<int>& ids) {
+    const auto fail = [&](const std::string& problem) {
+      throw InternalError(kStage, where + ": in its O-grid block of " + std::to_string(block.P) + " x " +
+                                      std::to_string(block.Q) + " at the junction, " + problem);
+    };
+    std::map<int, std::array<int, 2>> at;  // inner node -> its (x, y) in the block
+    for (int j : triple) {
+      const auto hang = half_spines_.find(ring[j]);
+      if (hang == half_spines_.end()) fail("triple point " + std::to_string(j) + " hangs on no inner node");
+      const auto [inner, length] = hang->second;
+      const auto [x, y] = block.boundary_point(j);
+      const int dx = x == 0 ? 1 : x == block.P ? -1 : 0, dy = dx != 0 ? 0 : y == 0 ? 1 : y == block.Q ? -1 : 0;
+      const int ex = x + length * dx, ey = y + length * dy;
+      if ((dx == 0) == (dy == 0) || (dx != 0 && (y == 0 || y == block.Q)) || ex <= 0 || ex >= block.P || ey <= 0 ||
+          ey >= block.Q)
+        fail("the half-spine of " + std::to_string(length) + " from triple point " + std::to_string(j) +
+             " does not end inside");
+      const auto [known, fresh] = at.emplace(inner, std::array<int, 2>{ex, ey});
+      if (!fresh && known->second != std::array<int, 2>{ex, ey}) fail("two half-spines miss their inner node");
+      const std::vector<int> half =
+          straight(half_spine_points_, inner_point(node, inner), core_.at(ring[j]), length, where);
+      for (int i = 0; i <= length; ++i) ids[block.at(ex - i * dx, ey - i * dy)] = half[i];
+    }
+    for (const auto& [a, b, length] : inner_pieces_) {
+      if (!at.contains(a) || !at.contains(b)) continue;
+      const auto [ax, ay] = at.at(a);
+      const auto [bx, by] = at.at(b);
+      if ((ax != bx && ay != by) || std::abs(bx - ax) + std::abs(by - ay) != length)
+        fail("the spine between two inner nodes is not a grid line of " + std::to_string(length));
+      const std::vector<int> line = straight(piece_points_, inner_point(node, a), inner_point(node, b), length, where);
+      const int sx = (bx > ax) - (bx < ax), sy = (by > ay) - (by < ay);
+      for (int i = 0; i <= length; ++i) ids[block.at(ax + i * sx, ay + i * sy)] = line[i];
+    }
+    // The rectangles left: each found from one of its unset points, filled from its boundary.
+    for (int y0 = 1; y0 < block.Q; ++y0)
+      for (int x0 = 1; x0 < block.P; ++x0) {
+        if (ids[block.at(x0, y0)] >= 0) continue;
+        int x1 = x0, y1 = y0;
+        while (x1 + 1 < block.P && ids[block.at(x1 + 1, y0)] < 0) ++x1;
+        while (y1 + 1 < block.Q && ids[block.at(x0, y1 + 1)] < 0) ++y1;
+        const int X0 = x0 - 1, Y0 = y0 - 1, X1 = x1 + 1, Y1 = y1 + 1;
+        for (int y = Y0; y <= Y1; ++y)
+          for (int x = X0; x <= X1; ++x)
+            if ((ids[block.at(x, y)] < 0) != (x > X0 && x < X1 && y > Y0 && y < Y1))
+              fail("a sheet between its spines is not a rectangle");
+        // Its points by the corner with the lowest id and the lower of that corner's neighbours.
+        std::array<std::array<int, 2>, 4> corner{{{X0, Y0}, {X1, Y0}, {X1, Y1}, {X0, Y1}}};
+        const auto id_of = [&](const std::array<int, 2>& c) { return ids[block.at(c[0], c[1])]; };
+        int o = 0;
+        for (int c = 1; c < 4; ++c)
+          if (id_of(corner[c]) < id_of(corner[o])) o = c;
+        std::array<int, 2> first = corner[(o + 1) % 4], second = corner[(o + 3) % 4];
+        if (id_of(second) < id_of(first)) std::swap(first, second);
+        const std::array<int, 2> origin = corner[o];
+        const auto boundary = [&](int x, int y) { return volume_.cells.points[ids[block.at(X0 + x, Y0 + y)]]; };
+        for (int y = y0; y <= y1; ++y)
+          for (int x = x0; x <= x1; ++x) {
+            const auto along = [&](const std::array<int, 2>& towards) {
+              return towards[0] != origin[0] ? std::abs(x - origin[0]) : std::abs(y - origin[1]);
+            };
+            const auto [found, inserted] = region_points_.emplace(
+                std::make_tuple(id_of(origin), id_of(first), id_of(second), along(first), along(second)), -1);
+            if (inserted)
+              found->second = builder_.add_point(coons(boundary, X1 - X0, Y1 - Y0, x - X0, y - Y0), kInteriorPoint);
+            ids[block.at(x, y)] = found->second;
+          }
+      }
   }
 
   /// A junction ring's block: the spines across it, each between two triple points on opposite
   /// sides at one height, all along one direction; between the block's side and the first or last
   /// spine a sheet shared with the branch beyond, between two spines a band shared likewise.
   void junction_block(const Block& block, const std::vector<int>& ring, const std::vector<int>& triple, int node,
-                      const Vec3& centre, const std::string& where, std::vector<int>& ids) {
+                      const std::string& where, std::vector<int>& ids) {
     const auto fail = [&](const std::string& problem) {
       std::string points;
       for (int j : triple) points += (points.empty() ? "" : ", ") + std::to_string(j);
@@ -479,29 +515,9 @@ class BlockVolume {
                                       problem + ", in its O-grid block of " + std::to_string(block.P) + " x " +
                                       std::to_string(block.Q) + " for spines of " + std::to_string(spines_[node]));
     };
-    if (triple.size() == 3) {
-      // Crossing spines: two triple points face each other across the block, the third is on a
-      // side between them.
-      for (int t = 0; t < 3; ++t) {
-        const auto [xa, ya] = block.boundary_point(triple[(t + 1) % 3]);
-        const auto [xb, yb] = block.boundary_point(triple[(t + 2) % 3]);
-        const auto [xc, yc] = block.boundary_point(triple[t]);
-        for (const bool along_x : {true, false}) {
-          const int length = along_x ? block.P : block.Q, height = along_x ? block.Q : block.P;
-          const int along_a = along_x ? xa : ya, along_b = along_x ? xb : yb, across_a = along_x ? ya : xa,
-                    across_b = along_x ? yb : xb, along_c = along_x ? xc : yc, across_c = along_x ? yc : xc;
-          if (along_a + along_b != length || along_a * along_b != 0 || across_a != across_b || across_a <= 0 ||
-              across_a >= height || (across_c != 0 && across_c != height) || along_c <= 0 || along_c >= length)
-            continue;
-          const std::array<int, 2> ends =
-              along_a == 0 ? std::array<int, 2>{ring[triple[(t + 1) % 3]], ring[triple[(t + 2) % 3]]}
-                           : std::array<int, 2>{ring[triple[(t + 2) % 3]], ring[triple[(t + 1) % 3]]};
-          crossing_block(block, ring, along_x, ends, across_a, along_c, ring[triple[t]], across_c, node, centre, where,
-                         ids);
-          return;
-        }
-      }
-      fail("are not a spine across and half a spine to a side between");
+    if (std::any_of(triple.begin(), triple.end(), [&](int j) { return half_spines_.contains(ring[j]); })) {
+      inner_block(block, ring, triple, node, where, ids);
+      return;
     }
     if (triple.empty() || triple.size() % 2 != 0) fail("are not in pairs");
     // Along the spines: x when they join the sides x = 0 and x = P, else y.
@@ -577,13 +593,17 @@ class BlockVolume {
   VolumeBuilder builder_;
   std::map<std::pair<int, int>, int> shell_;  // (surface point, layer) -> point between it and its core
   const std::vector<int>& spines_;
-  std::map<int, int> core_;                                          // surface point -> its core point
-  std::map<std::pair<int, int>, int> uses_at_junction_;              // (node, contour point) -> rings through it
-  std::map<int, std::vector<std::vector<int>>> rings_at_junction_;   // node -> its contours' surface points
-  std::map<std::pair<int, int>, std::vector<int>> spine_points_;     // its triple points -> spine, from the first
-  std::map<int, std::vector<int>> half_spine_points_;                // triple point -> half-spine from the centre
-  std::map<int, int> centre_point_;                                  // node -> the crossing spines' centre
-  std::map<std::tuple<int, int, int, int, int>, int> sheet_points_;  // (sheet, along, from side) -> point
+  std::map<int, int> core_;                                            // surface point -> its core point
+  std::map<std::pair<int, int>, int> uses_at_junction_;                // (node, contour point) -> rings through it
+  std::map<int, std::vector<std::vector<int>>> rings_at_junction_;     // node -> its contours' surface points
+  std::map<std::pair<int, int>, std::vector<int>> spine_points_;       // its triple points -> spine, from the first
+  const std::map<int, std::array<int, 2>>& half_spines_;               // triple point -> (inner node, intervals)
+  const std::vector<std::array<int, 3>>& inner_pieces_;                // (inner node, inner node, intervals)
+  std::map<int, int> inner_point_;                                     // inner node -> its point
+  std::map<std::pair<int, int>, std::vector<int>> half_spine_points_;  // (its two ends) -> points
+  std::map<std::pair<int, int>, std::vector<int>> piece_points_;       // (its two ends) -> points
+  std::map<std::tuple<int, int, int, int, int>, int> region_points_;   // (corners, along each) -> point
+  std::map<std::tuple<int, int, int, int, int>, int> sheet_points_;    // (sheet, along, from side) -> point
 };
 
 }  // namespace

@@ -448,14 +448,21 @@ BranchParameterization map_branch(BranchWork& work, const DecompositionResult& d
 }
 
 /// How one junction's blocks are cut.  Parallel spines (a bifurcation, or a chain of them side by
-/// side), or two spines crossing at the junction's centre (4 branch ends, each meeting the other
-/// three): then each contour's block holds one spine across and a half of the other, at a right
-/// angle, and the sheet on the far side of the whole spine is hinged on it.
+/// side), or spines that cross inside (`inner` nodes): two crossing at the junction's centre (4
+/// branch ends, each meeting the other three), or one long spine crossed twice (5 ends, two of
+/// which do not meet).  Then every triple point hangs on an inner node by a half-spine, inner
+/// nodes are joined by pieces, and each sheet spans some of those lengths: a hinged sheet (the
+/// two halves at its node in line) meets the wall along a segment of its span plus 2 m, a sheet
+/// with the corner of two halves along their lengths' sum, a sheet between two pieces along the
+/// piece alone (`bare`, no block corner).
 struct JunctionLayout {
-  bool crossing = false;
-  std::vector<std::array<int, 2>> bands;  // parallel: per band, its two segments
-  std::map<int, int> half_spine;          // crossing: triple point (mesh point) -> its half's length index
-  std::set<int> hinged;                   // crossing: the two segments whose ends' halves are in line
+  std::vector<std::array<int, 2>> bands;    // parallel: per band, its two segments
+  int inner = 0;                            // inner nodes: 0 for parallel spines
+  int lengths = 1;                          // spine lengths of the interval program
+  std::map<int, std::array<int, 2>> hangs;  // triple point (mesh point) -> (inner node, length index)
+  std::vector<std::array<int, 3>> pieces;   // (inner node, inner node, length index)
+  std::map<int, std::vector<int>> span;     // inner: segment -> the lengths it spans
+  std::set<int> hinged, bare;               // inner: segments with 2 block corners, with none
 };
 
 /// The O-grid cores' layout: why the tree's cores must be fans (empty: they can be O-grids), and
@@ -466,28 +473,51 @@ struct CoreLayout {
   std::map<int, JunctionLayout> at;  // junction node -> its layout
 };
 
-/// Two spines crossing: the pair of opposite sheets (no branch in common) hinged on them is the
-/// pair of longest segments, where the blocks' sides along the spines want to be.
-std::string crossing_layout(const DecompositionResult& decomposition, const SegmentTable& table,
-                            const std::vector<std::pair<int, int>>& contours, JunctionLayout& layout) {
-  std::map<int, std::pair<int, int>> branches_of;  // segment -> the two branches it joins
+/// The junction's segments by the two branches they join, and its triple points by the three.
+struct JunctionGraph {
+  std::map<std::pair<int, int>, int> segment;      // (branch, branch), lower first -> segment
+  std::map<std::array<int, 3>, int> triple;        // sorted branches -> triple point (mesh point)
+  std::map<int, std::pair<int, int>> branches_of;  // segment -> its two branches
+  std::string problem;                             // why it is not one contour per branch pair
+};
+
+JunctionGraph junction_graph(const DecompositionResult& decomposition, const SegmentTable& table,
+                             const std::vector<std::pair<int, int>>& contours) {
+  JunctionGraph graph;
+  std::map<int, std::set<int>> around;  // triple point -> the branches of its segments
   for (const auto& [b, e] : contours)
     for (std::size_t k = 0; k < table.of_branch[b][e].size(); ++k) {
       const int id = table.of_branch[b][e][k].id;
-      branches_of[id] = std::minmax(b, decomposition.branches[b].contours[e].segments[k].neighbour);
+      const auto pair = std::minmax(b, decomposition.branches[b].contours[e].segments[k].neighbour);
+      graph.branches_of[id] = pair;
+      graph.segment[pair] = id;
+      for (int end : {table.chain[id].front(), table.chain[id].back()}) around[end].insert({pair.first, pair.second});
     }
-  std::map<int, int> uses;  // triple point -> segments ending there
-  for (const auto& [id, pair] : branches_of) {
-    ++uses[table.chain[id].front()];
-    ++uses[table.chain[id].back()];
+  if (graph.segment.size() != graph.branches_of.size()) graph.problem = "two branch ends meet along two segments";
+  for (const auto& [point, branches] : around) {
+    if (branches.size() != 3) {
+      graph.problem = std::to_string(branches.size()) + " contours meet at one point";
+      continue;
+    }
+    const std::vector<int> three(branches.begin(), branches.end());
+    graph.triple[{three[0], three[1], three[2]}] = point;
   }
-  if (branches_of.size() != 6 || uses.size() != 4 ||
-      std::any_of(uses.begin(), uses.end(), [](const auto& u) { return u.second != 3; }))
-    return "its 4 contours meet along " + std::to_string(branches_of.size()) + " segments with " +
-           std::to_string(uses.size()) + " triple points, not 6 and 4";
+  return graph;
+}
+
+/// Two spines crossing at the centre of a junction of branches a, b, c, d: the pair of opposite
+/// sheets hinged on them is the pair of longest segments, where the blocks' sides along the spines
+/// want to be.
+std::string crossing_layout(const DecompositionResult& decomposition, const SegmentTable& table,
+                            const std::vector<std::pair<int, int>>& contours, JunctionLayout& layout) {
+  const JunctionGraph graph = junction_graph(decomposition, table, contours);
+  if (!graph.problem.empty()) return "its 4 contours: " + graph.problem;
+  if (graph.segment.size() != 6 || graph.triple.size() != 4)
+    return "its 4 contours meet along " + std::to_string(graph.segment.size()) + " segments with " +
+           std::to_string(graph.triple.size()) + " triple points, not 6 and 4";
   double best = -1.0;
-  for (const auto& [x, xb] : branches_of)
-    for (const auto& [y, yb] : branches_of) {
+  for (const auto& [x, xb] : graph.branches_of)
+    for (const auto& [y, yb] : graph.branches_of) {
       const bool opposite =
           xb.first != yb.first && xb.first != yb.second && xb.second != yb.first && xb.second != yb.second;
       if (x < y && opposite && table.length[x] + table.length[y] > best) {
@@ -495,8 +525,59 @@ std::string crossing_layout(const DecompositionResult& decomposition, const Segm
         layout.hinged = {x, y};
       }
     }
-  layout.crossing = true;
-  for (const auto& [point, count] : uses) layout.half_spine.emplace(point, static_cast<int>(layout.half_spine.size()));
+  layout.inner = 1;
+  layout.lengths = 4;
+  int half = 0;
+  for (const auto& [branches, point] : graph.triple) layout.hangs[point] = {0, half++};
+  for (const auto& [id, pair] : graph.branches_of)
+    layout.span[id] = {layout.hangs.at(table.chain[id].front())[1], layout.hangs.at(table.chain[id].back())[1]};
+  return {};
+}
+
+/// One long spine crossed twice, at a junction of 5 branch ends where a and b (3 segments each)
+/// do not meet and c, d, e (4 each) meet every other: a prism, a on top and b below c, d, e.
+/// Inner node 0 is where a, c, d, e meet, 1 where b, c, d, e do.  Sheets a|c and b|c are hinged
+/// on the spines across c (c the one of the three with the longest two), d|e on the long spine
+/// from triple point ade through both nodes to bde; c|d and c|e lie between the two nodes.
+std::string double_crossing_layout(const DecompositionResult& decomposition, const SegmentTable& table,
+                                   const std::vector<std::pair<int, int>>& contours, const std::array<int, 2>& ends,
+                                   const std::array<int, 3>& sides, JunctionLayout& layout) {
+  const JunctionGraph graph = junction_graph(decomposition, table, contours);
+  if (!graph.problem.empty()) return "its 5 contours: " + graph.problem;
+  if (graph.segment.size() != 9 || graph.triple.size() != 6)
+    return "its 5 contours meet along " + std::to_string(graph.segment.size()) + " segments with " +
+           std::to_string(graph.triple.size()) + " triple points, not 9 and 6";
+  const int a = ends[0], b = ends[1];
+  const auto segment = [&](int x, int y) { return graph.segment.at(std::minmax(x, y)); };
+  const auto triple = [&](int x, int y, int z) {
+    std::array<int, 3> key{x, y, z};
+    std::sort(key.begin(), key.end());
+    const auto found = graph.triple.find(key);
+    return found == graph.triple.end() ? -1 : found->second;
+  };
+  std::array<int, 3> around = sides;
+  double best = -1.0;
+  for (int k = 0; k < 3; ++k) {
+    const double length = table.length[segment(a, sides[k])] + table.length[segment(b, sides[k])];
+    if (length > best) {
+      best = length;
+      around = {sides[k], sides[(k + 1) % 3], sides[(k + 2) % 3]};
+    }
+  }
+  const auto [c, d, e] = around;
+  const int acd = triple(a, c, d), ace = triple(a, c, e), ade = triple(a, d, e), bcd = triple(b, c, d),
+            bce = triple(b, c, e), bde = triple(b, d, e);
+  if (std::min({acd, ace, ade, bcd, bce, bde}) < 0) return "its triple points are not those of a prism";
+  // Lengths: 0 acd and bcd (in line across c), 1 ace and bce, 2 ade, 3 bde, 4 the piece between.
+  layout.inner = 2;
+  layout.lengths = 5;
+  layout.hangs = {{acd, {0, 0}}, {ace, {0, 1}}, {ade, {0, 2}}, {bcd, {1, 0}}, {bce, {1, 1}}, {bde, {1, 3}}};
+  layout.pieces = {{0, 1, 4}};
+  layout.span = {{segment(a, c), {0, 1}}, {segment(b, c), {0, 1}}, {segment(a, d), {0, 2}},
+                 {segment(a, e), {1, 2}}, {segment(b, d), {0, 3}}, {segment(b, e), {1, 3}},
+                 {segment(c, d), {4}},    {segment(c, e), {4}},    {segment(d, e), {2, 4, 3}}};
+  layout.hinged = {segment(a, c), segment(b, c), segment(d, e)};
+  layout.bare = {segment(c, d), segment(c, e)};
   return {};
 }
 
@@ -518,9 +599,10 @@ CoreLayout core_layout(const DecompositionResult& decomposition, const SegmentTa
   for (const auto& [node, contours] : contours_at) {
     const std::string where = "the junction at " + format_position(centerline.graph.nodes[node].position);
     JunctionLayout& junction = layout.at[node];
-    bool parallel = true, crossing = contours.size() == 4;
+    bool parallel = true, crossing = contours.size() == 4, prism = contours.size() == 5;
     std::string why;
     std::vector<std::array<int, 2>> bands;
+    std::vector<int> three, four;  // prism: the branches meeting the others along 3 and 4 segments
     for (const auto& [b, e] : contours) {
       const auto& segments = decomposition.branches[b].contours[e].segments;
       const int n = static_cast<int>(segments.size());
@@ -533,6 +615,8 @@ CoreLayout core_layout(const DecompositionResult& decomposition, const SegmentTa
         if (meetings[segments[k].neighbour] == 1) once.push_back(k);
       const bool plain = !closed && !meetings.contains(b);
       crossing = crossing && plain && n == 3 && once.size() == 3;
+      prism = prism && plain && static_cast<int>(once.size()) == n && (n == 3 || n == 4);
+      (n == 3 ? three : four).push_back(b);
       bool chain = plain && once.size() == 2 &&
                    std::all_of(meetings.begin(), meetings.end(), [](const auto& m) { return m.second <= 2; });
       // The segments strictly between the two met once, either way round.
@@ -566,12 +650,15 @@ CoreLayout core_layout(const DecompositionResult& decomposition, const SegmentTa
       }
       continue;
     }
-    if (crossing) {
-      const std::string problem = crossing_layout(decomposition, table, contours, junction);
+    if (crossing || (prism && three.size() == 2 && four.size() == 3)) {
+      const std::string problem = crossing
+                                      ? crossing_layout(decomposition, table, contours, junction)
+                                      : double_crossing_layout(decomposition, table, contours, {three[0], three[1]},
+                                                               {four[0], four[1], four[2]}, junction);
       if (problem.empty()) continue;
       why = problem;
     }
-    return {where + ": " + why + ", neither a chain of bifurcations nor two crossing spines", {}, {}};
+    return {where + ": " + why + ", not a chain of bifurcations nor spines crossing inside", {}, {}};
   }
   return layout;
 }
@@ -591,16 +678,16 @@ std::vector<int> block_corners(const SegmentTable& table, const std::vector<Segm
   int start = 0;
   for (const SegmentUse& use : order) {
     const int n = count[use.id];
-    if (junction.crossing) {
+    if (junction.inner > 0) {
       const std::vector<int>& chain = table.chain[use.id];
       const bool from_front = use.forward == first_contour;
-      const int i = lengths[junction.half_spine.at(from_front ? chain.front() : chain.back())];
-      const int j = lengths[junction.half_spine.at(from_front ? chain.back() : chain.front())];
+      int spanned = 0;
+      for (int l : junction.span.at(use.id)) spanned += lengths[l];
       if (junction.hinged.contains(use.id)) {
-        corners.push_back(start + (n - i - j) / 2);
-        corners.push_back(start + (n + i + j) / 2);
-      } else {
-        corners.push_back(start + j);
+        corners.push_back(start + (n - spanned) / 2);
+        corners.push_back(start + (n + spanned) / 2);
+      } else if (!junction.bare.contains(use.id)) {
+        corners.push_back(start + lengths[junction.hangs.at(from_front ? chain.back() : chain.front())[1]]);
       }
     } else if (!in_band[use.id]) {
       corners.push_back(start + (n - side) / 2);
@@ -692,22 +779,21 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
         const JunctionLayout& cut = layout.at.at(contour.node);
         if (inserted) {
           junction.bands = cut.bands;
-          junction.lengths = cut.crossing ? static_cast<int>(cut.half_spine.size()) : 1;
+          junction.lengths = cut.lengths;
         }
         core_of_end[b][e] = {found->second, static_cast<int>(junction.contours.size())};
         junction.contours.emplace_back();
         junction.sides.push_back({0});
         for (const SegmentUse& use : table.of_branch[b][e]) {
           junction.contours.back().push_back(use.id);
-          const std::vector<int>& chain = table.chain[use.id];
           std::vector<int> spanned{0};
-          if (cut.crossing) {
-            spanned = {cut.half_spine.at(chain.front()), cut.half_spine.at(chain.back())};
+          if (cut.inner > 0) {
+            spanned = cut.span.at(use.id);
             if (cut.hinged.contains(use.id)) junction.sides.back() = spanned;
           }
           const auto known = [&](const IntervalProblem::Sheet& sheet) { return sheet.segment == use.id; };
           if (!layout.in_band[use.id] && std::none_of(junction.sheets.begin(), junction.sheets.end(), known))
-            junction.sheets.push_back({use.id, spanned, !cut.crossing || cut.hinged.contains(use.id)});
+            junction.sheets.push_back({use.id, spanned, cut.inner == 0 || cut.hinged.contains(use.id)});
         }
       }
     for (int b = 0; b < branch_count; ++b)
@@ -734,7 +820,7 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
   if (result.fan_reason.empty()) {
     result.spine_intervals.assign(decomposition.centerline.graph.nodes.size(), 0);
     for (const auto& [node, j] : core_junction_of_node)
-      if (!layout.at.at(node).crossing) result.spine_intervals[node] = solution.lengths[j][0];
+      if (layout.at.at(node).inner == 0) result.spine_intervals[node] = solution.lengths[j][0];
     for (int b = 0; b < branch_count; ++b)
       for (int e = 0; e < 2; ++e)
         if (const auto [j, c] = core_of_end[b][e]; j >= 0)
@@ -787,6 +873,18 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
       }
     }
   }
+
+  // The spines' inner nodes, by contour point, for the volume.
+  if (result.fan_reason.empty())
+    for (const auto& [node, j] : core_junction_of_node) {
+      const JunctionLayout& cut = layout.at.at(node);
+      const int first = result.inner_nodes;
+      for (const auto& [point, hang] : cut.hangs)
+        result.half_spines[id_of_mesh_point.at(point)] = {first + hang[0], solution.lengths[j][hang[1]]};
+      for (const auto& [x, y, l] : cut.pieces)
+        result.inner_pieces.push_back({first + x, first + y, solution.lengths[j][l]});
+      result.inner_nodes += cut.inner;
+    }
 
   // 3. Per branch: the grids of both contours, v = 0 where the conjugate v of the other
   // contour's v = 0 is (so the grid does not twist), then the harmonic map.

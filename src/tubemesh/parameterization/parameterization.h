@@ -2,6 +2,7 @@
 #pragma once
 
 #include <array>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,12 @@ struct ParameterizationResult {
   /// crossing spines, whose blocks give their halves, and elsewhere); empty when the cores are
   /// fans, `fan_reason` then saying why.
   std::vector<int> spine_intervals;
+  /// Where an O-grid core's spines cross inside a junction: its inner nodes (ids from 0), per
+  /// triple point (a contour point) the inner node its half-spine hangs on and the half's
+  /// intervals, and the pieces of spine between two inner nodes (node, node, intervals).
+  int inner_nodes = 0;
+  std::map<int, std::array<int, 2>> half_spines;
+  std::vector<std::array<int, 3>> inner_pieces;
   std::string fan_reason;
 };
 
