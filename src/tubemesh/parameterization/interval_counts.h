@@ -18,11 +18,12 @@ struct IntervalProblem {
   int minimum = 4;                 ///< fewest intervals around any contour
   /// Junctions whose volume gets an O-grid core (none: no core constraints).  Every branch's
   /// block is cut at the junction by spines made of spine lengths (at least 1 each): a bifurcation
-  /// or a chain of them has parallel spines of one length k; two spines crossing at the centre
-  /// have a length per half.  A sheet meets the wall along one segment that counts its spine
-  /// lengths, plus 2 m (m >= 1, its rows) when it is hinged on its spine (its two halves in line);
-  /// a band between two parallel spines meets it along two segments of one count (its rows).  A
-  /// contour's block has the side of its spine's lengths, close to a quarter of its count around.
+  /// or a chain of them has parallel spines of one length k; spines that cross inside have a
+  /// length per half and per piece between two crossings.  A sheet meets the wall along one
+  /// segment that counts the spine lengths it spans, plus 2 m (m >= 1, its rows) when it is
+  /// hinged on its spine (its two halves in line); a band between two parallel spines meets it
+  /// along two segments of one count (its rows).  A contour's block has the side of its spine's
+  /// lengths, close to a quarter of its count around.
   struct Sheet {
     int segment = -1;
     std::vector<int> lengths;  ///< the junction's spine lengths it spans
