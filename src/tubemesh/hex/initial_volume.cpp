@@ -392,19 +392,26 @@ class BlockVolume {
         ids[block.at(x, y)] = builder_.add_point(coons(boundary, block.P, block.Q, x, y), label);
   }
 
-  /// The point of inner node `inner` of the junction at `node`: the centroid of the contours
-  /// around it (those through a triple point hanging on it).
+  /// The point of inner node `inner` of the junction at `node`: the junction's centre, moved by
+  /// the core's scale of how far the triple points hanging on it lie from all of the junction's
+  /// (one inner node: the centre itself).
   int inner_point(int node, int inner) {
     const auto [at, inserted] = inner_point_.emplace(inner, -1);
     if (!inserted) return at->second;
-    std::set<int> around;
-    for (const std::vector<int>& ring : rings_at_junction_.at(node))
-      if (std::any_of(ring.begin(), ring.end(), [&](int p) {
-            const auto hang = half_spines_.find(p);
-            return hang != half_spines_.end() && hang->second[0] == inner && uses_at_junction_.at({node, p}) == 3;
-          }))
-        around.insert(ring.begin(), ring.end());
-    at->second = builder_.add_point(builder_.centroid({around.begin(), around.end()}), kInteriorPoint);
+    std::set<int> around, all, own;
+    for (const std::vector<int>& ring : rings_at_junction_.at(node)) {
+      around.insert(ring.begin(), ring.end());
+      for (int p : ring) {
+        const auto hang = half_spines_.find(p);
+        if (hang == half_spines_.end() || uses_at_junction_.at({node, p}) != 3) continue;
+        all.insert(p);
+        if (hang->second[0] == inner) own.insert(p);
+      }
+    }
+    const Vec3 centre =
+        builder_.centroid({around.begin(), around.end()}) +
+        kCoreScale * (builder_.centroid({own.begin(), own.end()}) - builder_.centroid({all.begin(), all.end()}));
+    at->second = builder_.add_point(centre, kInteriorPoint);
     return at->second;
   }
 
