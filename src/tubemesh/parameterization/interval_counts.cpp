@@ -37,6 +37,21 @@ struct Row {
   double bound;
 };
 
+/// Adds the row "sum of terms = 0", a column's terms summed and those that cancel left out (no
+/// row when all do).
+void add_equality(std::vector<Row>& rows, std::vector<std::pair<int, double>> terms) {
+  std::sort(terms.begin(), terms.end());
+  std::vector<std::pair<int, double>> merged;
+  for (const auto& term : terms) {
+    if (!merged.empty() && merged.back().first == term.first)
+      merged.back().second += term.second;
+    else
+      merged.push_back(term);
+  }
+  std::erase_if(merged, [](const auto& term) { return term.second == 0.0; });
+  if (!merged.empty()) rows.push_back({merged, GLP_FX, 0.0});
+}
+
 /// Columns: 1..n the counts, n+1..2n the deviations, then one half-count per even segment, then
 /// per core junction its spine lengths, its hinged sheets' m and its contours' departures from a
 /// square block.
@@ -95,22 +110,12 @@ std::optional<IntervalCounts> solve(const IntervalProblem& problem, int skip) {
     }
   }
   for (const auto& ends : problem.equal_sides) {
-    Row equal{{}, GLP_FX, 0.0};
+    std::vector<std::pair<int, double>> terms;
     for (int e = 0; e < 2; ++e) {
       const auto [j, c] = ends[e];
-      for (int l : problem.core_junctions[j].sides[c])
-        equal.terms.emplace_back(core[j].lengths[l], e == 0 ? 1.0 : -1.0);
+      for (int l : problem.core_junctions[j].sides[c]) terms.emplace_back(core[j].lengths[l], e == 0 ? 1.0 : -1.0);
     }
-    std::sort(equal.terms.begin(), equal.terms.end());  // one column twice (a loop) is summed
-    std::vector<std::pair<int, double>> merged;
-    for (const auto& term : equal.terms) {
-      if (!merged.empty() && merged.back().first == term.first)
-        merged.back().second += term.second;
-      else
-        merged.push_back(term);
-    }
-    std::erase_if(merged, [](const auto& term) { return term.second == 0.0; });
-    if (!merged.empty()) rows.push_back({merged, GLP_FX, 0.0});
+    add_equality(rows, terms);  // one column twice (a loop) is summed
   }
   for (int b = 0; b < static_cast<int>(problem.contours.size()); ++b) {
     const auto& [first, second] = problem.contours[b];
@@ -120,20 +125,11 @@ std::optional<IntervalCounts> solve(const IntervalProblem& problem, int skip) {
       rows.push_back(around);
     }
     if (b == skip) continue;
-    Row equal{{}, GLP_FX, 0.0};
-    for (int s : first) equal.terms.emplace_back(s + 1, 1.0);
-    for (int s : second) equal.terms.emplace_back(s + 1, -1.0);
+    std::vector<std::pair<int, double>> terms;
+    for (int s : first) terms.emplace_back(s + 1, 1.0);
+    for (int s : second) terms.emplace_back(s + 1, -1.0);
     // A segment on both contours of one branch (a loop closing on itself) cancels out.
-    std::sort(equal.terms.begin(), equal.terms.end());
-    std::vector<std::pair<int, double>> merged;
-    for (const auto& term : equal.terms) {
-      if (!merged.empty() && merged.back().first == term.first)
-        merged.back().second += term.second;
-      else
-        merged.push_back(term);
-    }
-    std::erase_if(merged, [](const auto& term) { return term.second == 0.0; });
-    if (!merged.empty()) rows.push_back({merged, GLP_FX, 0.0});
+    add_equality(rows, terms);
   }
 
   std::unique_ptr<glp_prob, ProblemDeleter> lp(glp_create_prob());
