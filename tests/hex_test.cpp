@@ -291,30 +291,30 @@ TEST(HexOGrid, BifurcationsGetABlockCoreWithNoCrowdedAxisAndOthersTheFanSayingWh
   EXPECT_GE(most_hexes_at_a_point(fan.hex.mesh), 24u);
 }
 
+/// An O-grid core at every junction: no fan, no inverted hex, at most `most` hexes at a point
+/// and the worst at least 0.3.
+void expect_block_core(const HexRun& run, std::size_t most, const char* name) {
+  EXPECT_EQ(run.hex.core, "ogrid");
+  EXPECT_EQ(run.hex.fan_reason, "");
+  EXPECT_EQ(run.hex.quality.inverted, 0u);
+  EXPECT_LE(most_hexes_at_a_point(run.hex.mesh), most);
+  EXPECT_GE(run.hex.quality.min, 0.3);
+  std::printf("%s: min scaled Jacobian %.3f, at most %zu hexes at a point\n", name, run.hex.quality.min,
+              most_hexes_at_a_point(run.hex.mesh));
+}
+
 TEST(HexOGrid, AQuadfurcationGetsALongSpineCrossedTwice) {
   // 5 branch ends, two of which do not meet: a prism, those two on top and below, the long spine
   // between the other three crossed by one spine at each end.
   const HexRun run = meshed(testing::soup_of(synth::make_example("quadfurcation").surface));
-  EXPECT_EQ(run.hex.core, "ogrid");
-  EXPECT_EQ(run.hex.fan_reason, "");
-  EXPECT_EQ(run.hex.quality.inverted, 0u);
-  EXPECT_LE(most_hexes_at_a_point(run.hex.mesh), 16u);
-  EXPECT_GE(run.hex.quality.min, 0.3);
-  std::printf("quadfurcation: min scaled Jacobian %.3f, at most %zu hexes at a point\n", run.hex.quality.min,
-              most_hexes_at_a_point(run.hex.mesh));
+  expect_block_core(run, 16, "quadfurcation");
 }
 
 TEST(HexOGrid, ATrifurcationGetsTwoCrossingSpines) {
   // Each of the 4 branch ends meets the other three: the junction's centre is where the two
   // spines cross, shared by the 4 blocks' 4 hexes each.
   const HexRun run = meshed(testing::soup_of(synth::make_example("trifurcation").surface));
-  EXPECT_EQ(run.hex.core, "ogrid");
-  EXPECT_EQ(run.hex.fan_reason, "");
-  EXPECT_EQ(run.hex.quality.inverted, 0u);
-  EXPECT_LE(most_hexes_at_a_point(run.hex.mesh), 16u);
-  EXPECT_GE(run.hex.quality.min, 0.3);
-  std::printf("trifurcation: min scaled Jacobian %.3f, at most %zu hexes at a point\n", run.hex.quality.min,
-              most_hexes_at_a_point(run.hex.mesh));
+  expect_block_core(run, 16, "trifurcation");
 }
 
 TEST(HexOGrid, AChainOfBifurcationsGetsParallelSpines) {
@@ -323,14 +323,8 @@ TEST(HexOGrid, AChainOfBifurcationsGetsParallelSpines) {
   // each other along a band on either side.
   TUBEMESH_REQUIRE_REAL_DATA();
   const HexRun run = meshed(read_polygon_soup(testing::real_data_dir() / "gmsh_aorta2.stl"));
-  EXPECT_EQ(run.hex.core, "ogrid");
-  EXPECT_EQ(run.hex.fan_reason, "");
   EXPECT_EQ(run.hex.initial_prisms, 0);
-  EXPECT_LE(most_hexes_at_a_point(run.hex.mesh), 12u);
-  EXPECT_EQ(run.hex.quality.inverted, 0u);
-  EXPECT_GE(run.hex.quality.min, 0.3);
-  std::printf("gmsh_aorta2's chain: min scaled Jacobian %.3f, at most %zu hexes at a point\n", run.hex.quality.min,
-              most_hexes_at_a_point(run.hex.mesh));
+  expect_block_core(run, 12, "gmsh_aorta2's chain");
 }
 
 TEST(HexOGrid, TheRadialLayersRefineTheRingAcrossOnly) {
