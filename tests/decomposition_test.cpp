@@ -188,6 +188,41 @@ TEST(Decomposition, FlatCapsAreTrimmedAway) {
   EXPECT_EQ(open_contours, 3);
 }
 
+TEST(Decomposition, AnEndWhoseWallRollsInIsTrimmedPastTheLip) {
+  // The cylinder (radius 1, z from 0 to 10) with its top end rolled in over its last 0.6, as
+  // capping tools leave it: the radius falls to 0.5 at the rim, where the wall tilts 59 degrees
+  // from the axis. It tilts 40 degrees at z = 9.70; a triangle (0.15 here) lower, the
+  // wall meets the cut at a good angle.
+  synth::ExampleOptions fine;
+  fine.density = 2.0;
+  synth::Example example = synth::make_example("cylinder", fine);
+  for (Vec3& p : example.surface.points) {
+    const double into_lip = (p.z() - 9.4) / 0.6;
+    if (into_lip > 0.0) p.head<2>() *= 1.0 - 0.5 * into_lip * into_lip;
+  }
+  const RepairResult surface = repair_surface(testing::soup_of(example.surface));
+  const CenterlineResult centerline = extract_centerline(surface);
+  const DecompositionResult d = decompose(surface, centerline);
+  ASSERT_EQ(d.end_depths.size(), 2u);
+  for (std::size_t k = 0; k < surface.ends.size(); ++k) {
+    if (surface.ends[k].centre.z() > 5.0) continue;
+    EXPECT_DOUBLE_EQ(d.end_depths[k], DecompositionOptions{}.end_margin) << "a straight end keeps the margin";
+  }
+  int top_points = 0;
+  for (const BranchPatch& patch : d.branches)
+    for (const Contour& contour : patch.contours)
+      for (int v : contour.loop) {
+        const double z = d.mesh.points[v].z();
+        if (z < 5.0) continue;
+        ++top_points;
+        EXPECT_LE(z, 9.71) << "the cut stops inside the lip, at end point " << v;
+        EXPECT_GE(z, 9.55) << "the cut goes deeper than the lip needs, at end point " << v;
+      }
+  EXPECT_GT(top_points, 0);
+  std::printf("lipped end: cut %.2f of its radius inside the rim\n",
+              d.end_depths[surface.ends[0].centre.z() > 5.0 ? 0 : 1]);
+}
+
 /// Turning (x 2 pi) of the true junction curves of the synthetic Y traced on the same triangles:
 /// each vertex labelled by the tube whose wall it is nearest (distance to the true axis minus the
 /// radius), the label boundary cut where two such distances are equal.

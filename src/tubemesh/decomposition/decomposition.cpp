@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <string>
@@ -202,6 +203,12 @@ struct PlaneCut {
   bool blind = false;  // a blind end's cap: a failure is the branch's (its dome is too small)
 };
 
+/// A vessel end's cut that reaches the junction region: its branch is too short to trim there.
+struct CutReachesJunction : NotMeshableError {
+  CutReachesJunction(int cut, const std::string& message) : NotMeshableError(kStage, message), cut(cut) {}
+  int cut;  ///< index into the cuts
+};
+
 /// Splits along every cut; `drop` removes the far side, otherwise it becomes cap.
 Labelled cut_by_planes(const Labelled& in, const std::vector<PlaneCut>& cuts, bool drop, double snap) {
   if (cuts.empty()) return in;  // most trees have no blind end: no split, no copy of the surface
@@ -233,7 +240,7 @@ Labelled cut_by_planes(const Labelled& in, const std::vector<PlaneCut>& cuts, bo
                                     " reaches the junction region at " + format_position(in.mesh.points[v]) +
                                     " (the branch is too short to trim)";
         if (cut.blind) throw PatchError{cut.branch, message};
-        throw NotMeshableError(kStage, message);
+        throw CutReachesJunction(c, message);
       }
       label[v] = kRemoved;
       for (int w : neighbours[v]) {
@@ -273,14 +280,42 @@ Vec3 end_direction(const CenterlineResult& centerline, int branch, int node, dou
   return chord.norm() > 0.0 ? Vec3(chord.normalized()) : outward_tangent(centerline, branch, node);
 }
 
+/// Sine of the steepest tilt of the wall from the cut's normal where the plane through `point`
+/// crosses `branch` within `reach` of it (among `near`, the triangles it may cross): 0 where the
+/// wall runs along the normal, 1 where it lies in the plane (the rolled lip of a capped or clipped
+/// end). Negative when the plane crosses another branch there: it has reached the junction.
+double wall_tilt(const Labelled& in, const std::vector<int>& near, int branch, const Vec3& point, const Vec3& normal,
+                 double reach) {
+  double steepest = 0.0;
+  for (int f : near) {
+    const auto& t = in.mesh.triangles[f];
+    const Vec3 &a = in.mesh.points[t[0]], &b = in.mesh.points[t[1]], &c = in.mesh.points[t[2]];
+    const double sa = (a - point).dot(normal), sb = (b - point).dot(normal), sc = (c - point).dot(normal);
+    if (std::min({sa, sb, sc}) > 0.0 || std::max({sa, sb, sc}) < 0.0) continue;
+    if (((a + b + c) / 3.0 - point).norm() > reach) continue;
+    if (in.branch[f] != branch) return -1.0;
+    const Vec3 area_normal = (b - a).cross(c - a);
+    if (area_normal.norm() > 0.0) steepest = std::max(steepest, std::abs(area_normal.normalized().dot(normal)));
+  }
+  return steepest;
+}
+
 /// Vessel-end cuts: through the end node, normal to the centerline there (or to the end's own
 /// plane when that is within 15 degrees of it, so an end cut flat already stays as it is), moved
 /// inward far enough that the whole rim lies on or beyond it (the new end is planar), and then
-/// `margin` x the end's radius further.
-std::vector<PlaneCut> vessel_end_cuts(const RepairResult& surface, const CenterlineResult& centerline,
-                                      const std::vector<std::vector<int>>& rims, double margin) {
+/// `margin` x the end's radius further, or as much further (up to one radius, short of the
+/// junction) as it takes to pass a lip: where the wall at the cut tilts more than 40 degrees from
+/// the normal, the end's rim hexes would be wedges. `depths` receives each cut's distance inside
+/// the rim, x the end's radius.
+std::vector<PlaneCut> vessel_end_cuts(const RepairResult& surface, const Labelled& labelled,
+                                      const CenterlineResult& centerline, const std::vector<std::vector<int>>& rims,
+                                      double margin, std::vector<double>& depths) {
+  constexpr double kLipStep = 0.05;  // x radius
+  constexpr double kLipDeepest = 1.0;
+  const double steepest_tilt = std::sin(40.0 * M_PI / 180.0);
   const auto of = branches_of_nodes(centerline);
   std::vector<PlaneCut> cuts;
+  depths.clear();
   for (int k = 0; k < static_cast<int>(surface.ends.size()); ++k) {
     const VesselEnd& end = surface.ends[k];
     const int node = centerline.end_node_of_vessel_end[k];
@@ -292,7 +327,29 @@ std::vector<PlaneCut> vessel_end_cuts(const RepairResult& surface, const Centerl
     cut.point = centerline.graph.nodes[node].position;
     double inward = 0.0;
     for (int v : rims[k]) inward = std::max(inward, -(surface.mesh.points[v] - cut.point).dot(cut.normal));
-    cut.point -= (inward + margin * end.radius) * cut.normal;
+    cut.point -= inward * cut.normal;
+    double depth = margin;
+    if (margin > 0.0) {
+      const double reach = 2.0 * end.radius;
+      std::vector<int> near;  // every triangle a cut up to the deepest can cross within reach
+      for (std::size_t f = 0; f < labelled.mesh.triangles.size(); ++f) {
+        const Vec3 to = labelled.mesh.points[labelled.mesh.triangles[f][0]] - cut.point;
+        if (to.norm() <= reach + (kLipDeepest + 1.0) * end.radius) near.push_back(static_cast<int>(f));
+      }
+      double least_tilt = std::numeric_limits<double>::infinity();
+      for (double t = margin; t <= kLipDeepest + 1e-9; t += kLipStep) {
+        const double tilt =
+            wall_tilt(labelled, near, cut.branch, cut.point - t * end.radius * cut.normal, cut.normal, reach);
+        if (tilt < 0.0) break;
+        if (tilt < least_tilt) {
+          least_tilt = tilt;
+          depth = t;
+        }
+        if (tilt <= steepest_tilt) break;
+      }
+    }
+    cut.point -= depth * end.radius * cut.normal;
+    depths.push_back(depth);
     cut.tolerance = 1e-6 * end.radius;
     cut.start = rims[k];
     cut.where = "vessel end " + std::to_string(k) + " at " + format_position(end.centre);
@@ -561,15 +618,23 @@ static DecompositionResult decompose_once(const RepairResult& surface, const Cen
   std::vector<int> drop(labelled.branch.size(), 0);
   for (std::size_t f = 0; f < drop.size(); ++f) drop[f] = on_cap[by_branch.parent_triangle[f]] ? kRemoved : 0;
   labelled = carry({labelled.mesh, drop, identity(drop.size())}, labelled.branch, labelled.cap, true);
-  try {
-    labelled =
-        cut_by_planes(labelled, vessel_end_cuts(surface, centerline, rims, options.end_margin), true, options.snap);
-  } catch (const NotMeshableError&) {
-    if (options.end_margin == 0.0) throw;
-    // A branch too short for the margin: trim every end at its rim (the error stands if even
-    // that reaches a junction).
-    labelled = cut_by_planes(labelled, vessel_end_cuts(surface, centerline, rims, 0.0), true, options.snap);
+  std::vector<PlaneCut> end_cuts =
+      vessel_end_cuts(surface, labelled, centerline, rims, options.end_margin, result.end_depths);
+  for (;;) {
+    try {
+      labelled = cut_by_planes(labelled, end_cuts, true, options.snap);
+      break;
+    } catch (const CutReachesJunction& e) {
+      // A branch too short for its end's cut: back to the margin, then to the rim (the error
+      // stands if even that reaches the junction). Each end goes back at most twice.
+      double& depth = result.end_depths[e.cut];
+      if (depth == 0.0) throw;
+      const double shallower = depth > options.end_margin ? options.end_margin : 0.0;
+      end_cuts[e.cut].point += (depth - shallower) * surface.ends[e.cut].radius * end_cuts[e.cut].normal;
+      depth = shallower;
+    }
   }
+
   result.trimmed_area = surface_area(labelled.mesh);
   result.removed_area = before_trim - result.trimmed_area;
 

@@ -14,9 +14,10 @@ struct DecompositionOptions {
   double junction_reach = 1.0;  ///< the random walk decides this x radius around each junction
   double crease_sigma = 0.05;   ///< random-walk weight exp(-(1 - <N_i, N_j>) / sigma) x mean edge / |e|
   double snap = 0.1;            ///< a cut this close (fraction of the edge) to a vertex uses the vertex
-  /// Vessel ends are trimmed this x their radius inside their innermost rim point, past the lip
-  /// that capping and clipping tools leave at an end; where that would reach a junction on some
-  /// branch, every end is trimmed at its rim instead.
+  /// Vessel ends are trimmed at least this x their radius inside their innermost rim point, and
+  /// deeper (up to one radius) where the wall there still rolls over into the end: past the lip
+  /// that capping and clipping tools leave. Where that would reach a junction on some branch,
+  /// every end is trimmed at its rim instead.
   double end_margin = 0.1;
 };
 
@@ -54,6 +55,7 @@ struct DecompositionResult {
   std::vector<BranchPatch> branches;  ///< indexed by BranchId
   double trimmed_area = 0.0;          ///< area of the trimmed surface
   double removed_area = 0.0;          ///< area cut away at the vessel ends (caps included)
+  std::vector<double> end_depths;     ///< per vessel end, how far inside its rim it was cut, x its radius
   CenterlineResult centerline;        ///< the centerline the branches follow (junctions merged, if any)
   int merged_junctions = 0;           ///< branches contracted into their junction (too short to cut)
   int reattached_branches = 0;        ///< side branches moved from a junction onto the branch they open from

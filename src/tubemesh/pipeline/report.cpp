@@ -87,6 +87,7 @@ nlohmann::json decomposition_report(const DecompositionResult& decomposition) {
           {"triangles", decomposition.mesh.triangles.size()},
           {"trimmed_area", decomposition.trimmed_area},
           {"removed_area", decomposition.removed_area},
+          {"end_depths_radius", decomposition.end_depths},
           {"patch_area", patch_area},
           {"merged_junctions", decomposition.merged_junctions},
           {"reattached_branches", decomposition.reattached_branches},
