@@ -452,6 +452,34 @@ TEST(Cli, AMeshWithDefectsIsWrittenButExitsWithFourAndOneLineEvenWhenQuiet) {
   EXPECT_TRUE(read_report(dir / "out")["defects"].empty());
 }
 
+TEST(Cli, AnOGridThatFoldsIsBuiltAgainWithTheFanCore) {
+  // A 10-branch tree with a 4-way split whose O-grid core folds (5 inverted hexes, 30 faces with
+  // negative tetrahedra); its fan core does not.
+  const auto dir = fresh_temp_dir("cli_fan_again");
+  const auto input = dir / "tree.stl";
+  ASSERT_EQ(run_cli("example random --seed 4 --branches 10 --max-furcation 4 --loops 0 --aneurysms 0 -o " +
+                    quoted(input) + " -q")
+                .exit_code,
+            0);
+  const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  EXPECT_NE(r.stderr_text.find("warning: hex: the O-grid core's volume folds ("), std::string::npos);
+  EXPECT_NE(r.stderr_text.find("warning: hex: kept the fan core's volume"), std::string::npos);
+  const auto report = read_report(dir / "out");
+  EXPECT_EQ(report["status"], "ok");
+  EXPECT_EQ(report["hex"]["core"], "fan");
+  EXPECT_EQ(report["hex"]["fan_reason"].get<std::string>().rfind("the O-grid core's volume folded: ", 0), 0u)
+      << report["hex"]["fan_reason"];
+  EXPECT_EQ(report["hex"]["inverted"], 0);
+  EXPECT_EQ(report["hex"]["faces"]["negative_face_tets"], 0);
+  // The files are the fan's: hex.vtu holds as many hexes as the report counts.
+  vtkNew<vtkXMLUnstructuredGridReader> reader;
+  reader->SetFileName((dir / "out" / "hex.vtu").c_str());
+  reader->Update();
+  EXPECT_EQ(reader->GetOutput()->GetNumberOfCells(), report["hex"]["count"].get<int>());
+  std::printf("fan core after the O-grid folded: %s\n", report["hex"]["fan_reason"].get<std::string>().c_str());
+}
+
 TEST(Cli, WallLayersAreAskedInTheInputsUnitsOrByTheRadius) {
   const auto dir = fresh_temp_dir("cli_layers");
   const auto input = dir / "cylinder.stl";

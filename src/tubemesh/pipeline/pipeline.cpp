@@ -124,6 +124,72 @@ void check_tubular(const RepairResult& repaired) {
                                          " vessel end(s): more loops than ends, not a tubular structure");
 }
 
+/// The surface stage's notes and warnings: densifications, rows added, a fit left far.
+void report_surface(const RefinedSurface& surface, const SurfaceOptions& options, Progress& progress) {
+  if (surface.densifications > 0) {
+    char message[160];
+    std::snprintf(message, sizeof message,
+                  "surface: parameterized %d more time(s), to density %.3g, where rows left the fit far",
+                  surface.densifications, surface.density);
+    progress.note(message);
+  }
+  if (!surface.densification_stopped.empty())
+    progress.warning("surface: a denser parameterization failed, the fit stays as it was: " +
+                     surface.densification_stopped);
+  if (surface.inserted_rows > 0)
+    progress.note("surface: " + std::to_string(surface.inserted_rows) + " row(s) added in " +
+                  std::to_string(surface.rounds) + " round(s) where the fit strayed from the input");
+  if (options.max_distance > 0.0 && surface.max_quad_error_relative > options.max_distance) {
+    char message[200];
+    std::snprintf(message, sizeof message,
+                  "surface: the fit stays up to %.2f %% of the diagonal from the input, above the target "
+                  "%.2f %%, after %d round(s) of added rows and %d densification(s)",
+                  100.0 * surface.max_quad_error_relative, 100.0 * options.max_distance, surface.rounds,
+                  surface.densifications);
+    progress.warning(message);
+  }
+}
+
+void write_hex_files(OutputStaging& staging, const HexResult& hex) {
+  write_vtu(staging.file("hex.vtu"), hex.mesh);
+  write_vtp(staging.file("boundary.vtp"), compact_boundary(hex));
+  write_msh(staging.file("hex.msh"), hex.mesh, hex.boundary);
+}
+
+/// How badly a volume folds: its inverted hexes, then its faces a solver cannot split into
+/// tetrahedra of positive volume. Zero for both: it does not.
+std::pair<std::size_t, std::size_t> fold_count(const HexResult& hex) {
+  return {hex.quality.inverted, hex.faces.negative_face_tets};
+}
+
+bool folds(const HexResult& hex) {
+  return fold_count(hex) != std::pair<std::size_t, std::size_t>{0, 0};
+}
+
+/// "N inverted hexes (the worst J at (x, y, z)), M faces with negative tetrahedra".
+std::string folding(const HexResult& hex) {
+  const auto [inverted, face_tets] = fold_count(hex);
+  std::string text = std::to_string(inverted) + " inverted hex(es)";
+  if (inverted > 0) {
+    const auto worst = std::min_element(hex.scaled_jacobian.begin(), hex.scaled_jacobian.end());
+    Vec3 centre = Vec3::Zero();
+    for (int v : hex.mesh.hexes[worst - hex.scaled_jacobian.begin()]) centre += hex.mesh.points[v] / 8.0;
+    char worst_text[64];
+    std::snprintf(worst_text, sizeof worst_text, " (the worst %.3f at ", *worst);
+    text += worst_text + format_position(centre) + ")";
+  }
+  return text + ", " + std::to_string(face_tets) + " face(s) with negative tetrahedra";
+}
+
+/// The stages a second core re-runs, kept to restore them when it does no better.
+struct VolumeRun {
+  std::optional<ParameterizationResult> parameterization;
+  std::optional<QuadResult> quad;
+  std::optional<RefinedSurface> surface;
+  std::optional<HexResult> hex;
+  nlohmann::json report;
+};
+
 }  // namespace
 
 std::vector<Stage> available_stages() {
@@ -195,87 +261,99 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
   }
 
   // The trimmed input indexed once for the stages after the decomposition (quad's measurement,
-  // surface, hex); built alongside the parameterization, which leaves a thread idle while its
-  // largest branch finishes.
+  // surface, hex); built alongside the first parameterization, which leaves a thread idle while
+  // its largest branch finishes.
   std::optional<SurfaceLocator> trimmed_input;
-  if (last >= Stage::parameterization) {
-    run_alongside(
-        [&] {
-          if (last >= Stage::quad) trimmed_input.emplace(result.decomposition->mesh);
-        },
-        [&] {
-          result.parameterization = timed("parameterization", progress, timings, [&] {
-            return parameterize(*result.decomposition, options.parameterization);
+  // Parameterization to hex, run again with the fan core where the O-grid's volume folds.
+  const auto volume_stages = [&](const ParameterizationOptions& parameterization_options) {
+    if (last >= Stage::parameterization) {
+      run_alongside(
+          [&] {
+            if (last >= Stage::quad && !trimmed_input) trimmed_input.emplace(result.decomposition->mesh);
+          },
+          [&] {
+            result.parameterization = timed("parameterization", progress, timings, [&] {
+              return parameterize(*result.decomposition, parameterization_options);
+            });
           });
-        });
-    result.report["parameterization"] = parameterization_report(*result.parameterization);
-  }
-
-  if (last >= Stage::quad) {
-    result.quad = timed("quad", progress, timings,
-                        [&] { return build_quad_mesh(*result.decomposition, *result.parameterization); });
-    write_vtp(staging.file("quad_initial.vtp"), result.quad->mesh);
-    result.report["quad"] = quad_report(*result.quad);
-    // Every quad point is meant to lie on the (trimmed) input: say how far the farthest is.
-    result.report["quad"]["max_point_distance_relative"] =
-        max_point_distance(result.quad->mesh.points, *trimmed_input) /
-        bounding_box(result.repaired.mesh.points).diagonal();
-    progress.note("quad: " + result.report["quad"].dump());
-  }
-
-  if (last >= Stage::surface) {
-    result.surface = timed("surface", progress, timings, [&] {
-      return fit_refined_surface(*result.decomposition, *result.parameterization, *result.quad,
-                                 options.parameterization, options.surface, &*trimmed_input);
-    });
-    write_vtp(staging.file("surface.vtp"), result.surface->fit.sampled);
-    const RefinedSurface& surface = *result.surface;
-    if (surface.densifications > 0) {
-      char message[160];
-      std::snprintf(message, sizeof message,
-                    "surface: parameterized %d more time(s), to density %.3g, where rows left the fit far",
-                    surface.densifications, surface.density);
-      progress.note(message);
+      result.report["parameterization"] = parameterization_report(*result.parameterization);
     }
-    if (!surface.densification_stopped.empty())
-      progress.warning("surface: a denser parameterization failed, the fit stays as it was: " +
-                       surface.densification_stopped);
-    if (surface.inserted_rows > 0)
-      progress.note("surface: " + std::to_string(surface.inserted_rows) + " row(s) added in " +
-                    std::to_string(surface.rounds) + " round(s) where the fit strayed from the input");
-    if (options.surface.max_distance > 0.0 && surface.max_quad_error_relative > options.surface.max_distance) {
-      char message[200];
-      std::snprintf(message, sizeof message,
-                    "surface: the fit stays up to %.2f %% of the diagonal from the input, above the target "
-                    "%.2f %%, after %d round(s) of added rows and %d densification(s)",
-                    100.0 * surface.max_quad_error_relative, 100.0 * options.surface.max_distance, surface.rounds,
-                    surface.densifications);
-      progress.warning(message);
-    }
-    result.report["surface"] = surface_report(*result.surface, options.surface);
-    progress.note("surface: " + result.report["surface"].dump());
-  }
 
-  if (last >= Stage::hex) {
-    // The files are written while the wall's distance is measured (their time is the stage's).
-    const auto hex_vtu = staging.file("hex.vtu"), boundary_vtp = staging.file("boundary.vtp"),
-               hex_msh = staging.file("hex.msh");
-    result.hex = timed("hex", progress, timings, [&] {
-      return build_hex_mesh(*result.surface, *result.decomposition, options.hex, &*trimmed_input,
-                            [&](const HexResult& hex) {
-                              write_vtu(hex_vtu, hex.mesh);
-                              write_vtp(boundary_vtp, compact_boundary(hex));
-                              write_msh(hex_msh, hex.mesh, hex.boundary);
-                            });
-    });
-    const HexResult& hex = *result.hex;
-    for (const std::string& defect : hex.defects) result.defects.push_back("hex: " + defect);
-    for (const std::string& warning : hex.warnings) progress.warning("hex: " + warning);
-    result.report["hex"] = hex_report(hex, options.hex);
-    progress.note("hex: " + std::to_string(hex.mesh.hexes.size()) + " hexes, " + std::to_string(hex.levels) +
-                  " level(s): " + hex.levels_stopped);
-    progress.note("hex: " + result.report["hex"].dump());
-  } else if (last >= Stage::quad) {
+    if (last >= Stage::quad) {
+      result.quad = timed("quad", progress, timings,
+                          [&] { return build_quad_mesh(*result.decomposition, *result.parameterization); });
+      write_vtp(staging.file("quad_initial.vtp"), result.quad->mesh);
+      result.report["quad"] = quad_report(*result.quad);
+      // Every quad point is meant to lie on the (trimmed) input: say how far the farthest is.
+      result.report["quad"]["max_point_distance_relative"] =
+          max_point_distance(result.quad->mesh.points, *trimmed_input) /
+          bounding_box(result.repaired.mesh.points).diagonal();
+      progress.note("quad: " + result.report["quad"].dump());
+    }
+
+    if (last >= Stage::surface) {
+      result.surface = timed("surface", progress, timings, [&] {
+        return fit_refined_surface(*result.decomposition, *result.parameterization, *result.quad,
+                                   parameterization_options, options.surface, &*trimmed_input);
+      });
+      write_vtp(staging.file("surface.vtp"), result.surface->fit.sampled);
+      report_surface(*result.surface, options.surface, progress);
+      result.report["surface"] = surface_report(*result.surface, options.surface);
+      progress.note("surface: " + result.report["surface"].dump());
+    }
+
+    if (last >= Stage::hex) {
+      // The files are written while the wall's distance is measured (their time is the stage's).
+      result.hex = timed("hex", progress, timings, [&] {
+        return build_hex_mesh(*result.surface, *result.decomposition, options.hex, &*trimmed_input,
+                              [&](const HexResult& hex) { write_hex_files(staging, hex); });
+      });
+      const HexResult& hex = *result.hex;
+      for (const std::string& warning : hex.warnings) progress.warning("hex: " + warning);
+      result.report["hex"] = hex_report(hex, options.hex);
+      progress.note("hex: " + std::to_string(hex.mesh.hexes.size()) + " hexes, " + std::to_string(hex.levels) +
+                    " level(s): " + hex.levels_stopped);
+      progress.note("hex: " + result.report["hex"].dump());
+    }
+  };
+
+  volume_stages(options.parameterization);
+
+  if (last >= Stage::hex && result.hex->core == "ogrid" && folds(*result.hex)) {
+    // An O-grid core can fold where a junction's branches differ much in size; the fan, whose
+    // prisms hang on the axis, then often does not. Keep whichever folds less.
+    const std::string folded = folding(*result.hex);
+    progress.warning("hex: the O-grid core's volume folds (" + folded + "); trying the fan core");
+    VolumeRun ogrid{std::move(result.parameterization), std::move(result.quad), std::move(result.surface),
+                    std::move(result.hex), result.report};
+    ParameterizationOptions fan = options.parameterization;
+    fan.block_core = false;
+    bool fan_is_better = false;
+    try {
+      volume_stages(fan);
+      fan_is_better = fold_count(*result.hex) < fold_count(*ogrid.hex);
+    } catch (const Error& error) {
+      progress.warning(std::string("hex: the fan core failed too: ") + error.what());
+    }
+    if (fan_is_better) {
+      result.hex->fan_reason = "the O-grid core's volume folded: " + folded;
+      result.report["hex"] = hex_report(*result.hex, options.hex);
+    } else {
+      result.parameterization = std::move(ogrid.parameterization);
+      result.quad = std::move(ogrid.quad);
+      result.surface = std::move(ogrid.surface);
+      result.hex = std::move(ogrid.hex);
+      result.report = std::move(ogrid.report);
+      write_vtp(staging.file("quad_initial.vtp"), result.quad->mesh);
+      write_vtp(staging.file("surface.vtp"), result.surface->fit.sampled);
+      write_hex_files(staging, *result.hex);
+    }
+    progress.warning(std::string("hex: kept the ") + (fan_is_better ? "fan" : "O-grid") + " core's volume (" +
+                     (fan_is_better ? folding(*result.hex) : "the fan's folds as much or more") + ")");
+  }
+  if (last >= Stage::hex)
+    for (const std::string& defect : result.hex->defects) result.defects.push_back("hex: " + defect);
+  else if (last >= Stage::quad) {
     const QuadMesh& quads = last == Stage::surface ? result.surface->fit.sampled : result.quad->mesh;
     if (const std::string defect = inverted_quads(quads); !defect.empty())
       result.defects.push_back(stage_name(last) + ": " + defect);

@@ -256,7 +256,8 @@ nlohmann::json hex_report(const HexResult& hex, const HexOptions& options) {
 
 nlohmann::json timings_report(const Timings& timings) {
   nlohmann::json timing = nlohmann::json::object();
-  for (const auto& [stage, seconds] : timings) timing[stage] = seconds;
+  // A stage run twice (a second core) counts both runs.
+  for (const auto& [stage, seconds] : timings) timing[stage] = timing.value(stage, 0.0) + seconds;
   return timing;
 }
 
