@@ -144,7 +144,7 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
   result.density = parameterized_with.density;
   // Rows refine along the branches only; where that leaves the fit far (around a junction's
   // crotch, on a coarse input's facets), the whole tree is parameterized again more densely
-  // (both ways), kept while it fits better.
+  // (both ways), each step kept when it fits better than the best so far.
   ParameterizationOptions denser = parameterized_with;
   for (int k = 1; k <= options.max_densifications && options.max_distance > 0.0; ++k) {
     const auto now = score(result.fit);
@@ -161,7 +161,9 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
       result.densification_stopped = error.what();
       break;
     }
-    if (!(score(candidate.fit) < now)) break;
+    // On a faceted input the fit's error is not monotonic in the density: a denser step that
+    // fits worse does not end the search (vampy_artery_tiny: 1.5 x worse, 2.25 x within target).
+    if (!(score(candidate.fit) < now)) continue;
     result = std::move(candidate);
     result.densifications = k;
     result.density = denser.density;
