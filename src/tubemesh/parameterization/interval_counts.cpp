@@ -19,9 +19,11 @@ struct ProblemDeleter {
   void operator()(glp_prob* p) const { glp_delete_prob(p); }
 };
 
-/// Branch and bound explores at most this many nodes (with the cuts, the programs of five random
-/// trees of 42 to 56 branches reached the gap in 10 to 40 ms).
-constexpr int kNodeLimit = 20000;
+/// Branch and bound explores at most this many nodes: with the cuts, the fan's programs of five
+/// random trees of 42 to 56 branches reached the gap in 10 to 40 ms; an O-grid's program finds its
+/// best counts within a few hundred nodes and can then take 10 s or more (thousands of nodes,
+/// each slower as the tree grows) to prove them within the gap.
+constexpr int kNodeLimit = 1000;
 
 void stop_after_nodes(glp_tree* tree, void* /*info*/) {
   if (glp_ios_reason(tree) != GLP_ISELECT) return;

@@ -802,10 +802,14 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
   IntervalCounts solution;
   try {
     solution = solve_interval_counts(problem);
-  } catch (const NotMeshableError& error) {
-    if (problem.core_junctions.empty()) throw;
-    // The O-grid's constraints can leave no counts where the fan's leave some.
-    result.fan_reason = std::string("the O-grid's interval counts do not exist: ") + error.what();
+  } catch (const Error& error) {
+    const bool no_counts = dynamic_cast<const NotMeshableError*>(&error) != nullptr;
+    if (problem.core_junctions.empty() || !(no_counts || dynamic_cast<const SolverError*>(&error))) throw;
+    // The O-grid's constraints can leave no counts where the fan's leave some, or none that
+    // branch and bound finds within its nodes.
+    result.fan_reason = std::string(no_counts ? "the O-grid's interval counts do not exist: "
+                                              : "the O-grid's interval program found no counts: ") +
+                        error.what();
     problem.core_junctions.clear();
     problem.equal_sides.clear();
     problem.even = fan_even;
