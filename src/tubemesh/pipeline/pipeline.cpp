@@ -349,7 +349,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
       write_hex_files(staging, *result.hex);
     }
     progress.warning(std::string("hex: kept the ") + (fan_is_better ? "fan" : "O-grid") + " core's volume (" +
-                     (fan_is_better ? folding(*result.hex) : "the fan's folds as much or more") + ")");
+                     (fan_is_better ? folding(*result.hex) : "the fan's folds as much or more, or failed") + ")");
   }
   if (last >= Stage::hex)
     for (const std::string& defect : result.hex->defects) result.defects.push_back("hex: " + defect);
