@@ -317,6 +317,26 @@ TEST(HexOGrid, ATrifurcationGetsTwoCrossingSpines) {
   expect_block_core(run, 16, "trifurcation");
 }
 
+TEST(HexOGrid, UntanglingKeepsEveryPointNearWhereItWas) {
+  // This tree's O-grid folds at its root junction (the pipeline then takes the fan). Untangling
+  // there once walked an inner point a thousand steps away, 27 units out of a tree 5 across:
+  // every point must stay within the input's bounding box.
+  synth::ExampleOptions tree;
+  tree.seed = 2;
+  tree.branches = 8;
+  tree.max_furcation = 5;
+  const HexRun run = meshed(testing::soup_of(synth::make_example("random", tree).surface));
+  ASSERT_EQ(run.hex.core, "ogrid");
+  const BoundingBox box = bounding_box(run.input.mesh.points);
+  const double margin = 0.01 * box.diagonal();
+  int outside = 0;
+  for (const Vec3& p : run.hex.mesh.points)
+    outside += (p.array() < box.min.array() - margin).any() || (p.array() > box.max.array() + margin).any();
+  EXPECT_EQ(outside, 0) << "points outside the input's bounding box";
+  std::printf("untangled O-grid of random tree 2: %d inverted hexes left (the pipeline takes the fan)\n",
+              static_cast<int>(run.hex.quality.inverted));
+}
+
 TEST(HexOGrid, AChainOfBifurcationsGetsParallelSpines) {
   // gmsh_aorta2's aortic junction joins 4 branch ends as two bifurcations side by side: the
   // two iliacs' contours meet the aorta's and the middle branch's along 2 segments, those two

@@ -181,6 +181,10 @@ void untangle(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& 
       int folds = inverted();
       const Vec3 start = points[v];
       const double floor = edge_floor(points, hexes, movable.around[c], v, shortest_edge_fraction);
+      // A point goes no farther than its mean edge from where it started: the tangle of a fold
+      // can keep falling as a point walks away from it, and a thousand steps flung an inner point
+      // of a random tree (seed 2, 8 branches) 27 units out of a tree 5 across.
+      const double reach = edge_length(points, hexes, movable.around[c], v);
       // The step ends below a thousandth of the edges at the point where it is now.
       int steps = 0;
       for (double step = 0.3 * edge_length(points, hexes, movable.around[c], v);
@@ -192,6 +196,7 @@ void untangle(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& 
           for (double sign : {-1.0, 1.0}) {
             points[v] = from + sign * step * Vec3::Unit(axis);
             if (c >= movable.inner) points[v] = onto_wall(points[v]);
+            if ((points[v] - start).norm() > reach) continue;
             if (floor > 0.0 && edge_span(points, hexes, movable.around[c], v).shortest < floor) continue;
             const double t = tangle(points, hexes, movable.around[c]);
             if (t < now - 1e-12) {
