@@ -182,8 +182,7 @@ void untangle(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& 
       const Vec3 start = points[v];
       const double floor = edge_floor(points, hexes, movable.around[c], v, shortest_edge_fraction);
       // A point goes no farther than its mean edge from where it started: the tangle of a fold
-      // can keep falling as a point walks away from it, and a thousand steps flung an inner point
-      // of a random tree (seed 2, 8 branches) 27 units out of a tree 5 across.
+      // can keep falling as a point walks away from it, out of the vessel.
       const double reach = edge_length(points, hexes, movable.around[c], v);
       // The step ends below a thousandth of the edges at the point where it is now.
       int steps = 0;
