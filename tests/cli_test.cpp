@@ -453,11 +453,11 @@ TEST(Cli, AMeshWithDefectsIsWrittenButExitsWithFourAndOneLineEvenWhenQuiet) {
 }
 
 TEST(Cli, AnOGridThatFoldsIsBuiltAgainWithTheFanCore) {
-  // A 10-branch tree with a 4-way split whose O-grid core folds (5 inverted hexes, 30 faces with
-  // negative tetrahedra); its fan core does not.
+  // An 8-branch tree with a 5-way split whose O-grid core folds at its root junction (9
+  // inverted hexes, 32 faces with negative tetrahedra); its fan core does not.
   const auto dir = fresh_temp_dir("cli_fan_again");
   const auto input = dir / "tree.stl";
-  ASSERT_EQ(run_cli("example random --seed 4 --branches 10 --max-furcation 4 --loops 0 --aneurysms 0 -o " +
+  ASSERT_EQ(run_cli("example random --seed 2 --branches 8 --max-furcation 5 --loops 0 --aneurysms 0 -o " +
                     quoted(input) + " -q")
                 .exit_code,
             0);
