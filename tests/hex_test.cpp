@@ -181,6 +181,16 @@ HexRun meshed(const PolygonSoup& soup, const HexOptions& options = {}, const Par
   return run;
 }
 
+/// The random tree of `seed` with exactly `branches` branches, splits into at most
+/// `max_furcation` children, no loop and no aneurysm, meshed with the defaults.
+HexRun meshed_random_tree(unsigned seed, int branches, int max_furcation) {
+  synth::ExampleOptions tree;
+  tree.seed = seed;
+  tree.branches = branches;
+  tree.max_furcation = max_furcation;
+  return meshed(testing::soup_of(synth::make_example("random", tree).surface));
+}
+
 TEST(Hex, EverySyntheticExampleMeetsTheIssuesFigures) {
   for (const char* name :
        {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop", "aneurysm", "stub", "capped"}) {
@@ -280,11 +290,7 @@ TEST(HexOGrid, BifurcationsGetABlockCoreWithNoCrowdedAxisAndOthersTheFanSayingWh
     EXPECT_EQ(run.hex.quality.inverted, 0u);
   }
   // A junction of 6 branch ends (random tree 2 of 9 branches with 5-way splits) keeps the fan.
-  synth::ExampleOptions six;
-  six.seed = 2;
-  six.branches = 9;
-  six.max_furcation = 5;
-  const HexRun fan = meshed(testing::soup_of(synth::make_example("random", six).surface));
+  const HexRun fan = meshed_random_tree(2, 9, 5);
   EXPECT_EQ(fan.hex.core, "fan");
   EXPECT_NE(fan.hex.fan_reason.find("not a chain of bifurcations nor spines crossing inside"), std::string::npos)
       << fan.hex.fan_reason;
@@ -321,11 +327,7 @@ TEST(HexOGrid, UntanglingKeepsEveryPointNearWhereItWas) {
   // This tree's O-grid folds at its root junction (the pipeline then takes the fan). Untangling
   // there once walked an inner point a thousand steps away, 27 units out of a tree 5 across:
   // every point must stay within the input's bounding box.
-  synth::ExampleOptions tree;
-  tree.seed = 2;
-  tree.branches = 8;
-  tree.max_furcation = 5;
-  const HexRun run = meshed(testing::soup_of(synth::make_example("random", tree).surface));
+  const HexRun run = meshed_random_tree(2, 8, 5);
   ASSERT_EQ(run.hex.core, "ogrid");
   const BoundingBox box = bounding_box(run.input.mesh.points);
   const double margin = 0.01 * box.diagonal();

@@ -186,7 +186,7 @@ void untangle(std::vector<Vec3>& points, const std::vector<std::array<int, 8>>& 
       const double reach = edge_length(points, hexes, movable.around[c], v);
       // The step ends below a thousandth of the edges at the point where it is now.
       int steps = 0;
-      for (double step = 0.3 * edge_length(points, hexes, movable.around[c], v);
+      for (double step = 0.3 * reach;
            step > 1e-3 * edge_length(points, hexes, movable.around[c], v) && now > 0.0 && steps < kMostSearchSteps;
            ++steps) {
         Vec3 best = points[v];
