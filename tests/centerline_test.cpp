@@ -42,8 +42,8 @@ TEST(Centerline, TopologyOfTheSyntheticExamples) {
   for (const Expected& e :
        {Expected{"cylinder", 1, 0, 2, 0, 0}, Expected{"bent", 1, 0, 2, 0, 0}, Expected{"tortuous", 1, 0, 2, 0, 0},
         Expected{"y", 3, 1, 3, 0, 3}, Expected{"trifurcation", 4, 1, 4, 0, 4}, Expected{"quadfurcation", 5, 1, 5, 0, 5},
-        Expected{"loop", 4, 2, 2, 1, 3}, Expected{"capped", 3, 1, 3, 0, 3}, Expected{"aneurysm", 3, 1, 2, 0, 3, 1},
-        Expected{"stub", 3, 1, 2, 0, 3, 1}}) {
+        Expected{"pentafurcation", 6, 1, 6, 0, 6}, Expected{"loop", 4, 2, 2, 1, 3}, Expected{"capped", 3, 1, 3, 0, 3},
+        Expected{"aneurysm", 3, 1, 2, 0, 3, 1}, Expected{"stub", 3, 1, 2, 0, 3, 1}}) {
     SCOPED_TRACE(e.example);
     const CenterlineResult c = extract_centerline(repaired(synth::make_example(e.example)));
     EXPECT_EQ(static_cast<int>(c.branches.size()), e.branches);

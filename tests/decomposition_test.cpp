@@ -98,8 +98,8 @@ DecompositionResult decomposed(const synth::Example& example, CenterlineResult& 
 }
 
 TEST(Decomposition, EverySyntheticExampleGivesCylinders) {
-  for (const char* name :
-       {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop", "aneurysm", "stub", "capped"}) {
+  for (const char* name : {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "pentafurcation",
+                           "loop", "aneurysm", "stub", "capped"}) {
     SCOPED_TRACE(name);
     CenterlineResult centerline;
     const DecompositionResult d = decomposed(synth::make_example(name), centerline);

@@ -192,8 +192,8 @@ HexRun meshed_random_tree(unsigned seed, int branches, int max_furcation) {
 }
 
 TEST(Hex, EverySyntheticExampleMeetsTheIssuesFigures) {
-  for (const char* name :
-       {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop", "aneurysm", "stub", "capped"}) {
+  for (const char* name : {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "pentafurcation",
+                           "loop", "aneurysm", "stub", "capped"}) {
     SCOPED_TRACE(name);
     const HexRun run = meshed(testing::soup_of(synth::make_example(name).surface));
     expect_meets_the_issue(run.hex, run.input.ends.size(), name);
@@ -289,10 +289,11 @@ TEST(HexOGrid, BifurcationsGetABlockCoreWithNoCrowdedAxisAndOthersTheFanSayingWh
     EXPECT_EQ(run.hex.radial_layers, 2);
     EXPECT_EQ(run.hex.quality.inverted, 0u);
   }
-  // A junction of 6 branch ends (random tree 2 of 9 branches with 5-way splits) keeps the fan.
-  const HexRun fan = meshed_random_tree(2, 9, 5);
+  // A junction of 6 branch ends two of which meet along two segments (random tree 6 of 12
+  // branches with 5-way splits) keeps the fan.
+  const HexRun fan = meshed_random_tree(6, 12, 5);
   EXPECT_EQ(fan.hex.core, "fan");
-  EXPECT_NE(fan.hex.fan_reason.find("not a chain of bifurcations nor spines crossing inside"), std::string::npos)
+  EXPECT_NE(fan.hex.fan_reason.find("neither a chain of bifurcations, a crossing nor a ladder"), std::string::npos)
       << fan.hex.fan_reason;
   EXPECT_GE(most_hexes_at_a_point(fan.hex.mesh), 24u);
 }
@@ -314,6 +315,14 @@ TEST(HexOGrid, AQuadfurcationGetsALongSpineCrossedTwice) {
   // between the other three crossed by one spine at each end.
   const HexRun run = meshed(testing::soup_of(synth::make_example("quadfurcation").surface));
   expect_block_core(run, 16, "quadfurcation");
+}
+
+TEST(HexOGrid, APentafurcationGetsALadder) {
+  // 6 branch ends: the parent and one child meet every other branch, the other four children make
+  // a path from one that meets three to the other. One long spine runs between the first two
+  // through 3 inner nodes, each crossed by a spine between two neighbours of the path.
+  const HexRun run = meshed(testing::soup_of(synth::make_example("pentafurcation").surface));
+  expect_block_core(run, 16, "pentafurcation");
 }
 
 TEST(HexOGrid, ATrifurcationGetsTwoCrossingSpines) {

@@ -76,8 +76,8 @@ QualitySummary expect_valid(const QuadRun& run) {
 }
 
 TEST(Quad, EverySyntheticExampleGivesGoodStructuredQuads) {
-  for (const char* name :
-       {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop", "aneurysm", "stub", "capped"}) {
+  for (const char* name : {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "pentafurcation",
+                           "loop", "aneurysm", "stub", "capped"}) {
     SCOPED_TRACE(name);
     const QuadRun run = quads_of(testing::soup_of(synth::make_example(name).surface));
     const QualitySummary quality = expect_valid(run);

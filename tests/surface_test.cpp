@@ -80,8 +80,8 @@ void expect_valid(const SurfaceRun& run, const SurfaceOptions& options = {}) {
 }
 
 TEST(Surface, EverySyntheticExampleFitsWithinTheTolerance) {
-  for (const char* name :
-       {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop", "aneurysm", "stub", "capped"}) {
+  for (const char* name : {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "pentafurcation",
+                           "loop", "aneurysm", "stub", "capped"}) {
     SCOPED_TRACE(name);
     const SurfaceRun run = fitted(testing::soup_of(synth::make_example(name).surface));
     expect_valid(run);

@@ -392,11 +392,17 @@ struct Expected {
 };
 
 TEST(SynthCenterline, CountsPerExample) {
-  const std::map<std::string, Expected> expected{
-      {"cylinder", {1, 0, 2, 0, 0, 0}}, {"bent", {1, 0, 2, 0, 0, 0}},         {"tortuous", {1, 0, 2, 0, 0, 0}},
-      {"y", {3, 1, 3, 0, 0, 3}},        {"trifurcation", {4, 1, 4, 0, 0, 4}}, {"quadfurcation", {5, 1, 5, 0, 0, 5}},
-      {"loop", {4, 2, 2, 0, 1, 3}},     {"aneurysm", {3, 1, 2, 1, 0, 3}},     {"capped", {3, 1, 3, 0, 0, 3}},
-      {"stub", {3, 1, 2, 1, 0, 3}}};
+  const std::map<std::string, Expected> expected{{"cylinder", {1, 0, 2, 0, 0, 0}},
+                                                 {"bent", {1, 0, 2, 0, 0, 0}},
+                                                 {"tortuous", {1, 0, 2, 0, 0, 0}},
+                                                 {"y", {3, 1, 3, 0, 0, 3}},
+                                                 {"trifurcation", {4, 1, 4, 0, 0, 4}},
+                                                 {"quadfurcation", {5, 1, 5, 0, 0, 5}},
+                                                 {"pentafurcation", {6, 1, 6, 0, 0, 6}},
+                                                 {"loop", {4, 2, 2, 0, 1, 3}},
+                                                 {"aneurysm", {3, 1, 2, 1, 0, 3}},
+                                                 {"capped", {3, 1, 3, 0, 0, 3}},
+                                                 {"stub", {3, 1, 2, 1, 0, 3}}};
   for (const auto& [name, x] : expected) {
     SCOPED_TRACE(name);
     const Example& e = cached_example(name, {});
@@ -763,9 +769,9 @@ TEST(SynthRandom, SeededFeaturesAreFixedBySeedAndVary) {
 
 TEST(SynthOptions, NamesAndDescriptions) {
   const auto names = synth::example_names();
-  EXPECT_EQ(names.size(), 11u);
-  for (const char* name : {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "loop", "aneurysm",
-                           "stub", "capped", "random"}) {
+  EXPECT_EQ(names.size(), 12u);
+  for (const char* name : {"cylinder", "bent", "tortuous", "y", "trifurcation", "quadfurcation", "pentafurcation",
+                           "loop", "aneurysm", "stub", "capped", "random"}) {
     EXPECT_NE(std::find(names.begin(), names.end(), name), names.end()) << name;
     EXPECT_FALSE(synth::example_description(name).empty());
   }

@@ -192,7 +192,8 @@ int main(int argc, char** argv) {
       ->add_option("--core", mesh.core,
                    "the volume's core: ogrid, a block of hexes in every cross-section inside a ring of them "
                    "(where every junction is a bifurcation, a chain of them side by side, a trifurcation whose "
-                   "4 branch ends each meet the other three or a quadfurcation whose 5 all meet but for one pair; "
+                   "4 branch ends each meet the other three, or a ladder of 5 or more ends: two that meet all others "
+                   "and the rest in a path, as a quadfurcation or a pentafurcation makes; "
                    "else fan; and where its volume comes out with an inverted hex, the fan's if that folds "
                    "less), or fan, the paper's prisms around an axis")
       ->capture_default_str()

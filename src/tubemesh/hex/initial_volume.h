@@ -32,7 +32,8 @@ struct InitialVolume {
 /// its centre and pulled toward the chords between the block's corners; inside every core ring
 /// a block of P x Q hexes swept along the branch.  At a bifurcation the three blocks meet on
 /// three sheets hinged on one spine through the junction's centre between the contours' triple
-/// points.  Otherwise (a blind end, a junction of more than three branches):
+/// points; at other junctions the O-grid takes (parameterize), on the sheets between the spines of
+/// its layout.  Otherwise (the fan core):
 /// paper section 4.6: a point on the axis of every circumferential ring of the fitted
 /// control mesh (the ring's centroid), one per junction (the centroid of all its contours'
 /// points), and under each control quad a column between its two rings' axis points.  Beyond the

@@ -534,58 +534,119 @@ std::string crossing_layout(const DecompositionResult& decomposition, const Segm
   return {};
 }
 
-/// One long spine crossed twice, at a junction of 5 branch ends where a and b (3 segments each)
-/// do not meet and c, d, e (4 each) meet every other: a prism, a on top and b below c, d, e.
-/// Inner node 0 is where a, c, d, e meet, 1 where b, c, d, e do.  Sheets a|c and b|c are hinged
-/// on the spines across c (c the one of the three with the longest two), d|e on the long spine
-/// from triple point ade through both nodes to bde; c|d and c|e lie between the two nodes.
-std::string double_crossing_layout(const DecompositionResult& decomposition, const SegmentTable& table,
-                                   const std::vector<std::pair<int, int>>& contours, const std::array<int, 2>& ends,
-                                   const std::array<int, 3>& sides, JunctionLayout& layout) {
-  const JunctionGraph graph = junction_graph(decomposition, table, contours);
-  if (!graph.problem.empty()) return "its 5 contours: " + graph.problem;
-  if (graph.segment.size() != 9 || graph.triple.size() != 6)
-    return "its 5 contours meet along " + std::to_string(graph.segment.size()) + " segments with " +
-           std::to_string(graph.triple.size()) + " triple points, not 9 and 6";
-  const int a = ends[0], b = ends[1];
-  const auto segment = [&](int x, int y) { return graph.segment.at(std::minmax(x, y)); };
+/// A ladder of F >= 5 branch ends: two branches c and d that meet each other and every other
+/// branch, the others a path x1, ..., xk (k = F - 2) of which consecutive ones meet (x1 and xk
+/// then meet 3 branches, the rest 4).  One long spine runs from triple point x1cd through the
+/// inner nodes n1, ..., n(k-1), where x_i, x_i+1, c and d meet, to xkcd; at every node a spine
+/// across crosses it (x_i x_i+1 c to x_i x_i+1 d).  Sheets x_i|x_i+1 are hinged on the spines
+/// across, c|d on the long one; x1's and xk's sheets with c and d each hold a block corner, and
+/// the middle x_i's sheets with c and d lie between two nodes (their segments count the piece
+/// alone).  Every block is then one of: a spine across with half a spine from its middle (x1,
+/// xk), two spines across joined by the piece (the middle x_i), the long spine with halves from
+/// it (c, d).  Lengths: 0 the halves toward c, 1 toward d, 2 x1cd's, 3 xkcd's, 4 + i the piece
+/// from n(i+1) to n(i+2).
+std::string ladder_layout(const JunctionGraph& graph, int c, int d, const std::vector<int>& path,
+                          JunctionLayout& layout) {
+  const int F = static_cast<int>(path.size()) + 2, k = F - 2;
+  if (graph.segment.size() != static_cast<std::size_t>(3 * F - 6) ||
+      graph.triple.size() != static_cast<std::size_t>(2 * F - 4))
+    return "its " + std::to_string(F) + " contours meet along " + std::to_string(graph.segment.size()) +
+           " segments with " + std::to_string(graph.triple.size()) + " triple points, not " +
+           std::to_string(3 * F - 6) + " and " + std::to_string(2 * F - 4);
+  const auto segment = [&](int x, int y) {
+    const auto found = graph.segment.find(std::minmax(x, y));
+    return found == graph.segment.end() ? -1 : found->second;
+  };
   const auto triple = [&](int x, int y, int z) {
     std::array<int, 3> key{x, y, z};
     std::sort(key.begin(), key.end());
     const auto found = graph.triple.find(key);
     return found == graph.triple.end() ? -1 : found->second;
   };
-  std::array<int, 3> around = sides;
-  double best = -1.0;
-  for (int k = 0; k < 3; ++k) {
-    const double length = table.length[segment(a, sides[k])] + table.length[segment(b, sides[k])];
-    if (length > best) {
-      best = length;
-      around = {sides[k], sides[(k + 1) % 3], sides[(k + 2) % 3]};
+  const int first = triple(path.front(), c, d), last = triple(path.back(), c, d);
+  if (first < 0 || last < 0 || segment(c, d) < 0) return "its triple points are not those of a ladder";
+  layout.inner = k - 1;
+  layout.lengths = 4 + (k - 2);
+  layout.hangs = {{first, {0, 2}}, {last, {k - 2, 3}}};
+  layout.span = {{segment(c, d), {2, 3}}};
+  for (int i = 0; i + 1 < k; ++i) {
+    const int x = path[i], y = path[i + 1], xyc = triple(x, y, c), xyd = triple(x, y, d);
+    if (xyc < 0 || xyd < 0 || segment(x, y) < 0) return "its triple points are not those of a ladder";
+    layout.hangs[xyc] = {i, 0};
+    layout.hangs[xyd] = {i, 1};
+    layout.span[segment(x, y)] = {0, 1};
+    layout.hinged.insert(segment(x, y));
+    if (i + 2 < k) {
+      layout.pieces.push_back({i, i + 1, 4 + i});
+      layout.span[segment(c, d)].insert(layout.span[segment(c, d)].end() - 1, 4 + i);
     }
   }
-  const auto [c, d, e] = around;
-  const int acd = triple(a, c, d), ace = triple(a, c, e), ade = triple(a, d, e), bcd = triple(b, c, d),
-            bce = triple(b, c, e), bde = triple(b, d, e);
-  if (std::min({acd, ace, ade, bcd, bce, bde}) < 0) return "its triple points are not those of a prism";
-  // Lengths: 0 acd and bcd (in line across c), 1 ace and bce, 2 ade, 3 bde, 4 the piece between.
-  layout.inner = 2;
-  layout.lengths = 5;
-  layout.hangs = {{acd, {0, 0}}, {ace, {0, 1}}, {ade, {0, 2}}, {bcd, {1, 0}}, {bce, {1, 1}}, {bde, {1, 3}}};
-  layout.pieces = {{0, 1, 4}};
-  layout.span = {{segment(a, c), {0, 1}}, {segment(b, c), {0, 1}}, {segment(a, d), {0, 2}},
-                 {segment(a, e), {1, 2}}, {segment(b, d), {0, 3}}, {segment(b, e), {1, 3}},
-                 {segment(c, d), {4}},    {segment(c, e), {4}},    {segment(d, e), {2, 4, 3}}};
-  layout.hinged = {segment(a, c), segment(b, c), segment(d, e)};
-  layout.bare = {segment(c, d), segment(c, e)};
+  layout.hinged.insert(segment(c, d));
+  for (int i = 0; i < k; ++i)
+    for (const auto& [side, half] : {std::pair{c, 0}, std::pair{d, 1}}) {
+      const int s = segment(path[i], side);
+      if (s < 0) return "its triple points are not those of a ladder";
+      if (i == 0) {
+        layout.span[s] = {half, 2};
+      } else if (i + 1 == k) {
+        layout.span[s] = {half, 3};
+      } else {
+        layout.span[s] = {4 + i - 1};
+        layout.bare.insert(s);
+      }
+    }
   return {};
+}
+
+/// A junction of F >= 5 ends as a ladder (see ladder_layout): with 5 ends (a prism, a on top and
+/// b below c, d, e), the path is a, m, b with m the one of the three whose sheets with a and b are
+/// longest; with more, c and d are the two branches that meet all others.
+std::string ladder_junction_layout(const DecompositionResult& decomposition, const SegmentTable& table,
+                                   const std::vector<std::pair<int, int>>& contours, const std::vector<int>& by_three,
+                                   const std::vector<int>& by_all, const std::vector<int>& others,
+                                   JunctionLayout& layout) {
+  const int F = static_cast<int>(contours.size());
+  const JunctionGraph graph = junction_graph(decomposition, table, contours);
+  if (!graph.problem.empty()) return "its " + std::to_string(F) + " contours: " + graph.problem;
+  const auto length = [&](int x, int y) {
+    const auto found = graph.segment.find(std::minmax(x, y));
+    return found == graph.segment.end() ? 0.0 : table.length[found->second];
+  };
+  if (F == 5) {
+    const int a = by_three[0], b = by_three[1];
+    std::array<int, 3> around{by_all[0], by_all[1], by_all[2]};
+    double best = -1.0;
+    for (int i = 0; i < 3; ++i)
+      if (length(a, by_all[i]) + length(b, by_all[i]) > best) {
+        best = length(a, by_all[i]) + length(b, by_all[i]);
+        around = {by_all[i], by_all[(i + 1) % 3], by_all[(i + 2) % 3]};
+      }
+    return ladder_layout(graph, around[1], around[2], {a, around[0], b}, layout);
+  }
+  // The path from the lower of the two branches that meet three, through those that meet four.
+  std::vector<int> path{by_three[0]};
+  std::set<int> left(others.begin(), others.end());
+  left.erase(by_three[0]);
+  while (!left.empty()) {
+    int next = -1, choices = 0;
+    for (int x : left)
+      if (graph.segment.contains(std::minmax(path.back(), x))) {
+        next = x;
+        ++choices;
+      }
+    if (choices != 1) return "its branches other than the two that meet all do not make a path";
+    path.push_back(next);
+    left.erase(next);
+  }
+  if (path.back() != by_three[1]) return "its path of branches does not end at a branch that meets three";
+  return ladder_layout(graph, by_all[0], by_all[1], path, layout);
 }
 
 /// The block template cuts every junction contour's block by spines.  Parallel spines: around
 /// each contour, two neighbours meet it once (the sheets hinged on its first and last spine,
 /// which hold the block's corners), and the others twice, in mirrored order on its two sides (the
 /// bands between consecutive spines, one segment each side).  Otherwise two crossing spines, at a
-/// junction of 4 branch ends that each meet the other three once.
+/// junction of 4 branch ends that each meet the other three once, or a ladder of 5 or more.
 CoreLayout core_layout(const DecompositionResult& decomposition, const SegmentTable& table) {
   const CenterlineResult& centerline = decomposition.centerline;
   CoreLayout layout;
@@ -599,10 +660,11 @@ CoreLayout core_layout(const DecompositionResult& decomposition, const SegmentTa
   for (const auto& [node, contours] : contours_at) {
     const std::string where = "the junction at " + format_position(centerline.graph.nodes[node].position);
     JunctionLayout& junction = layout.at[node];
-    bool parallel = true, crossing = contours.size() == 4, prism = contours.size() == 5;
+    const int ends = static_cast<int>(contours.size());
+    bool parallel = true, crossing = ends == 4, ladder = ends >= 5;
     std::string why;
     std::vector<std::array<int, 2>> bands;
-    std::vector<int> three, four;  // prism: the branches meeting the others along 3 and 4 segments
+    std::vector<int> by_three, by_all, others;  // ladder: the branches meeting 3, all and fewer than all others
     for (const auto& [b, e] : contours) {
       const auto& segments = decomposition.branches[b].contours[e].segments;
       const int n = static_cast<int>(segments.size());
@@ -615,8 +677,9 @@ CoreLayout core_layout(const DecompositionResult& decomposition, const SegmentTa
         if (meetings[segments[k].neighbour] == 1) once.push_back(k);
       const bool plain = !closed && !meetings.contains(b);
       crossing = crossing && plain && n == 3 && once.size() == 3;
-      prism = prism && plain && static_cast<int>(once.size()) == n && (n == 3 || n == 4);
-      (n == 3 ? three : four).push_back(b);
+      ladder = ladder && plain && static_cast<int>(once.size()) == n && (n == 3 || n == 4 || n == ends - 1);
+      if (n == 3) by_three.push_back(b);
+      (n == ends - 1 ? by_all : others).push_back(b);
       bool chain = plain && once.size() == 2 &&
                    std::all_of(meetings.begin(), meetings.end(), [](const auto& m) { return m.second <= 2; });
       // The segments strictly between the two met once, either way round.
@@ -650,15 +713,15 @@ CoreLayout core_layout(const DecompositionResult& decomposition, const SegmentTa
       }
       continue;
     }
-    if (crossing || (prism && three.size() == 2 && four.size() == 3)) {
-      const std::string problem = crossing
-                                      ? crossing_layout(decomposition, table, contours, junction)
-                                      : double_crossing_layout(decomposition, table, contours, {three[0], three[1]},
-                                                               {four[0], four[1], four[2]}, junction);
+    ladder = ladder && by_three.size() == 2 && by_all.size() == (ends == 5 ? 3u : 2u);
+    if (crossing || ladder) {
+      const std::string problem =
+          crossing ? crossing_layout(decomposition, table, contours, junction)
+                   : ladder_junction_layout(decomposition, table, contours, by_three, by_all, others, junction);
       if (problem.empty()) continue;
       why = problem;
     }
-    return {where + ": " + why + ", not a chain of bifurcations nor spines crossing inside", {}, {}};
+    return {where + ": " + why + ", neither a chain of bifurcations, a crossing nor a ladder", {}, {}};
   }
   return layout;
 }

@@ -107,6 +107,8 @@ nlohmann::json parameterization_report(const ParameterizationResult& parameteriz
   return {{"element_size", parameterization.element_size},
           {"segments", parameterization.segment_intervals.size()},
           {"clamped_weights", clamped},
+          {"core", parameterization.fan_reason.empty() ? "ogrid" : "fan"},
+          {"fan_reason", parameterization.fan_reason},
           {"branches", branches}};
 }
 

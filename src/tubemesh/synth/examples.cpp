@@ -180,6 +180,11 @@ const std::map<std::string, Entry>& registry() {
         [](const ExampleOptions&) {
           return n_furcation({1.0, 0.9, 0.8, 0.7}, 0.8);
         }}},
+      {"pentafurcation",
+       {"one parent, five children at one point (6-branch junction)",
+        [](const ExampleOptions&) {
+          return n_furcation({1.0, 0.9, 0.85, 0.8, 0.7}, 0.85);
+        }}},
       {"loop",
        {"inlet, two branches rejoining at a second junction, outlet (1 loop)",
         [](const ExampleOptions&) { return loop(); }}},
@@ -210,8 +215,8 @@ const Entry& find_entry(const std::string& name) {
 }  // namespace
 
 std::vector<std::string> example_names() {
-  return {"cylinder", "bent",     "tortuous", "y",      "trifurcation", "quadfurcation",
-          "loop",     "aneurysm", "stub",     "capped", "random"};
+  return {"cylinder",       "bent", "tortuous", "y",    "trifurcation", "quadfurcation",
+          "pentafurcation", "loop", "aneurysm", "stub", "capped",       "random"};
 }
 
 std::string example_description(const std::string& name) {
