@@ -274,7 +274,8 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   SubdividedMesh mesh;
   CellComplex cells = std::move(volume.cells);
   double measuring_seconds = 0.0;
-  std::optional<DistanceResult> measured;  // the last level's, when the levels are automatic
+  SubdividedMesh coarser;  // the level before, kept while the levels are automatic
+  int coarser_relaxed = 0;
   const double input_volume = enclosed_volume(decomposition.mesh);
   // The wall's points of poor hexes slide on the trimmed input (relax_hexes.h), which the
   // distance is measured to.
@@ -300,18 +301,23 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
                                           std::to_string(options.max_hexes) + "); " +
                                           (level > 1 ? "ask for fewer levels" : "mesh the surface less densely"));
     }
-    if (level > 1) cells = as_complex(std::move(mesh));
+    if (level > 1) {
+      if (options.levels == 0) coarser = mesh;
+      cells = as_complex(std::move(mesh));
+    }
     mesh = subdivide(cells);
     // Relaxed at every level, so the next one starts from the better cells (gmsh_aorta2's worst
     // 0.05 -> 0.07, the coronary phantom's 0.09 -> 0.11, against relaxing the last level only).
+    coarser_relaxed = result.relaxed_points;
     result.relaxed_points +=
         relax_poor_hexes(mesh.points, mesh.hexes, mesh.point_label, kRelaxBelow, kRelaxRounds, onto_wall);
     result.levels = level;
     next_count = 8 * mesh.hexes.size();
     if (options.levels > 0) continue;
     const auto measuring = std::chrono::steady_clock::now();
-    measured = wall_distance(mesh.points, mesh.boundary.quads, mesh.boundary_patch, decomposition.mesh, *trimmed_input);
-    result.level_distance.push_back(measured->relative);
+    result.level_distance.push_back(
+        wall_distance(mesh.points, mesh.boundary.quads, mesh.boundary_patch, decomposition.mesh, *trimmed_input)
+            .relative);
     measuring_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - measuring).count();
     const double now = result.level_distance.back();
     const double volume_error = std::abs(boundary_volume(mesh.points, mesh.boundary.quads) / input_volume - 1.0);
@@ -327,11 +333,22 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
       break;
     }
     if (level > 1 && now > 0.95 * result.level_distance[level - 2]) {
+      // The wall nears the fitted surface, not the input: 8 x the hexes for a few percent. The
+      // level before is kept unless it misses a limit this one meets.
+      const double before = result.level_distance[level - 2], before_volume = result.level_volume_error[level - 2];
+      const bool keep_before = level - 1 >= options.min_levels &&
+                               (before <= options.max_wall_distance || now > options.max_wall_distance) &&
+                               (before_volume <= kVolumeTarget || volume_error > kVolumeTarget);
       std::snprintf(text, sizeof text,
                     "level %d brought the wall less than 5 %% closer (%.3f -> %.3f %% of the diagonal): the fitted "
-                    "surface is as close as it gets",
-                    level, 100.0 * result.level_distance[level - 2], 100.0 * now);
+                    "surface is as close as it gets%s",
+                    level, 100.0 * before, 100.0 * now, keep_before ? "; level before kept" : "");
       result.levels_stopped = text;
+      if (keep_before) {
+        mesh = std::move(coarser);
+        result.levels = level - 1;
+        result.relaxed_points = coarser_relaxed;
+      }
       break;
     }
     if (level == wanted) {
@@ -395,19 +412,15 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   result.ends = end_patches(result.boundary, result.boundary_patch, volume.end_patches);
   result.volume = boundary_volume(result.mesh.points, result.boundary.quads);
   result.input_volume = input_volume;
-  if (measured) {
-    result.distance = *measured;
-    if (while_measuring) while_measuring(result);
-  } else {
-    run_alongside(
-        [&] {
-          if (while_measuring) while_measuring(result);
-        },
-        [&] {
-          result.distance = wall_distance(result.mesh.points, result.boundary.quads, result.boundary_patch,
-                                          decomposition.mesh, *trimmed_input);
-        });
-  }
+  // Measured again: the levels measured the wall before it went onto the limit surface.
+  run_alongside(
+      [&] {
+        if (while_measuring) while_measuring(result);
+      },
+      [&] {
+        result.distance = wall_distance(result.mesh.points, result.boundary.quads, result.boundary_patch,
+                                        decomposition.mesh, *trimmed_input);
+      });
   result.defects = mesh_defects(result, options);
   result.warnings = mesh_warnings(result);
   return result;

@@ -68,14 +68,17 @@ struct HexResult {
   int initial_hexes = 0;
   int initial_prisms = 0;
   int initial_tetrahedra = 0;
-  int relaxed_points = 0;                  ///< inner corners of poor hexes moved, over all levels
-  double diagonal = 0.0;                   ///< of the trimmed input's bounding box
-  double limit_deviation = 0.0;            ///< largest distance of a boundary point from its limit position, absolute
-  std::vector<double> level_distance;      ///< the wall's distance to the input after each level, relative
-  std::vector<double> level_volume_error;  ///< |enclosed volume / the input's - 1| after each level
-  DistanceResult distance;                 ///< symmetric Hausdorff, the wall to the trimmed input
-  double volume = 0.0;                     ///< enclosed by the boundary
-  double input_volume = 0.0;               ///< of the trimmed input, its open ends closed by fans
+  int relaxed_points = 0;        ///< inner corners of poor hexes moved, over all levels
+  double diagonal = 0.0;         ///< of the trimmed input's bounding box
+  double limit_deviation = 0.0;  ///< largest distance of a boundary point from its limit position, absolute
+  /// The automatic levels' measures, relative, of every level made (one more than `levels` where
+  /// the last gained too little to keep): the wall's distance to the input before it goes onto
+  /// the limit surface, and |enclosed volume / the input's - 1|.
+  std::vector<double> level_distance;
+  std::vector<double> level_volume_error;
+  DistanceResult distance;    ///< symmetric Hausdorff, the wall to the trimmed input
+  double volume = 0.0;        ///< enclosed by the boundary
+  double input_volume = 0.0;  ///< of the trimmed input, its open ends closed by fans
   std::vector<EndPatch> ends;
   MendedFaces mended;  ///< the last level's faces that failed a solver's face-tets check, mended
   WallLayersResult layers;
