@@ -25,3 +25,9 @@ foreach(poiseuille_case "defaults;0.5" "wall-layers;0.5;--layers;4" "density-2;0
   set_tests_properties(OpenFOAM.Poiseuille.${poiseuille_name} PROPERTIES
     ENVIRONMENT "POISEUILLE_MAX_ERROR=${poiseuille_max_error}" TIMEOUT 900 COST 1000)  # long: start first
 endforeach()
+# The case tubemesh writes (--formats foam), run as written: checkMesh says Mesh OK, simpleFoam
+# converges (every initial residual under 1e-5) and the inflow equals the outflow within 1e-6.
+add_test(NAME OpenFOAM.CaseRunsAsWritten.y
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/openfoam/case.sh $<TARGET_FILE:tubemesh_cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/foam-case/y)
+set_tests_properties(OpenFOAM.CaseRunsAsWritten.y PROPERTIES TIMEOUT 900 COST 900)

@@ -189,6 +189,48 @@ TEST_F(CliBadInput, UnknownStageIsAUsageError) {
   EXPECT_NE(unknown.stderr_text.find("unknown stage"), std::string::npos) << unknown.stderr_text;
 }
 
+TEST_F(CliBadInput, AnUnknownFormatOrAnInletBeyondTheEndsIsAUsageError) {
+  const auto input = dir_ / "tube.off";
+  write_off(input, testing::open_cylinder());
+  const auto format = run_cli("mesh " + quoted(input) + " -o " + quoted(dir_ / "o") + " --formats vtu,xyz -q");
+  EXPECT_EQ(format.exit_code, 2);
+  EXPECT_NE(format.stderr_text.find("xyz"), std::string::npos) << format.stderr_text;
+  // The tube has 2 vessel ends; the check comes right after the repair, before any meshing.
+  const auto inlet = run_cli("mesh " + quoted(input) + " -o " + quoted(dir_ / "o") + " --inlet 3 -q");
+  EXPECT_EQ(inlet.exit_code, 2);
+  EXPECT_NE(inlet.stderr_text.find("--inlet 3: the surface has 2 vessel end(s)"), std::string::npos)
+      << inlet.stderr_text;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "o" / "report.json"));
+}
+
+TEST(Cli, TheInletAndOutletsHaveOneNameInEveryFile) {
+  const auto dir = fresh_temp_dir("cli_names");
+  const auto input = dir / "tube.off";
+  // Fine enough facets that the smooth wall lies within 0.5 % of them (16 around: 0.54 %).
+  write_off(input, testing::open_cylinder(12, 48));
+  const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "out") + " --inlet 2 --formats msh,foam -q");
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  const nlohmann::json ends = read_report(dir / "out")["hex"]["ends"];
+  ASSERT_EQ(ends.size(), 2u);
+  EXPECT_EQ(ends[0]["patch"], 1);
+  EXPECT_EQ(ends[0]["name"], "outlet_1");
+  EXPECT_EQ(ends[1]["name"], "inlet");
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "hex.vtu"));  // not asked for
+  const auto text = [](const std::filesystem::path& path) {
+    std::ifstream in(path);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  const std::string msh = text(dir / "out" / "hex.msh"),
+                    boundary = text(dir / "out/openfoam/constant/polyMesh/boundary");
+  for (const char* name : {"walls", "inlet", "outlet_1"}) {
+    EXPECT_NE(msh.find(std::string("\"") + name + "\""), std::string::npos) << name;
+    EXPECT_NE(boundary.find(std::string("    ") + name + "\n"), std::string::npos) << name;
+  }
+  // OpenFOAM's order: the inlet, the outlets, the walls.
+  EXPECT_LT(boundary.find("inlet"), boundary.find("outlet_1"));
+  EXPECT_LT(boundary.find("outlet_1"), boundary.find("walls"));
+}
+
 TEST(Cli, MeshWritesReportAndLabelledSurfaceWithTimings) {
   const auto dir = fresh_temp_dir("cli_mesh");
   const auto input = dir / "tube.off";

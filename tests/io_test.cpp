@@ -21,12 +21,14 @@
 #include <vtkXMLUnstructuredGridReader.h>
 
 #include <fstream>
+#include <sstream>
 
 #include "test_support.h"
 #include "tubemesh/core/error.h"
 #include "tubemesh/io/read_cells.h"
 #include "tubemesh/io/read_surface.h"
 #include "tubemesh/io/write_mesh.h"
+#include "tubemesh/io/write_openfoam.h"
 
 namespace tubemesh {
 namespace {
@@ -296,6 +298,52 @@ TEST(WriteMesh, VtuReadBackByVtkAsHexahedra) {
   EXPECT_EQ(back.hexes.hexes, hexes.hexes);
 }
 
+/// The labels of an OpenFOAM ASCII list file (owner, neighbour): the numbers between its parentheses.
+std::vector<int> foam_labels(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::istringstream list(text.substr(text.find("\n(") + 2));
+  std::vector<int> labels;
+  for (int label = 0; list >> label;) labels.push_back(label);
+  return labels;
+}
+
+TEST(WriteMesh, OpenFoamFacesAreOrientedFromTheirCellsInUpperTriangularOrder) {
+  const auto dir = testing::fresh_temp_dir("io_write_foam");
+  HexMesh hexes;
+  QuadMesh boundary;
+  hex_block(hexes, boundary);
+  // The walls' PatchId 0 last, as the pipeline orders them.
+  write_openfoam_case(dir, hexes, boundary, {{2, "outlet_1", "patch"}, {1, "inlet", "patch"}, {0, "walls", "wall"}},
+                      {"inlet", 4.0, 0.02, 100.0, 2.0, 50});
+  const std::vector<int> owner = foam_labels(dir / "constant/polyMesh/owner");
+  const std::vector<int> neighbour = foam_labels(dir / "constant/polyMesh/neighbour");
+  // 2 x 2 x 2 hexes: 12 inner faces, 24 boundary faces.
+  ASSERT_EQ(owner.size(), 36u);
+  ASSERT_EQ(neighbour.size(), 12u);
+  for (std::size_t f = 0; f < neighbour.size(); ++f) {
+    EXPECT_LT(owner[f], neighbour[f]);
+    if (f > 0) EXPECT_LE(std::pair(owner[f - 1], neighbour[f - 1]), std::pair(owner[f], neighbour[f]));
+  }
+  std::ifstream in(dir / "constant/polyMesh/boundary");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_LT(text.find("outlet_1"), text.find("inlet"));
+  EXPECT_NE(text.find("startFace       16;"), std::string::npos) << text;  // inlet after outlet_1's 4
+  EXPECT_NE(text.find("inGroups        1(wall)"), std::string::npos) << text;
+  for (const char* file : {"0/U", "0/p", "system/controlDict", "system/fvSchemes", "system/fvSolution",
+                           "constant/transportProperties", "constant/polyMesh/cellZones"})
+    EXPECT_TRUE(std::filesystem::is_regular_file(dir / file)) << file;
+  // OpenFOAM judges it where it is installed.
+  const std::string check = "bash -c 'source /usr/share/openfoam/etc/bashrc >/dev/null 2>&1; checkMesh -case \"" +
+                            dir.string() + "\" -allGeometry -allTopology' > \"" + (dir / "check.log").string() +
+                            "\" 2>&1";
+  if (std::system("test -f /usr/share/openfoam/etc/bashrc") != 0) GTEST_SKIP() << "OpenFOAM not installed";
+  std::system(check.c_str());
+  std::ifstream log(dir / "check.log");
+  const std::string verdict((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  EXPECT_NE(verdict.find("Mesh OK."), std::string::npos) << verdict;
+}
+
 TEST(WriteMesh, MshIsReadByGmshWithPhysicalGroups) {
   if (std::system("command -v gmsh >/dev/null 2>&1") != 0) GTEST_SKIP() << "gmsh program not installed";
   const auto dir = testing::fresh_temp_dir("io_write_msh");
@@ -303,7 +351,7 @@ TEST(WriteMesh, MshIsReadByGmshWithPhysicalGroups) {
   QuadMesh boundary;
   hex_block(hexes, boundary);
   const auto msh = dir / "hex.msh";
-  write_msh(msh, hexes, boundary);
+  write_msh(msh, hexes, boundary, {"walls", "inlet", "outlet_1"});
   const auto vtk = dir / "from_gmsh.vtk";
   const auto log = dir / "gmsh.log";
   const std::string command =
@@ -326,7 +374,7 @@ TEST(WriteMesh, MshIsReadByGmshWithPhysicalGroups) {
   // The physical group names are in the file as written.
   std::ifstream msh_in(msh);
   const std::string msh_text((std::istreambuf_iterator<char>(msh_in)), std::istreambuf_iterator<char>());
-  for (const char* name : {"\"wall\"", "\"end_1\"", "\"end_2\"", "\"branch_0\"", "\"branch_1\""})
+  for (const char* name : {"\"walls\"", "\"inlet\"", "\"outlet_1\"", "\"branch_0\"", "\"branch_1\""})
     EXPECT_NE(msh_text.find(name), std::string::npos) << name;
   const CellMesh back = read_cell_mesh(msh);
   EXPECT_EQ(back.hexes.hexes.size(), 8u);

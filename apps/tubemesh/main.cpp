@@ -34,6 +34,7 @@ struct MeshArgs {
   std::optional<double> max_distance;
   std::string first_layer;
   std::string core = "ogrid";
+  std::vector<std::string> formats{"vtu", "msh"};
   PipelineOptions options;
 };
 
@@ -267,6 +268,19 @@ int main(int argc, char** argv) {
       ->add_option("--growth", mesh.options.hex.layers.growth, "each wall layer's thickness over the one outside it")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 3.0));
+  mesh_cmd
+      ->add_option("--formats", mesh.formats,
+                   "the volume mesh's files, comma-separated: vtu (hex.vtu and boundary.vtp), msh (hex.msh, Gmsh "
+                   "4.1), foam (openfoam/, a case simpleFoam runs as written)")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"vtu", "msh", "foam"}))
+      ->capture_default_str();
+  mesh_cmd
+      ->add_option("--inlet", mesh.options.output.inlet,
+                   "the vessel end that is the inlet, K as in report.json's input.ends[K - 1]; 0: the largest "
+                   "(the other ends are outlet_1, outlet_2, ... in order)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 100000));
   mesh_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");
 
   ExampleArgs example;
@@ -326,6 +340,12 @@ int main(int argc, char** argv) {
   try {
     if (mesh_cmd->parsed()) {
       parse_first_layer(mesh.first_layer, mesh.options.hex.layers);
+      const auto asked = [&](const char* format) {
+        return std::find(mesh.formats.begin(), mesh.formats.end(), format) != mesh.formats.end();
+      };
+      mesh.options.output.vtu = asked("vtu");
+      mesh.options.output.msh = asked("msh");
+      mesh.options.output.foam = asked("foam");
       mesh.options.parameterization.block_core = mesh.core == "ogrid";
       if (!mesh.first_layer.empty() && mesh.options.hex.layers.layers == 0)
         throw InvalidInputError("usage", "--first-layer needs --layers N");

@@ -53,7 +53,7 @@ if [[ -z ${WM_PROJECT_DIR:-} ]]; then
   source "${OPENFOAM_BASHRC:-/usr/share/openfoam/etc/bashrc}" >/dev/null 2>&1
   set -eu
 fi
-for tool in gmshToFoam checkMesh simpleFoam postProcess foamDictionary; do
+for tool in checkMesh simpleFoam postProcess foamDictionary; do
   command -v "$tool" >/dev/null || fail "OpenFOAM's $tool is not on PATH"
 done
 
@@ -142,12 +142,12 @@ def area_and_centroid(pts):
     return area, [m / total for m in moment]
 
 def ends(report_path):
-    """Shell assignments: inlet = the first end of hex.ends, outlet = the other."""
+    """Shell assignments: the end tubemesh named the inlet, and the outlet."""
     report = json.load(open(report_path))
     hex_ends = report['hex']['ends']
     if len(hex_ends) != 2:
         raise SystemExit('poiseuille: expected 2 vessel ends, the mesh has %d' % len(hex_ends))
-    inlet, outlet = hex_ends
+    inlet, outlet = sorted(hex_ends, key=lambda end: end['name'] != 'inlet')
     emit({'inlet': inlet['name'], 'outlet': outlet['name'],
           'inlet_centre': ' '.join(repr(float(x)) for x in inlet['centre']),
           'inlet_normal': ' '.join(repr(float(x)) for x in inlet['normal']),
@@ -204,7 +204,7 @@ def fit(case, time, centre, normal, length, radius, nu, umean, q_measured, r_dis
     # the cut planes; a face straddling a plane counts by its axial overlap), and the solver's
     # inlet flux: with them Hagen-Poiseuille isolates the discretisation's share of the error.
     volume = 0.0
-    for pts in PolyMesh(case).faces('wall'):
+    for pts in PolyMesh(case).faces('walls'):
         ss = [dot(sub(x, centre), a) for x in pts]
         overlap = min(hi, max(ss)) - max(lo, min(ss))
         if overlap <= 0.0:
@@ -237,7 +237,7 @@ PYEOF
   fail "tubemesh example cylinder failed (see $work/example.log)"
 t0=$(now)
 set +e
-"$tubemesh" mesh "$work/cylinder.stl" -o "$work/mesh" -q "${extra[@]}" >"$work/mesh.log" 2>&1
+"$tubemesh" mesh "$work/cylinder.stl" -o "$work/mesh" -q --formats msh,foam "${extra[@]}" >"$work/mesh.log" 2>&1
 mesh_rc=$?
 set -e
 mesh_s=$(elapsed "$t0")
@@ -247,14 +247,15 @@ case $mesh_rc in
   4) defects=1; echo "poiseuille: tubemesh meshed with defects (exit 4); solving anyway, the check fails" ;;
   *) cat "$work/mesh.log" >&2; fail "tubemesh mesh exited $mesh_rc" ;;
 esac
-[[ -s $work/mesh/hex.msh && -s $work/mesh/report.json ]] || fail "no hex.msh or report.json in $work/mesh"
+[[ -s $work/mesh/openfoam/constant/polyMesh/faces && -s $work/mesh/report.json ]] ||
+  fail "no openfoam/constant/polyMesh or report.json in $work/mesh"
 ends_sh=$(python3 "$tools" ends "$work/mesh/report.json") || fail "cannot read the ends from report.json"
 eval "$ends_sh"
 echo "poiseuille: $hexes hexes in ${mesh_s} s (${extra[*]:-default options}); inlet $inlet, outlet $outlet;" \
   "input end radii $input_radii, hex volume error ${hex_volume_error_percent} %"
 
 # ---------------------------------------------------------------------------------------------
-# 2. The OpenFOAM case. gmshToFoam needs system/controlDict before anything else.
+# 2. The OpenFOAM case around tubemesh's polyMesh.
 mkdir -p "$case/system" "$case/constant" "$case/0"
 header() { # class object
   printf 'FoamFile\n{\n    version 2.0;\n    format ascii;\n    class %s;\n    object %s;\n}\n' "$1" "$2"
@@ -298,21 +299,15 @@ EOF
 } >"$case/system/controlDict"
 
 t0=$(now)
-gmshToFoam -case "$case" "$work/mesh/hex.msh" >"$case/log.gmshToFoam" 2>&1 ||
-  fail "gmshToFoam failed (see $case/log.gmshToFoam)"
+# tubemesh's own case: its polyMesh, with the walls of type wall (the flow set-up is this test's).
+cp -r "$work/mesh/openfoam/constant/polyMesh" "$case/constant/polyMesh"
 boundary="$case/constant/polyMesh/boundary"
-for patch in wall "$inlet" "$outlet"; do
+for patch in walls "$inlet" "$outlet"; do
   foamDictionary -case "$case" -entry "entry0/$patch" -value "$boundary" >/dev/null 2>&1 ||
-    fail "gmshToFoam made no patch $patch (see $boundary)"
+    fail "the case has no patch $patch (see $boundary)"
 done
-# Faces in no physical group land in gmshToFoam's defaultFaces: the mesh's boundary is incomplete.
-default_faces=$(foamDictionary -case "$case" -entry entry0/defaultFaces/nFaces -value "$boundary" 2>/dev/null || echo 0)
-[[ $default_faces == 0 ]] || fail "$default_faces boundary faces are in no patch (defaultFaces)"
-foamDictionary -case "$case" -entry entry0/wall/type -set wall "$boundary" >/dev/null
-foamDictionary -case "$case" -entry entry0/wall/inGroups -set "1(wall)" "$boundary" >/dev/null
-for patch in "$inlet" "$outlet"; do
-  foamDictionary -case "$case" -entry "entry0/$patch/type" -set patch "$boundary" >/dev/null
-done
+[[ $(foamDictionary -case "$case" -entry entry0/walls/type -value "$boundary") == wall ]] ||
+  fail "the walls patch is not of type wall (see $boundary)"
 convert_s=$(elapsed "$t0")
 
 # ---------------------------------------------------------------------------------------------
@@ -369,7 +364,7 @@ dimensions [0 2 -2 0 0 0 0];
 internalField uniform 0;
 boundaryField
 {
-    wall { type zeroGradient; }
+    walls { type zeroGradient; }
     $inlet { type zeroGradient; }
     $outlet { type fixedValue; value uniform 0; }
 }
@@ -382,7 +377,7 @@ dimensions [0 1 -1 0 0 0 0];
 internalField uniform (0 0 0);
 boundaryField
 {
-    wall { type noSlip; }
+    walls { type noSlip; }
     $inlet { type fixedValue; value INLET_PROFILE; }
     $outlet { type zeroGradient; }
 }

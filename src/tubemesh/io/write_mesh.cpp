@@ -14,44 +14,12 @@
 
 #include "tubemesh/core/error.h"
 #include "tubemesh/io/file_extension.h"
+#include "tubemesh/io/part_file.h"
 
 namespace tubemesh {
 namespace {
 
 constexpr const char* kStage = "write";
-
-/// Opens "<path>.part"; `commit()` checks the stream and renames it to `path`.
-class PartFile {
- public:
-  explicit PartFile(std::filesystem::path path) : path_(std::move(path)), part_(path_.string() + ".part") {
-    out_.open(part_, std::ios::binary | std::ios::trunc);
-    if (!out_) throw IoError(kStage, path_.string() + ": cannot open for writing");
-  }
-  PartFile(const PartFile&) = delete;
-  PartFile& operator=(const PartFile&) = delete;
-  ~PartFile() {
-    if (!committed_) {
-      out_.close();
-      std::error_code ignored;
-      std::filesystem::remove(part_, ignored);
-    }
-  }
-  std::ofstream& stream() { return out_; }
-  void commit() {
-    out_.close();
-    if (!out_) throw IoError(kStage, path_.string() + ": write failed (disk full?)");
-    std::error_code error;
-    std::filesystem::rename(part_, path_, error);
-    if (error) throw IoError(kStage, path_.string() + ": cannot rename from .part: " + error.message());
-    committed_ = true;
-  }
-
- private:
-  std::filesystem::path path_;
-  std::filesystem::path part_;
-  std::ofstream out_;
-  bool committed_ = false;
-};
 
 /// VTK XML file with raw appended arrays: each array is a UInt64 byte count and its bytes.  The
 /// arrays are written straight from the vectors given to `add`, which must live until `write`
@@ -154,11 +122,6 @@ void write_triangle_obj(std::ostream& out, const std::vector<Vec3>& points) {
   out.precision(17);
   out << "# written by tubemesh " << TUBEMESH_VERSION << "\n";
   for (const Vec3& p : points) out << "v " << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
-}
-
-std::string msh_group_name(const std::string& kind, int id) {
-  if (kind == "patch") return id == 0 ? "wall" : "end_" + std::to_string(id);
-  return "branch_" + std::to_string(id);
 }
 
 std::vector<int> int_field(const Attributes& attributes, const std::string& name, std::size_t count) {
@@ -275,43 +238,8 @@ void write_surface(const std::filesystem::path& path, const TriangleMesh& mesh) 
                 path.string() + ": cannot write surfaces with extension '" + ext + "' (writable: .stl .obj .vtp)");
 }
 
-/// Numbers as text into a stream, fast: std::to_chars (for a double, the shortest text that reads
-/// back to the same value), in blocks. A mesh of 400k hexes has millions of numbers, and the
-/// stream's formatted output took most of a second for them.
-class NumberWriter {
- public:
-  explicit NumberWriter(std::ostream& out) : out_(out) {}
-  NumberWriter(const NumberWriter&) = delete;
-  NumberWriter& operator=(const NumberWriter&) = delete;
-  ~NumberWriter() { flush(); }
-
-  template <typename Number>
-  NumberWriter& number(Number value) {
-    reserve();
-    const auto [end, error] = std::to_chars(buffer_ + used_, buffer_ + sizeof buffer_, value);
-    used_ = static_cast<std::size_t>(end - buffer_);
-    return *this;
-  }
-  NumberWriter& text(char c) {
-    reserve();
-    buffer_[used_++] = c;
-    return *this;
-  }
-  void flush() {
-    out_.write(buffer_, static_cast<std::streamsize>(used_));
-    used_ = 0;
-  }
-
- private:
-  void reserve() {
-    if (used_ + 32 > sizeof buffer_) flush();  // 32: more than any number's text
-  }
-  std::ostream& out_;
-  char buffer_[1 << 16];
-  std::size_t used_ = 0;
-};
-
-void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary) {
+void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary,
+               const std::vector<std::string>& patch_names) {
   const std::vector<int> branch = int_field(hexes.attributes, "BranchId", hexes.hexes.size());
   const std::vector<int> patch = int_field(boundary.attributes, "PatchId", boundary.quads.size());
   // One geometric entity (and physical group) per patch and per branch.
@@ -330,11 +258,13 @@ void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const Qu
   std::map<int, int> branch_tag;
   for (const auto& [id, quads] : quads_of_patch) {
     patch_tag[id] = tag;
-    out << "2 " << tag++ << " \"" << msh_group_name("patch", id) << "\"\n";
+    if (id < 0 || static_cast<std::size_t>(id) >= patch_names.size() || patch_names[id].empty())
+      throw InternalError(kStage, path.string() + ": PatchId " + std::to_string(id) + " has no name");
+    out << "2 " << tag++ << " \"" << patch_names[id] << "\"\n";
   }
   for (const auto& [id, cells] : hexes_of_branch) {
     branch_tag[id] = tag;
-    out << "3 " << tag++ << " \"" << msh_group_name("branch", id) << "\"\n";
+    out << "3 " << tag++ << " \"branch_" << id << "\"\n";
   }
   out << "$EndPhysicalNames\n$Entities\n0 0 " << quads_of_patch.size() << ' ' << hexes_of_branch.size() << '\n';
   const BoundingBox box = bounding_box(hexes.points);

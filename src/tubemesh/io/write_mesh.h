@@ -2,6 +2,8 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "tubemesh/core/centerline_graph.h"
 #include "tubemesh/core/quad_mesh.h"
@@ -36,8 +38,10 @@ void write_surface(const std::filesystem::path& path, const TriangleMesh& mesh);
 
 /// \brief Gmsh MSH 4.1 (ASCII) of a hex mesh and its boundary quads.  Hexes are grouped into one
 /// physical volume per `BranchId` (cell data of `hexes`, named "branch_<id>"); boundary quads into
-/// physical surfaces by `PatchId` (cell data of `boundary`): 0 "wall", k >= 1 "end_k".
+/// physical surfaces by `PatchId` (cell data of `boundary`), named `patch_names[PatchId]`.
 /// \pre both meshes share `hexes.points` (boundary quads index the hex mesh's points)
-void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary);
+/// \throw InternalError when a PatchId has no name
+void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary,
+               const std::vector<std::string>& patch_names);
 
 }  // namespace tubemesh

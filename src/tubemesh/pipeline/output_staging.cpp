@@ -38,9 +38,20 @@ std::filesystem::path OutputStaging::file(const std::string& name) {
   return staging_dir_ / name;
 }
 
+std::filesystem::path OutputStaging::folder(const std::string& name) {
+  const std::filesystem::path path = file(name);
+  std::error_code error;
+  std::filesystem::remove_all(path, error);
+  std::filesystem::create_directories(path, error);
+  if (error) throw IoError("write", path.string() + ": cannot create folder (" + error.message() + ")");
+  return path;
+}
+
 void OutputStaging::commit() {
   for (const std::string& name : names_) {
     std::error_code error;
+    if (std::filesystem::is_directory(output_dir_ / name, error))
+      std::filesystem::remove_all(output_dir_ / name, error);
     std::filesystem::rename(staging_dir_ / name, output_dir_ / name, error);
     if (error)
       throw IoError("write", (output_dir_ / name).string() + ": cannot move result into place: " + error.message());

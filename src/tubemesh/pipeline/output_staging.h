@@ -19,7 +19,9 @@ class OutputStaging {
 
   /// \brief Where to write the file `name`; it is recorded for the commit.
   std::filesystem::path file(const std::string& name);
-  /// \brief Moves every recorded file into OUTDIR, replacing older ones.
+  /// \brief A folder `name` to write files into, created empty and recorded for the commit as one.
+  std::filesystem::path folder(const std::string& name);
+  /// \brief Moves every recorded file and folder into OUTDIR, replacing older ones.
   void commit();
 
  private:

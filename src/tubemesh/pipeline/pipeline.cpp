@@ -11,6 +11,7 @@
 #include "tubemesh/io/read_surface.h"
 #include "tubemesh/io/write_mesh.h"
 #include "tubemesh/pipeline/output_staging.h"
+#include "tubemesh/pipeline/outputs.h"
 #include "tubemesh/pipeline/report.h"
 #include "tubemesh/quality/distance.h"
 #include "tubemesh/quality/scaled_jacobian.h"
@@ -150,12 +151,6 @@ void report_surface(const RefinedSurface& surface, const SurfaceOptions& options
   }
 }
 
-void write_hex_files(OutputStaging& staging, const HexResult& hex) {
-  write_vtu(staging.file("hex.vtu"), hex.mesh);
-  write_vtp(staging.file("boundary.vtp"), compact_boundary(hex));
-  write_msh(staging.file("hex.msh"), hex.mesh, hex.boundary);
-}
-
 /// How badly a volume folds: its inverted hexes, then its faces a solver cannot split into
 /// tetrahedra of positive volume. Zero for both: it does not.
 std::pair<std::size_t, std::size_t> fold_count(const HexResult& hex) {
@@ -225,6 +220,11 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
       timed("repair", progress, timings, [&] { return repair_surface(read_polygon_soup(input), options.repair); });
   report_repairs(result.repaired, progress);
   check_tubular(result.repaired);
+  if (const auto ends = result.repaired.ends.size();
+      options.output.inlet < 0 || static_cast<std::size_t>(options.output.inlet) > ends)
+    throw InvalidInputError("mesh", "--inlet " + std::to_string(options.output.inlet) + ": the surface has " +
+                                        std::to_string(ends) +
+                                        " vessel end(s), numbered from 1 as in report.json's input.ends");
   write_vtp(staging.file("repaired.vtp"), labelled_surface(result.repaired));
   result.report = {
       {"version", TUBEMESH_VERSION}, {"stop_after", stage_name(last)}, {"input", input_report(input, result.repaired)}};
@@ -306,11 +306,11 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
       // The files are written while the wall's distance is measured (their time is the stage's).
       result.hex = timed("hex", progress, timings, [&] {
         return build_hex_mesh(*result.surface, *result.decomposition, options.hex, &*trimmed_input,
-                              [&](const HexResult& hex) { write_hex_files(staging, hex); });
+                              [&](const HexResult& hex) { write_hex_files(staging, hex, options.output); });
       });
       const HexResult& hex = *result.hex;
       for (const std::string& warning : hex.warnings) progress.warning("hex: " + warning);
-      result.report["hex"] = hex_report(hex, options.hex);
+      result.report["hex"] = hex_report(hex, options.hex, patch_names(hex.ends, options.output.inlet));
       progress.note("hex: " + std::to_string(hex.mesh.hexes.size()) + " hexes, " + std::to_string(hex.levels) +
                     " level(s): " + hex.levels_stopped);
       progress.note("hex: " + result.report["hex"].dump());
@@ -337,7 +337,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     }
     if (fan_is_better) {
       result.hex->fan_reason = "the O-grid core's volume folded: " + folded;
-      result.report["hex"] = hex_report(*result.hex, options.hex);
+      result.report["hex"] = hex_report(*result.hex, options.hex, patch_names(result.hex->ends, options.output.inlet));
     } else {
       result.parameterization = std::move(ogrid.parameterization);
       result.quad = std::move(ogrid.quad);
@@ -346,7 +346,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
       result.report = std::move(ogrid.report);
       write_vtp(staging.file("quad_initial.vtp"), result.quad->mesh);
       write_vtp(staging.file("surface.vtp"), result.surface->fit.sampled);
-      write_hex_files(staging, *result.hex);
+      write_hex_files(staging, *result.hex, options.output);
     }
     progress.warning(std::string("hex: kept the ") + (fan_is_better ? "fan" : "O-grid") + " core's volume (" +
                      (fan_is_better ? folding(*result.hex) : "the fan's folds as much or more, or failed") + ")");

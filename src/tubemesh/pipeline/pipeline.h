@@ -12,6 +12,7 @@
 #include "tubemesh/decomposition/decomposition.h"
 #include "tubemesh/hex/hex.h"
 #include "tubemesh/parameterization/parameterization.h"
+#include "tubemesh/pipeline/outputs.h"
 #include "tubemesh/quad/quad.h"
 #include "tubemesh/repair/repair.h"
 #include "tubemesh/surface/refine_rows.h"
@@ -35,6 +36,7 @@ struct PipelineOptions {
   ParameterizationOptions parameterization;
   SurfaceOptions surface;
   HexOptions hex;
+  OutputOptions output;
   std::optional<Stage> stop_after;  ///< default: the last available stage
 };
 

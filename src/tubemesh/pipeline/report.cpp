@@ -189,13 +189,14 @@ nlohmann::json layers_report(const WallLayersResult& layers, const WallLayerOpti
 
 }  // namespace
 
-nlohmann::json hex_report(const HexResult& hex, const HexOptions& options) {
+nlohmann::json hex_report(const HexResult& hex, const HexOptions& options,
+                          const std::vector<std::string>& patch_names) {
   const QualitySummary& quality = hex.quality;
   const double diagonal = hex.diagonal;
   nlohmann::json ends = nlohmann::json::array();
   for (const EndPatch& end : hex.ends)
     ends.push_back({{"patch", end.patch},
-                    {"name", "end_" + std::to_string(end.patch)},
+                    {"name", patch_names.at(end.patch)},
                     {"vessel_end", end.vessel_end},
                     {"quads", end.quads},
                     {"area", end.area},

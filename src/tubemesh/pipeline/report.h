@@ -41,7 +41,9 @@ using Timings = std::vector<std::pair<std::string, double>>;
 [[nodiscard]] nlohmann::json surface_report(const RefinedSurface& surface, const SurfaceOptions& options);
 
 /// \brief The `hex` block of report.json.
-[[nodiscard]] nlohmann::json hex_report(const HexResult& hex, const HexOptions& options);
+/// `patch_names` by PatchId (patch_names()).
+[[nodiscard]] nlohmann::json hex_report(const HexResult& hex, const HexOptions& options,
+                                        const std::vector<std::string>& patch_names);
 
 /// \brief The `timings_s` block of report.json.
 [[nodiscard]] nlohmann::json timings_report(const Timings& timings);

@@ -1,0 +1,31 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "tubemesh/hex/hex.h"
+#include "tubemesh/pipeline/output_staging.h"
+
+namespace tubemesh {
+
+/// \brief What a run writes of its volume mesh, and which vessel end is the inlet.
+struct OutputOptions {
+  bool vtu = true;    ///< hex.vtu and boundary.vtp
+  bool msh = true;    ///< hex.msh (Gmsh MSH 4.1)
+  bool foam = false;  ///< openfoam/: a simpleFoam case around the mesh
+  /// The inlet: vessel end K >= 1 (report.json's input.ends[K - 1], PatchId K); 0: the end of
+  /// largest area (the lowest K of equal ones).
+  int inlet = 0;
+};
+
+/// \brief The name of every boundary patch, by PatchId, the same in every file and in the
+/// report: "walls" (0; not "wall", OpenFOAM's group of walls), the inlet "inlet", the other vessel
+/// ends "outlet_1", "outlet_2", ... in the order of their PatchIds.
+/// \throw InvalidInputError (stage "mesh") when `inlet` names no vessel end of the mesh
+[[nodiscard]] std::vector<std::string> patch_names(const std::vector<EndPatch>& ends, int inlet);
+
+/// \brief Writes the hex mesh's files that `options` asks for into the staging folder.
+void write_hex_files(OutputStaging& staging, const HexResult& hex, const OutputOptions& options);
+
+}  // namespace tubemesh
