@@ -31,3 +31,9 @@ add_test(NAME OpenFOAM.CaseRunsAsWritten.y
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/openfoam/case.sh $<TARGET_FILE:tubemesh_cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/foam-case/y)
 set_tests_properties(OpenFOAM.CaseRunsAsWritten.y PROPERTIES TIMEOUT 900 COST 900)
+# checkMesh -allGeometry -allTopology on the case written for every real model to mesh (skipped
+# without ../shared): Mesh OK, the walls of type wall.
+add_test(NAME OpenFOAM.CheckMeshOnTheRealModels
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/openfoam/check_real.sh $<TARGET_FILE:tubemesh_cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/foam-real ${PROJECT_SOURCE_DIR}/../shared/data/real)
+set_tests_properties(OpenFOAM.CheckMeshOnTheRealModels PROPERTIES TIMEOUT 1800 COST 950)
