@@ -37,3 +37,9 @@ add_test(NAME OpenFOAM.CheckMeshOnTheRealModels
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/openfoam/check_real.sh $<TARGET_FILE:tubemesh_cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/foam-real ${PROJECT_SOURCE_DIR}/../shared/data/real)
 set_tests_properties(OpenFOAM.CheckMeshOnTheRealModels PROPERTIES TIMEOUT 1800 COST 950)
+# The Abaqus / CalculiX deck (--formats inp), solved by CalculiX (Debian's calculix-ccx): the tube
+# under axial pressure, the inlet's reaction equal to the load within 1e-6.
+add_test(NAME CalculiX.TheTubeUnderAxialPressure
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/calculix/uniaxial.sh $<TARGET_FILE:tubemesh_cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/calculix/uniaxial --levels 1)
+set_tests_properties(CalculiX.TheTubeUnderAxialPressure PROPERTIES TIMEOUT 600)

@@ -271,9 +271,9 @@ int main(int argc, char** argv) {
   mesh_cmd
       ->add_option("--formats", mesh.formats,
                    "the volume mesh's files, comma-separated: vtu (hex.vtu and boundary.vtp), msh (hex.msh, Gmsh "
-                   "4.1), foam (openfoam/, a case simpleFoam runs as written)")
+                   "4.1), foam (openfoam/, a case simpleFoam runs as written), inp (hex.inp, Abaqus / CalculiX)")
       ->delimiter(',')
-      ->check(CLI::IsMember({"vtu", "msh", "foam"}))
+      ->check(CLI::IsMember({"vtu", "msh", "foam", "inp"}))
       ->capture_default_str();
   mesh_cmd
       ->add_option("--inlet", mesh.options.output.inlet,
@@ -346,6 +346,7 @@ int main(int argc, char** argv) {
       mesh.options.output.vtu = asked("vtu");
       mesh.options.output.msh = asked("msh");
       mesh.options.output.foam = asked("foam");
+      mesh.options.output.inp = asked("inp");
       mesh.options.parameterization.block_core = mesh.core == "ogrid";
       if (!mesh.first_layer.empty() && mesh.options.hex.layers.layers == 0)
         throw InvalidInputError("usage", "--first-layer needs --layers N");

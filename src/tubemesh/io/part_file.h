@@ -61,6 +61,14 @@ class NumberWriter {
     used_ = static_cast<std::size_t>(end - buffer_);
     return *this;
   }
+  /// At most `digits` significant digits (CalculiX reads fields of at most 20 characters).
+  NumberWriter& number(double value, int digits) {
+    reserve();
+    const auto [end, error] =
+        std::to_chars(buffer_ + used_, buffer_ + sizeof buffer_, value, std::chars_format::general, digits);
+    used_ = static_cast<std::size_t>(end - buffer_);
+    return *this;
+  }
   NumberWriter& text(char c) {
     reserve();
     buffer_[used_++] = c;

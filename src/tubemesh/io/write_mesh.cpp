@@ -311,4 +311,73 @@ void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const Qu
   file.commit();
 }
 
+void write_inp(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary,
+               const std::vector<std::string>& patch_names) {
+  const std::vector<int> branch = int_field(hexes.attributes, "BranchId", hexes.hexes.size());
+  const std::vector<int> patch = int_field(boundary.attributes, "PatchId", boundary.quads.size());
+  // Each boundary quad's hex and face: the quads by their sorted corners, then every hex face.
+  std::map<std::array<int, 4>, std::size_t> quad_of;
+  for (std::size_t q = 0; q < boundary.quads.size(); ++q) {
+    std::array<int, 4> key = boundary.quads[q];
+    std::sort(key.begin(), key.end());
+    quad_of.emplace(key, q);
+  }
+  std::vector<std::pair<std::size_t, int>> face_of(boundary.quads.size(), {0, -1});
+  for (std::size_t h = 0; h < hexes.hexes.size(); ++h)
+    for (int f = 0; f < 6; ++f) {
+      std::array<int, 4> key{};
+      for (int k = 0; k < 4; ++k) key[k] = hexes.hexes[h][kHexFaces[f][k]];
+      std::sort(key.begin(), key.end());
+      if (const auto found = quad_of.find(key); found != quad_of.end()) face_of[found->second] = {h, f};
+    }
+  std::map<int, std::vector<std::size_t>> quads_of_patch;
+  for (std::size_t q = 0; q < boundary.quads.size(); ++q) {
+    if (face_of[q].second < 0)
+      throw InternalError(kStage, path.string() + ": boundary quad " + std::to_string(q) + " is no hex face");
+    if (patch[q] < 0 || static_cast<std::size_t>(patch[q]) >= patch_names.size() || patch_names[patch[q]].empty())
+      throw InternalError(kStage, path.string() + ": PatchId " + std::to_string(patch[q]) + " has no name");
+    quads_of_patch[patch[q]].push_back(q);
+  }
+  std::map<int, std::vector<std::size_t>> hexes_of_branch;
+  for (std::size_t h = 0; h < branch.size(); ++h) hexes_of_branch[branch[h]].push_back(h);
+
+  PartFile file(path);
+  {
+    NumberWriter out(file.stream());
+    out.text(std::string("*HEADING\nhex mesh written by tubemesh ") + TUBEMESH_VERSION + "\n*NODE, NSET=NALL\n");
+    for (std::size_t v = 0; v < hexes.points.size(); ++v) {
+      const Vec3& p = hexes.points[v];
+      // 14 digits: -1.2345678901234e-05 is CalculiX's longest field, 20 characters.
+      out.number(v + 1).text(", ").number(p.x(), 14).text(", ").number(p.y(), 14).text(", ");
+      out.number(p.z(), 14).text('\n');
+    }
+    for (const auto& [id, members] : hexes_of_branch) {
+      out.text("*ELEMENT, TYPE=C3D8, ELSET=branch_" + std::to_string(id) + "\n");
+      for (std::size_t h : members) {
+        out.number(h + 1);
+        for (int v : hexes.hexes[h]) out.text(", ").number(v + 1);
+        out.text('\n');
+      }
+    }
+    out.text("*ELSET, ELSET=EALL\n");
+    for (const auto& [id, members] : hexes_of_branch) out.text("branch_" + std::to_string(id) + "\n");
+    // C3D8's faces S1..S6 are kHexFaces 0..5.
+    for (const auto& [id, quads] : quads_of_patch) {
+      std::vector<int> nodes;
+      for (std::size_t q : quads) nodes.insert(nodes.end(), boundary.quads[q].begin(), boundary.quads[q].end());
+      std::sort(nodes.begin(), nodes.end());
+      nodes.erase(std::unique(nodes.begin(), nodes.end()), nodes.end());
+      out.text("*NSET, NSET=" + patch_names[id] + "\n");
+      for (std::size_t i = 0; i < nodes.size(); ++i) {  // 8 a line
+        if (i % 8 != 0) out.text(", ");
+        out.number(nodes[i] + 1);
+        if (i % 8 == 7 || i + 1 == nodes.size()) out.text('\n');
+      }
+      out.text("*SURFACE, NAME=" + patch_names[id] + "_faces, TYPE=ELEMENT\n");
+      for (std::size_t q : quads) out.number(face_of[q].first + 1).text(", S").number(face_of[q].second + 1).text('\n');
+    }
+  }
+  file.commit();
+}
+
 }  // namespace tubemesh

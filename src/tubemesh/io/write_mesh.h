@@ -44,4 +44,13 @@ void write_surface(const std::filesystem::path& path, const TriangleMesh& mesh);
 void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary,
                const std::vector<std::string>& patch_names);
 
+/// \brief Abaqus / CalculiX input (.inp) of a hex mesh: nodes (set NALL) and C3D8 elements
+/// numbered from 1 in the mesh's order, one element set `branch_<id>` per `BranchId` and EALL;
+/// per boundary patch a node set and an element-face surface named `patch_names[PatchId]`
+/// (the surface's faces S1..S6 in C3D8's numbering).
+/// \pre `boundary` indexes the points of `hexes`; its quads are faces of one hex each
+/// \throw InternalError when a boundary quad is no hex face or a PatchId has no name
+void write_inp(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary,
+               const std::vector<std::string>& patch_names);
+
 }  // namespace tubemesh

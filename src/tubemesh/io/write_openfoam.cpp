@@ -37,7 +37,7 @@ std::array<int, 4> sorted(std::array<int, 4> key) {
 struct Faces {
   std::vector<std::array<int, 4>> nodes;  // inner faces first, then each patch's in turn
   std::vector<int> owner;
-  std::vector<int> neighbour;             // inner faces only
+  std::vector<int> neighbour;                    // inner faces only
   std::vector<std::pair<int, int>> patch_range;  // per patch: start face, count
 };
 
@@ -70,12 +70,13 @@ Faces assemble_faces(const HexMesh& hexes, const QuadMesh& boundary, const std::
   // The boundary quads by their sorted corners.
   std::vector<std::pair<std::array<int, 4>, int>> quad_patch;
   quad_patch.reserve(boundary.quads.size());
-  for (std::size_t q = 0; q < boundary.quads.size(); ++q) quad_patch.emplace_back(sorted(boundary.quads[q]), patch_of_quad[q]);
+  for (std::size_t q = 0; q < boundary.quads.size(); ++q)
+    quad_patch.emplace_back(sorted(boundary.quads[q]), patch_of_quad[q]);
   std::sort(quad_patch.begin(), quad_patch.end());
   std::map<int, int> order;  // PatchId -> its place among the patches
   for (std::size_t p = 0; p < patches.size(); ++p) order[patches[p].patch_id] = static_cast<int>(p);
 
-  std::vector<std::array<int, 3>> inner;                          // owner, neighbour, face
+  std::vector<std::array<int, 3>> inner;                                        // owner, neighbour, face
   std::vector<std::vector<std::pair<int, std::size_t>>> outer(patches.size());  // per patch: owner, face
   std::size_t matched_quads = 0;
   for (std::size_t v = 0; v < points; ++v) {
@@ -104,8 +105,8 @@ Faces assemble_faces(const HexMesh& hexes, const QuadMesh& boundary, const std::
                                         " is not among the boundary quads");
       const auto place = order.find(found->second);
       if (place == order.end())
-        throw InternalError(kStage, "OpenFOAM case: boundary PatchId " + std::to_string(found->second) +
-                                        " has no patch");
+        throw InternalError(kStage,
+                            "OpenFOAM case: boundary PatchId " + std::to_string(found->second) + " has no patch");
       outer[place->second].emplace_back(cell, i);
       ++matched_quads;
     }
@@ -175,9 +176,9 @@ void write_poly_mesh(const std::filesystem::path& dir, const HexMesh& hexes, con
     }
     file.commit();
   }
-  const std::string note = "nPoints:" + std::to_string(hexes.points.size()) + "  nCells:" +
-                           std::to_string(hexes.hexes.size()) + "  nFaces:" + std::to_string(faces.nodes.size()) +
-                           "  nInternalFaces:" + std::to_string(faces.neighbour.size());
+  const std::string note =
+      "nPoints:" + std::to_string(hexes.points.size()) + "  nCells:" + std::to_string(hexes.hexes.size()) +
+      "  nFaces:" + std::to_string(faces.nodes.size()) + "  nInternalFaces:" + std::to_string(faces.neighbour.size());
   write_label_list(dir / "owner", header("labelList", location, "owner", note), faces.owner);
   write_label_list(dir / "neighbour", header("labelList", location, "neighbour", note), faces.neighbour);
 
@@ -219,11 +220,11 @@ std::string number(double value) {
 }
 
 void write_flow_files(const std::filesystem::path& dir, const std::vector<FoamPatch>& patches, const FoamFlow& flow) {
-  std::string u = header("volVectorField", "0", "U") +
-                  "// A uniform velocity into the inlet carrying the flow rate (Reynolds " + number(flow.reynolds) +
-                  " on its equivalent diameter " + number(flow.diameter) +
-                  "); pressure 0 on the outlets.\n\ndimensions      [0 1 -1 0 0 0 0];\n\ninternalField   uniform (0 0 0);\n\n"
-                  "boundaryField\n{\n";
+  std::string u =
+      header("volVectorField", "0", "U") + "// A uniform velocity into the inlet carrying the flow rate (Reynolds " +
+      number(flow.reynolds) + " on its equivalent diameter " + number(flow.diameter) +
+      "); pressure 0 on the outlets.\n\ndimensions      [0 1 -1 0 0 0 0];\n\ninternalField   uniform (0 0 0);\n\n"
+      "boundaryField\n{\n";
   std::string p = header("volScalarField", "0", "p") +
                   "// Kinematic pressure (pressure / density).\n\ndimensions      [0 2 -2 0 0 0 0];\n\n"
                   "internalField   uniform 0;\n\nboundaryField\n{\n";
@@ -236,13 +237,16 @@ void write_flow_files(const std::filesystem::path& dir, const std::vector<FoamPa
     }
     flow_rates += "    #includeFunc flowRatePatch(name=" + patch.name + ")\n";
     if (patch.name == flow.inlet) {
-      u += "    " + patch.name + "\n    {\n        type            flowRateInletVelocity;\n        volumetricFlowRate " +
+      u += "    " + patch.name +
+           "\n    {\n        type            flowRateInletVelocity;\n        volumetricFlowRate " +
            number(flow.flow_rate) + ";\n        value           uniform (0 0 0);\n    }\n";
       p += "    " + patch.name + "\n    {\n        type            zeroGradient;\n    }\n";
     } else {
-      u += "    " + patch.name + "\n    {\n        type            inletOutlet;\n        inletValue      uniform (0 0 0);\n"
+      u += "    " + patch.name +
+           "\n    {\n        type            inletOutlet;\n        inletValue      uniform (0 0 0);\n"
            "        value           uniform (0 0 0);\n    }\n";
-      p += "    " + patch.name + "\n    {\n        type            fixedValue;\n        value           uniform 0;\n    }\n";
+      p += "    " + patch.name +
+           "\n    {\n        type            fixedValue;\n        value           uniform 0;\n    }\n";
     }
   }
   write_file(dir / "0" / "U", u + "}\n");
@@ -281,7 +285,8 @@ void write_flow_files(const std::filesystem::path& dir, const std::vector<FoamPa
                  "        tolerance       1e-8;\n        relTol          0.05;\n    }\n\n    U\n    {\n        solver  "
                  "        smoothSolver;\n        smoother        symGaussSeidel;\n        tolerance       1e-8;\n"
                  "        relTol          0.1;\n    }\n}\n\nSIMPLE\n{\n    consistent      yes;\n"
-                 "    nNonOrthogonalCorrectors 1;\n    pRefCell        0;\n    pRefValue       0;\n    residualControl\n    {\n        p               1e-5;\n"
+                 "    nNonOrthogonalCorrectors 1;\n    pRefCell        0;\n    pRefValue       0;\n    "
+                 "residualControl\n    {\n        p               1e-5;\n"
                  "        U               1e-5;\n    }\n}\n\nrelaxationFactors\n{\n    equations\n    {\n"
                  "        U               0.9;\n    }\n}\n");
 }

@@ -20,11 +20,11 @@ struct FoamPatch {
 /// `flow_rate`, pressure 0 on every other patch of type "patch", no slip on the walls.  Units are
 /// the mesh's (flow rate in its units^3/s, viscosity in units^2/s).
 struct FoamFlow {
-  std::string inlet;         ///< the inlet's patch name; empty: no inflow (a closed vessel)
-  double flow_rate = 0.0;    ///< volumetric, into the inlet
-  double viscosity = 0.0;    ///< kinematic
-  double reynolds = 0.0;     ///< on the inlet's diameter, for the files' comments
-  double diameter = 0.0;     ///< the inlet's equivalent diameter, for the files' comments
+  std::string inlet;          ///< the inlet's patch name; empty: no inflow (a closed vessel)
+  double flow_rate = 0.0;     ///< volumetric, into the inlet
+  double viscosity = 0.0;     ///< kinematic
+  double reynolds = 0.0;      ///< on the inlet's diameter, for the files' comments
+  double diameter = 0.0;      ///< the inlet's equivalent diameter, for the files' comments
   int max_iterations = 2000;  ///< SIMPLE iterations at most; it stops earlier at residuals of 1e-5
 };
 

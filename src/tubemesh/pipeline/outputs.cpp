@@ -24,11 +24,10 @@ std::vector<std::string> patch_names(const std::vector<EndPatch>& ends, int inle
   std::vector<std::string> names(most + 1);
   names[0] = "walls";
   if (ends.empty()) return names;
-  if (inlet < 0 || inlet > most || (inlet > 0 && std::none_of(ends.begin(), ends.end(), [&](const EndPatch& end) {
-                                      return end.patch == inlet;
-                                    })))
-    throw InvalidInputError("mesh", "--inlet " + std::to_string(inlet) + ": the mesh has vessel ends 1 to " +
-                                        std::to_string(most));
+  if (inlet < 0 || inlet > most ||
+      (inlet > 0 && std::none_of(ends.begin(), ends.end(), [&](const EndPatch& end) { return end.patch == inlet; })))
+    throw InvalidInputError(
+        "mesh", "--inlet " + std::to_string(inlet) + ": the mesh has vessel ends 1 to " + std::to_string(most));
   if (inlet == 0) {
     const EndPatch* largest = &ends.front();
     for (const EndPatch& end : ends)
@@ -50,6 +49,7 @@ void write_hex_files(OutputStaging& staging, const HexResult& hex, const OutputO
     write_vtp(staging.file("boundary.vtp"), compact_boundary(hex));
   }
   if (options.msh) write_msh(staging.file("hex.msh"), hex.mesh, hex.boundary, names);
+  if (options.inp) write_inp(staging.file("hex.inp"), hex.mesh, hex.boundary, names);
   if (options.foam) {
     std::vector<FoamPatch> patches;
     FoamFlow flow;
