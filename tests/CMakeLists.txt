@@ -43,3 +43,8 @@ add_test(NAME CalculiX.TheTubeUnderAxialPressure
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/calculix/uniaxial.sh $<TARGET_FILE:tubemesh_cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/calculix/uniaxial --levels 1)
 set_tests_properties(CalculiX.TheTubeUnderAxialPressure PROPERTIES TIMEOUT 600)
+# meshio (python3-meshio) reads hex.vtu, hex.msh and hex.inp with the report's counts and patches.
+add_test(NAME Formats.MeshioReadsEveryVolumeFormat
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/formats/meshio_reads.sh $<TARGET_FILE:tubemesh_cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/formats/meshio)
+set_tests_properties(Formats.MeshioReadsEveryVolumeFormat PROPERTIES TIMEOUT 600)
