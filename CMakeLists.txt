@@ -32,6 +32,13 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(VTK 9.1 REQUIRED COMPONENTS
   CommonCore CommonDataModel IOGeometry IOPLY IOXML IOLegacy FiltersVerdict)
+# Exodus II (Debian's libexodusii-dev: a static C library on NetCDF, no CMake package).
+find_library(EXODUS_LIBRARY NAMES exoIIv2c REQUIRED)
+find_path(EXODUS_INCLUDE_DIR exodusII.h REQUIRED)
+find_library(NETCDF_LIBRARY NAMES netcdf REQUIRED)
+add_library(ExodusII::exodus STATIC IMPORTED)
+set_target_properties(ExodusII::exodus PROPERTIES IMPORTED_LOCATION ${EXODUS_LIBRARY}
+  INTERFACE_INCLUDE_DIRECTORIES ${EXODUS_INCLUDE_DIR} INTERFACE_LINK_LIBRARIES ${NETCDF_LIBRARY})
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 

@@ -6,10 +6,10 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libcgal-dev libgmp-dev libmpfr-dev libboost-dev
-  libtbb-dev libcli11-dev nlohmann-json3-dev zlib1g-dev libvtk9-dev libsuitesparse-dev libglpk-dev libosd-dev
+  libtbb-dev libcli11-dev nlohmann-json3-dev zlib1g-dev libvtk9-dev libsuitesparse-dev libglpk-dev libosd-dev libexodusii-dev
   libgtest-dev libbenchmark-dev
   gmsh clang-format
-  openfoam calculix-ccx python3 python3-meshio
+  openfoam calculix-ccx python3 python3-meshio python3-netcdf4
 )
 if [[ "${1:-}" == "--fuzz" ]]; then packages+=(clang libclang-rt-14-dev); fi
 

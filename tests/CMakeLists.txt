@@ -3,7 +3,8 @@ file(GLOB TUBEMESH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_
 add_executable(tubemesh_tests ${TUBEMESH_TEST_SOURCES} test_support.cpp)
 target_include_directories(tubemesh_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(tubemesh_tests PRIVATE tubemesh GTest::gtest_main CGAL::CGAL
-  VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOGeometry VTK::IOLegacy VTK::FiltersVerdict)
+  VTK::CommonCore VTK::CommonDataModel VTK::IOXML VTK::IOGeometry VTK::IOLegacy VTK::FiltersVerdict
+  ExodusII::exodus)
 target_compile_definitions(tubemesh_tests PRIVATE
   TUBEMESH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data/real"
   TUBEMESH_CLI="$<TARGET_FILE:tubemesh_cli>"

@@ -2,6 +2,7 @@
 // Readers are fed files written by VTK's own writers (every VTP encoding, STL and PLY in ASCII
 // and binary, legacy VTK) and by hand (OBJ, OFF); our writers are read back by VTK's readers and
 // by the gmsh program, so neither side is checked only against itself.
+#include <exodusII.h>
 #include <gtest/gtest.h>
 #include <vtkCellArray.h>
 #include <vtkCellData.h>
@@ -21,6 +22,7 @@
 #include <vtkXMLUnstructuredGridReader.h>
 
 #include <fstream>
+#include <set>
 #include <sstream>
 
 #include "test_support.h"
@@ -342,6 +344,58 @@ TEST(WriteMesh, OpenFoamFacesAreOrientedFromTheirCellsInUpperTriangularOrder) {
   std::ifstream log(dir / "check.log");
   const std::string verdict((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
   EXPECT_NE(verdict.find("Mesh OK."), std::string::npos) << verdict;
+}
+
+TEST(WriteMesh, ExodusSideSetsAreTheBoundaryQuadsOfEachPatch) {
+  const auto dir = testing::fresh_temp_dir("io_write_exodus");
+  HexMesh hexes;
+  QuadMesh boundary;
+  hex_block(hexes, boundary);
+  const auto path = dir / "hex.exo";
+  write_exodus(path, hexes, boundary, {"walls", "inlet", "outlet_1"});
+  // Read back through the library, whose own side numbering gives each side's nodes.
+  int cpu_word = sizeof(double), io_word = 0;
+  float version = 0.0f;
+  const int exo = ex_open(path.c_str(), EX_READ, &cpu_word, &io_word, &version);
+  ASSERT_GE(exo, 0);
+  char title[MAX_LINE_LENGTH + 1] = {};
+  int dimensions = 0, nodes = 0, elements = 0, blocks = 0, node_sets = 0, side_sets = 0;
+  ASSERT_GE(ex_get_init(exo, title, &dimensions, &nodes, &elements, &blocks, &node_sets, &side_sets), 0);
+  EXPECT_EQ(nodes, 27);
+  EXPECT_EQ(elements, 8);
+  EXPECT_EQ(blocks, 2);  // the two branches
+  ASSERT_EQ(side_sets, 3);
+  std::vector<std::string> names(3, std::string(MAX_STR_LENGTH + 1, '\0'));
+  std::vector<char*> name_pointers;
+  for (std::string& name : names) name_pointers.push_back(name.data());
+  ASSERT_GE(ex_get_names(exo, EX_SIDE_SET, name_pointers.data()), 0);
+  for (int set = 1; set <= 3; ++set) {
+    const char* const want[] = {"walls", "inlet", "outlet_1"};
+    EXPECT_STREQ(name_pointers[set - 1], want[set - 1]);
+    std::set<std::array<int, 4>> expected;
+    const auto* patch = std::get_if<std::vector<std::int32_t>>(&boundary.attributes.cell_data[0].values);
+    for (std::size_t q = 0; q < boundary.quads.size(); ++q)
+      if ((*patch)[q] == set - 1) {
+        std::array<int, 4> key = boundary.quads[q];
+        for (int& v : key) ++v;
+        std::sort(key.begin(), key.end());
+        expected.insert(key);
+      }
+    int sides = 0, factors = 0;
+    ASSERT_GE(ex_get_side_set_param(exo, set, &sides, &factors), 0);
+    ASSERT_EQ(static_cast<std::size_t>(sides), expected.size());
+    std::vector<int> counts(sides), side_nodes(4 * sides);
+    ASSERT_GE(ex_get_side_set_node_list(exo, set, counts.data(), side_nodes.data()), 0);
+    std::set<std::array<int, 4>> found;
+    for (int k = 0; k < sides; ++k) {
+      ASSERT_EQ(counts[k], 4);
+      std::array<int, 4> key{side_nodes[4 * k], side_nodes[4 * k + 1], side_nodes[4 * k + 2], side_nodes[4 * k + 3]};
+      std::sort(key.begin(), key.end());
+      found.insert(key);
+    }
+    EXPECT_EQ(found, expected) << "side set " << set;
+  }
+  ex_close(exo);
 }
 
 TEST(WriteMesh, MshIsReadByGmshWithPhysicalGroups) {

@@ -271,9 +271,10 @@ int main(int argc, char** argv) {
   mesh_cmd
       ->add_option("--formats", mesh.formats,
                    "the volume mesh's files, comma-separated: vtu (hex.vtu and boundary.vtp), msh (hex.msh, Gmsh "
-                   "4.1), foam (openfoam/, a case simpleFoam runs as written), inp (hex.inp, Abaqus / CalculiX)")
+                   "4.1), foam (openfoam/, a case simpleFoam runs as written), inp (hex.inp, Abaqus / CalculiX), "
+                   "exo (hex.exo, Exodus II)")
       ->delimiter(',')
-      ->check(CLI::IsMember({"vtu", "msh", "foam", "inp"}))
+      ->check(CLI::IsMember({"vtu", "msh", "foam", "inp", "exo"}))
       ->capture_default_str();
   mesh_cmd
       ->add_option("--inlet", mesh.options.output.inlet,
@@ -347,6 +348,7 @@ int main(int argc, char** argv) {
       mesh.options.output.msh = asked("msh");
       mesh.options.output.foam = asked("foam");
       mesh.options.output.inp = asked("inp");
+      mesh.options.output.exo = asked("exo");
       mesh.options.parameterization.block_core = mesh.core == "ogrid";
       if (!mesh.first_layer.empty() && mesh.options.hex.layers.layers == 0)
         throw InvalidInputError("usage", "--first-layer needs --layers N");

@@ -7,5 +7,5 @@ target_compile_definitions(tubemesh PUBLIC TUBEMESH_VERSION="${PROJECT_VERSION}"
   CGAL_DISABLE_ROUNDING_MATH_CHECK)
 target_link_libraries(tubemesh
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE CGAL::CGAL TBB::tbb ZLIB::ZLIB ${GLPK_LIBRARIES} OpenSubdiv::osdCPU
+  PRIVATE CGAL::CGAL TBB::tbb ZLIB::ZLIB ${GLPK_LIBRARIES} OpenSubdiv::osdCPU ExodusII::exodus
     VTK::CommonCore VTK::CommonDataModel VTK::IOGeometry VTK::IOPLY VTK::IOXML VTK::IOLegacy)

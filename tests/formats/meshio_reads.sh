@@ -2,8 +2,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 #
 # meshio (Debian's python3-meshio) reads every volume format tubemesh writes with the same counts:
-# the Y example meshed with --formats vtu,msh,inp; hex.vtu, hex.msh and hex.inp must each give the
-# report's points and hexes, hex.msh and hex.inp the boundary patches by name (with the report's
+# the Y example meshed with --formats vtu,msh,inp,exo; hex.vtu, .msh, .inp and .exo must each give the
+# report's points and hexes, all but hex.vtu the boundary patches by name (with the report's
 # end names), and hex.msh the boundary quads.
 #
 # Usage: meshio_reads.sh TUBEMESH_BINARY WORKDIR
@@ -25,14 +25,14 @@ python=${TUBEMESH_PYTHON:-/usr/bin/python3}
 "$python" -c "import meshio" 2>/dev/null || fail "python3-meshio is not installed for $python"
 rm -rf "$work/mesh"
 "$tubemesh" example y -o "$work/y.stl" -q || fail "tubemesh example y failed"
-"$tubemesh" mesh "$work/y.stl" -o "$work/mesh" -q --levels 1 --formats vtu,msh,inp || fail "tubemesh mesh failed"
+"$tubemesh" mesh "$work/y.stl" -o "$work/mesh" -q --levels 1 --formats vtu,msh,inp,exo || fail "tubemesh mesh failed"
 "$python" - "$work/mesh" <<'PYEOF' || fail "meshio's counts differ"
 import json, sys, meshio
 out = sys.argv[1]
 hexes = json.load(open(out + '/report.json'))['hex']
 names = sorted(['walls'] + [e['name'] for e in hexes['ends']])
 bad = []
-for name in ('hex.vtu', 'hex.msh', 'hex.inp'):
+for name in ("hex.vtu", "hex.msh", "hex.inp", "hex.exo"):
     mesh = meshio.read(out + '/' + name)
     counts = {}
     for block in mesh.cells:

@@ -14,6 +14,7 @@
 
 #include "tubemesh/core/error.h"
 #include "tubemesh/io/file_extension.h"
+#include "tubemesh/io/mesh_sets.h"
 #include "tubemesh/io/part_file.h"
 
 namespace tubemesh {
@@ -311,11 +312,9 @@ void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const Qu
   file.commit();
 }
 
-void write_inp(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary,
-               const std::vector<std::string>& patch_names) {
-  const std::vector<int> branch = int_field(hexes.attributes, "BranchId", hexes.hexes.size());
-  const std::vector<int> patch = int_field(boundary.attributes, "PatchId", boundary.quads.size());
-  // Each boundary quad's hex and face: the quads by their sorted corners, then every hex face.
+std::vector<std::pair<std::size_t, int>> boundary_quad_faces(const std::filesystem::path& path, const HexMesh& hexes,
+                                                             const QuadMesh& boundary) {
+  // The quads by their sorted corners, then every hex face looked up.
   std::map<std::array<int, 4>, std::size_t> quad_of;
   for (std::size_t q = 0; q < boundary.quads.size(); ++q) {
     std::array<int, 4> key = boundary.quads[q];
@@ -330,14 +329,29 @@ void write_inp(const std::filesystem::path& path, const HexMesh& hexes, const Qu
       std::sort(key.begin(), key.end());
       if (const auto found = quad_of.find(key); found != quad_of.end()) face_of[found->second] = {h, f};
     }
-  std::map<int, std::vector<std::size_t>> quads_of_patch;
-  for (std::size_t q = 0; q < boundary.quads.size(); ++q) {
+  for (std::size_t q = 0; q < boundary.quads.size(); ++q)
     if (face_of[q].second < 0)
       throw InternalError(kStage, path.string() + ": boundary quad " + std::to_string(q) + " is no hex face");
+  return face_of;
+}
+
+std::map<int, std::vector<std::size_t>> quads_by_patch(const std::filesystem::path& path, const QuadMesh& boundary,
+                                                       const std::vector<std::string>& patch_names) {
+  const std::vector<int> patch = int_field(boundary.attributes, "PatchId", boundary.quads.size());
+  std::map<int, std::vector<std::size_t>> quads_of_patch;
+  for (std::size_t q = 0; q < boundary.quads.size(); ++q) {
     if (patch[q] < 0 || static_cast<std::size_t>(patch[q]) >= patch_names.size() || patch_names[patch[q]].empty())
       throw InternalError(kStage, path.string() + ": PatchId " + std::to_string(patch[q]) + " has no name");
     quads_of_patch[patch[q]].push_back(q);
   }
+  return quads_of_patch;
+}
+
+void write_inp(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary,
+               const std::vector<std::string>& patch_names) {
+  const std::vector<int> branch = int_field(hexes.attributes, "BranchId", hexes.hexes.size());
+  const std::vector<std::pair<std::size_t, int>> face_of = boundary_quad_faces(path, hexes, boundary);
+  const std::map<int, std::vector<std::size_t>> quads_of_patch = quads_by_patch(path, boundary, patch_names);
   std::map<int, std::vector<std::size_t>> hexes_of_branch;
   for (std::size_t h = 0; h < branch.size(); ++h) hexes_of_branch[branch[h]].push_back(h);
 

@@ -53,4 +53,12 @@ void write_msh(const std::filesystem::path& path, const HexMesh& hexes, const Qu
 void write_inp(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary,
                const std::vector<std::string>& patch_names);
 
+/// \brief Exodus II (.exo, through libexodusii) of a hex mesh: one HEX8 element block per
+/// `BranchId` named `branch_<id>` (elements numbered block by block), and per boundary patch a
+/// side set and a node set named `patch_names[PatchId]`.
+/// \pre `boundary` indexes the points of `hexes`; its quads are faces of one hex each
+/// \throw IoError when the library cannot write the file; InternalError as write_inp
+void write_exodus(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary,
+                  const std::vector<std::string>& patch_names);
+
 }  // namespace tubemesh

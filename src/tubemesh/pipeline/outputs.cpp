@@ -50,6 +50,7 @@ void write_hex_files(OutputStaging& staging, const HexResult& hex, const OutputO
   }
   if (options.msh) write_msh(staging.file("hex.msh"), hex.mesh, hex.boundary, names);
   if (options.inp) write_inp(staging.file("hex.inp"), hex.mesh, hex.boundary, names);
+  if (options.exo) write_exodus(staging.file("hex.exo"), hex.mesh, hex.boundary, names);
   if (options.foam) {
     std::vector<FoamPatch> patches;
     FoamFlow flow;

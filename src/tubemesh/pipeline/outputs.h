@@ -15,6 +15,7 @@ struct OutputOptions {
   bool msh = true;    ///< hex.msh (Gmsh MSH 4.1)
   bool foam = false;  ///< openfoam/: a simpleFoam case around the mesh
   bool inp = false;   ///< hex.inp (Abaqus / CalculiX)
+  bool exo = false;   ///< hex.exo (Exodus II)
   /// The inlet: vessel end K >= 1 (report.json's input.ends[K - 1], PatchId K); 0: the end of
   /// largest area (the lowest K of equal ones).
   int inlet = 0;
