@@ -14,8 +14,8 @@
 
 #include "tubemesh/core/error.h"
 #include "tubemesh/io/file_extension.h"
+#include "tubemesh/io/file_writing.h"
 #include "tubemesh/io/mesh_sets.h"
-#include "tubemesh/io/part_file.h"
 
 namespace tubemesh {
 namespace {

@@ -8,7 +8,7 @@
 #include <variant>
 
 #include "tubemesh/core/error.h"
-#include "tubemesh/io/part_file.h"
+#include "tubemesh/io/file_writing.h"
 
 namespace tubemesh {
 namespace {

@@ -11,6 +11,8 @@
 
 namespace tubemesh {
 
+// What the writers share: files written whole or not at all, and numbers written fast.
+
 /// Opens "<path>.part"; `commit()` checks the stream and renames it to `path`.
 class PartFile {
  public:
