@@ -17,15 +17,12 @@ if [[ $# -lt 2 ]]; then
   echo "usage: $0 TUBEMESH_BINARY WORKDIR [extra tubemesh mesh options...]" >&2
   exit 2
 fi
-tubemesh=$(readlink -f "$1")
-mkdir -p "$2"
-work=$(cd "$2" && pwd)
+script=uniaxial
+# shellcheck source=../script_support.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../script_support.sh"
+take_binary_and_work "$1" "$2"
 shift 2
 extra=("$@")
-fail() {
-  echo "uniaxial: FAIL: $*" >&2
-  exit 1
-}
 command -v ccx >/dev/null || fail "CalculiX's ccx is not on PATH (Debian package calculix-ccx)"
 
 rm -rf "$work/mesh"

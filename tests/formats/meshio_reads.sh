@@ -13,13 +13,10 @@ if [[ $# -ne 2 ]]; then
   echo "usage: $0 TUBEMESH_BINARY WORKDIR" >&2
   exit 2
 fi
-tubemesh=$(readlink -f "$1")
-mkdir -p "$2"
-work=$(cd "$2" && pwd)
-fail() {
-  echo "meshio_reads: FAIL: $*" >&2
-  exit 1
-}
+script=meshio_reads
+# shellcheck source=../script_support.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../script_support.sh"
+take_binary_and_work "$1" "$2"
 # Debian's Python, where python3-meshio installs (a python3 earlier on PATH may lack it).
 python=${TUBEMESH_PYTHON:-/usr/bin/python3}
 "$python" -c "import meshio" 2>/dev/null || fail "python3-meshio is not installed for $python"

@@ -17,27 +17,13 @@ if [[ $# -lt 2 ]]; then
   echo "usage: $0 TUBEMESH_BINARY WORKDIR [extra tubemesh mesh options...]" >&2
   exit 2
 fi
-tubemesh=$(readlink -f "$1")
-mkdir -p "$2"
-work=$(cd "$2" && pwd)
+script=case
+# shellcheck source=../script_support.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../script_support.sh"
+take_binary_and_work "$1" "$2"
 shift 2
 extra=("$@")
-
-fail() {
-  echo "case: FAIL: $*" >&2
-  exit 1
-}
-[[ -x $tubemesh ]] || fail "$tubemesh is not executable"
-if [[ -z ${WM_PROJECT_DIR:-} ]]; then
-  # The Debian package's bashrc complains about helper scripts it lacks; it works regardless.
-  set +eu
-  # shellcheck disable=SC1090
-  source "${OPENFOAM_BASHRC:-/usr/share/openfoam/etc/bashrc}" >/dev/null 2>&1
-  set -eu
-fi
-for tool in checkMesh simpleFoam foamDictionary; do
-  command -v "$tool" >/dev/null || fail "OpenFOAM's $tool is not on PATH"
-done
+use_openfoam checkMesh simpleFoam foamDictionary
 
 rm -rf "$work/mesh" "$work/y.stl" "$work/y.centerline.vtp"
 "$tubemesh" example y -o "$work/y.stl" -q || fail "tubemesh example y failed"

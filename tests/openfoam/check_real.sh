@@ -14,9 +14,10 @@ if [[ $# -lt 3 ]]; then
   echo "usage: $0 TUBEMESH_BINARY WORKDIR REAL_DATA_DIR [extra tubemesh mesh options...]" >&2
   exit 2
 fi
-tubemesh=$(readlink -f "$1")
-mkdir -p "$2"
-work=$(cd "$2" && pwd)
+script=check_real
+# shellcheck source=../script_support.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../script_support.sh"
+take_binary_and_work "$1" "$2"
 data=$3
 shift 3
 extra=("$@")
@@ -25,16 +26,7 @@ if [[ ! -f $data/MANIFEST.tsv ]]; then
   echo "check_real: SKIPPED: no real data at $data"
   exit 0
 fi
-if [[ -z ${WM_PROJECT_DIR:-} ]]; then
-  set +eu
-  # shellcheck disable=SC1090
-  source "${OPENFOAM_BASHRC:-/usr/share/openfoam/etc/bashrc}" >/dev/null 2>&1
-  set -eu
-fi
-command -v checkMesh >/dev/null || {
-  echo "check_real: FAIL: OpenFOAM's checkMesh is not on PATH" >&2
-  exit 1
-}
+use_openfoam checkMesh foamDictionary
 
 failures=0
 # The manifest's rows to mesh: the file name in column 1, the last column beginning with mesh.

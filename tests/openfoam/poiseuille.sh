@@ -22,9 +22,10 @@ if [[ $# -lt 2 ]]; then
   echo "usage: $0 TUBEMESH_BINARY WORKDIR [extra tubemesh mesh options...]" >&2
   exit 2
 fi
-tubemesh=$(readlink -f "$1")
-mkdir -p "$2"
-work=$(cd "$2" && pwd)
+script=poiseuille
+# shellcheck source=../script_support.sh
+source "$(dirname "${BASH_SOURCE[0]}")/../script_support.sh"
+take_binary_and_work "$1" "$2"
 shift 2
 extra=("$@")
 max_iterations=${POISEUILLE_MAX_ITERATIONS:-1000}
@@ -37,25 +38,11 @@ umean=1
 reynolds=20
 nu=$(python3 -c "print($umean * 2 * $radius / $reynolds)")
 
-fail() {
-  echo "poiseuille: FAIL: $*" >&2
-  exit 1
-}
 now() { date +%s.%N; }
 elapsed() { python3 -c "print(f'{$(now) - $1:.1f}')"; }
 
-[[ -x $tubemesh ]] || fail "$tubemesh is not executable"
 command -v python3 >/dev/null || fail "python3 is needed"
-if [[ -z ${WM_PROJECT_DIR:-} ]]; then
-  # The Debian package's bashrc complains about helper scripts it lacks; it works regardless.
-  set +eu
-  # shellcheck disable=SC1090
-  source "${OPENFOAM_BASHRC:-/usr/share/openfoam/etc/bashrc}" >/dev/null 2>&1
-  set -eu
-fi
-for tool in checkMesh simpleFoam postProcess foamDictionary; do
-  command -v "$tool" >/dev/null || fail "OpenFOAM's $tool is not on PATH"
-done
+use_openfoam checkMesh simpleFoam postProcess foamDictionary
 
 rm -rf "$work/mesh" "$work/case" "$work/cylinder.stl" "$work/cylinder.centerline.vtp"
 tools="$work/poiseuille_tools.py"

@@ -11,6 +11,9 @@
 
 namespace tubemesh {
 
+/// \brief The int cell data `name` of `count` cells; zeros when there is none of that size.
+[[nodiscard]] std::vector<int> int_field(const Attributes& attributes, const std::string& name, std::size_t count);
+
 /// \brief Per boundary quad, the hex whose face it is and that face's index into kHexFaces: what
 /// the solver formats' side sets and face surfaces name.
 /// \throw InternalError (naming `path`) when a quad is no hex face

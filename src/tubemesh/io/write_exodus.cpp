@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cstdint>
 #include <map>
 
 #include "tubemesh/core/error.h"
@@ -67,11 +66,7 @@ std::vector<char*> c_names(std::vector<std::string>& names) {
 
 void write_exodus(const std::filesystem::path& path, const HexMesh& hexes, const QuadMesh& boundary,
                   const std::vector<std::string>& patch_names) {
-  std::vector<int> branch(hexes.hexes.size(), 0);
-  for (const Field& field : hexes.attributes.cell_data)
-    if (const auto* ids = std::get_if<std::vector<std::int32_t>>(&field.values);
-        field.name == "BranchId" && ids && ids->size() == hexes.hexes.size())
-      branch.assign(ids->begin(), ids->end());
+  const std::vector<int> branch = int_field(hexes.attributes, "BranchId", hexes.hexes.size());
   const std::vector<std::pair<std::size_t, int>> face_of = boundary_quad_faces(path, hexes, boundary);
   const std::map<int, std::vector<std::size_t>> quads_of_patch = quads_by_patch(path, boundary, patch_names);
   std::map<int, std::vector<std::size_t>> hexes_of_branch;

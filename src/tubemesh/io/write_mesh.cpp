@@ -125,6 +125,8 @@ void write_triangle_obj(std::ostream& out, const std::vector<Vec3>& points) {
   for (const Vec3& p : points) out << "v " << p.x() << ' ' << p.y() << ' ' << p.z() << '\n';
 }
 
+}  // namespace
+
 std::vector<int> int_field(const Attributes& attributes, const std::string& name, std::size_t count) {
   for (const Field& f : attributes.cell_data)
     if (f.name == name)
@@ -132,8 +134,6 @@ std::vector<int> int_field(const Attributes& attributes, const std::string& name
         return {v->begin(), v->end()};
   return std::vector<int>(count, 0);
 }
-
-}  // namespace
 
 void write_vtp(const std::filesystem::path& path, const TriangleMesh& mesh) {
   write_polydata(path, mesh.points, mesh.triangles, mesh.attributes, false);
