@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <numbers>
 #include <string>
 #include <utility>
 #include <vector>
@@ -15,8 +16,10 @@
 #include "test_support.h"
 #include "tubemesh/centerline/centerline.h"
 #include "tubemesh/core/error.h"
+#include "tubemesh/hex/flow_extensions.h"
 #include "tubemesh/hex/hex.h"
 #include "tubemesh/hex/solid_subdivision.h"
+#include "tubemesh/hex/vessel_wall.h"
 #include "tubemesh/io/read_surface.h"
 #include "tubemesh/repair/repair.h"
 #include "tubemesh/synth/examples.h"
@@ -522,6 +525,284 @@ TEST(Hex, RealModelsMeetTheIssuesFigures) {
     SCOPED_TRACE(file);
     const HexRun run = meshed(read_polygon_soup(testing::real_data_dir() / file));
     expect_meets_the_issue(run.hex, run.input.ends.size(), file.c_str());
+  }
+}
+
+/// A unit cube whose top face (z = 1) is vessel end 1 and the rest wall; with `obstacle`, a
+/// second cube of wall 3 above it.
+SubdividedMesh cube_with_an_end(bool obstacle) {
+  SubdividedMesh mesh;
+  const std::vector<std::array<int, 4>> faces = {{4, 5, 6, 7}, {0, 3, 2, 1}, {0, 1, 5, 4},
+                                                 {1, 2, 6, 5}, {2, 3, 7, 6}, {3, 0, 4, 7}};
+  for (int cube = 0; cube < (obstacle ? 2 : 1); ++cube) {
+    const int first = 8 * cube;
+    for (int k = 0; k < 8; ++k) {
+      const int x = (k == 1 || k == 2 || k == 5 || k == 6) ? 1 : 0, y = (k % 4 >= 2) ? 1 : 0, z = k >= 4 ? 1 : 0;
+      mesh.points.emplace_back(x, y, z + 4.0 * cube);
+      mesh.point_label.push_back(cube == 0 && k >= 4 ? kRimPoint : 0);
+    }
+    mesh.hexes.push_back({first, first + 1, first + 2, first + 3, first + 4, first + 5, first + 6, first + 7});
+    mesh.hex_branch.push_back(cube + 1);
+    for (std::size_t f = 0; f < faces.size(); ++f) {
+      mesh.boundary.quads.push_back(
+          {first + faces[f][0], first + faces[f][1], first + faces[f][2], first + faces[f][3]});
+      mesh.boundary_patch.push_back(cube == 0 && f == 0 ? 1 : 0);
+    }
+  }
+  return mesh;
+}
+
+HexResult as_result(const SubdividedMesh& mesh) {
+  HexResult hex;
+  hex.mesh.points = mesh.points;
+  hex.mesh.hexes = mesh.hexes;
+  hex.boundary.quads = mesh.boundary.quads;
+  return hex;
+}
+
+TEST(HexExtensions, AnEndIsSweptStraightAlongItsNormalInGrowingSteps) {
+  SubdividedMesh mesh = cube_with_an_end(false);
+  FlowExtensionOptions options;
+  options.length = 5.0;
+  const FlowExtensionsResult extension = add_flow_extensions(mesh, 1, options);
+  ASSERT_EQ(extension.ends.size(), 1u);
+  const EndExtension& end = extension.ends[0];
+  const double diameter = 2.0 / std::sqrt(std::numbers::pi);  // of the unit square's area
+  EXPECT_NEAR(end.length, 5.0 * diameter, 1e-12);
+  EXPECT_TRUE(end.shortened.empty());
+  // Steps 1, 1.1, 1.21, ... (the wall's edges leaving the rim are 1), scaled to the length: 5.
+  EXPECT_EQ(end.layers, 5);
+  EXPECT_EQ(extension.hexes, 5);
+  ASSERT_EQ(mesh.hexes.size(), 6u);
+  const HexResult hex = as_result(mesh);
+  expect_conforming(hex);
+  for (double sj : scaled_jacobians(hex.mesh)) EXPECT_GT(sj, 0.99);
+  for (int branch : mesh.hex_branch) EXPECT_EQ(branch, 1);
+  // Straight: every new point is a corner of the end moved along z; the new end at z = 1 + L.
+  for (std::size_t v = 8; v < mesh.points.size(); ++v) {
+    const Vec3& p = mesh.points[v];
+    EXPECT_TRUE((p.x() == 0.0 || p.x() == 1.0) && (p.y() == 0.0 || p.y() == 1.0)) << v;
+    EXPECT_GT(p.z(), 1.0);
+  }
+  int end_quads = 0;
+  for (std::size_t q = extension.first_quad; q < mesh.boundary.quads.size(); ++q) {
+    if (mesh.boundary_patch[q] != 1) continue;
+    ++end_quads;
+    for (int v : mesh.boundary.quads[q]) {
+      EXPECT_NEAR(mesh.points[v].z(), 1.0 + end.length, 1e-12);
+      EXPECT_EQ(mesh.point_label[v], kRimPoint);
+    }
+  }
+  EXPECT_EQ(end_quads, 1);
+  EXPECT_EQ(extension.first_quad, 5u);  // the cube's wall faces stay first
+  for (int v = 4; v < 8; ++v) EXPECT_EQ(mesh.point_label[v], 0) << "the old rim is wall";
+}
+
+TEST(HexExtensions, AnExtensionThatWouldRunIntoTheVesselIsShortenedAndSaysWhere) {
+  SubdividedMesh mesh = cube_with_an_end(true);
+  FlowExtensionOptions options;
+  options.per_end = {{1, 5.0}};
+  const FlowExtensionsResult extension = add_flow_extensions(mesh, 1, options);
+  const EndExtension& end = extension.ends.at(0);
+  // The other cube's face is 3 ahead; half the end's radius (sqrt(1/2)) is kept from it.
+  EXPECT_NEAR(end.length, 3.0 - 0.5 * std::sqrt(0.5), 1e-12);
+  EXPECT_NE(end.shortened.find("(0, 0, 4)"), std::string::npos) << end.shortened;
+  EXPECT_NE(end.shortened.find("shortened"), std::string::npos) << end.shortened;
+  expect_conforming(as_result(mesh));
+  // Asked for more than fits in half a step: not built, and said.
+  SubdividedMesh tight = cube_with_an_end(true);
+  tight.points.resize(8);  // (the obstacle's points kept, moved to just above the end)
+  for (int v = 0; v < 8; ++v) tight.points.emplace_back(mesh.points[v] + Vec3(0.0, 0.0, 1.5));
+  const FlowExtensionsResult none = add_flow_extensions(tight, 1, options);
+  EXPECT_EQ(none.ends.at(0).length, 0.0);
+  EXPECT_EQ(none.hexes, 0);
+  EXPECT_NE(none.ends.at(0).shortened.find("not built"), std::string::npos) << none.ends.at(0).shortened;
+}
+
+TEST(HexExtensions, OptionsOutOfRangeAreRefused) {
+  for (const auto& change : std::vector<void (*)(FlowExtensionOptions&)>{
+           [](FlowExtensionOptions& o) { o.length = -1.0; }, [](FlowExtensionOptions& o) { o.length = 101.0; },
+           [](FlowExtensionOptions& o) {
+             o.per_end = {{0, 1.0}};
+           },
+           [](FlowExtensionOptions& o) {
+             o.per_end = {{3, 1.0}};
+           },
+           [](FlowExtensionOptions& o) {
+             o.per_end = {{1, 1.0}, {1, 2.0}};
+           },
+           [](FlowExtensionOptions& o) {
+             o.per_end = {{1, std::nan("")}};
+           }}) {
+    FlowExtensionOptions options;
+    change(options);
+    EXPECT_THROW(options.validate(2), InvalidInputError);
+  }
+}
+
+TEST(HexExtensions, TheCylindersExtensionsCarryItsCrossSectionAndLayers) {
+  const PolygonSoup soup = testing::soup_of(synth::make_example("cylinder").surface);
+  HexOptions options;
+  options.layers.layers = 3;
+  options.layers.first_layer_radius = 0.02;
+  const HexRun plain = meshed(soup, options);
+  options.extensions.per_end = {{1, 2.0}, {2, 4.0}};
+  const HexRun run = meshed(soup, options);
+  const HexResult& hex = run.hex;
+  expect_conforming(hex);
+  EXPECT_EQ(hex.quality.inverted, 0u);
+  EXPECT_EQ(hex.quality.min, plain.hex.quality.min);  // the swept cells are as good as the end's
+  EXPECT_EQ(hex.distance.relative, plain.hex.distance.relative);
+  EXPECT_EQ(hex.volume, plain.hex.volume);
+  EXPECT_TRUE(hex.defects.empty());
+  ASSERT_EQ(hex.extensions.ends.size(), 2u);
+  std::size_t added = 0;
+  for (const EndExtension& e : hex.extensions.ends) {
+    const EndPatch& before = plain.hex.ends.at(e.patch - 1);
+    const EndPatch& after = hex.ends.at(e.patch - 1);
+    const double diameter = 2.0 * std::sqrt(before.area / std::numbers::pi);
+    EXPECT_NEAR(e.length, (e.patch == 1 ? 2.0 : 4.0) * diameter, 1e-9);
+    EXPECT_TRUE(e.shortened.empty()) << e.shortened;
+    EXPECT_EQ(after.quads, before.quads);
+    EXPECT_NEAR(after.area, before.area, 1e-9 * before.area);
+    EXPECT_LT((after.normal - before.normal).norm(), 1e-9);
+    EXPECT_LT((after.centre - (before.centre + e.length * before.normal)).norm(), 1e-6 * e.length);
+    added += static_cast<std::size_t>(e.layers * before.quads);
+  }
+  EXPECT_EQ(hex.mesh.hexes.size(), plain.hex.mesh.hexes.size() + added);
+  EXPECT_EQ(hex.extensions.hexes, static_cast<int>(added));
+  // Straight and congruent: every new point lies on a line along its end's normal through a
+  // point of the end (its own column), within 1e-6 of the extension's length.
+  const std::size_t old_points = plain.hex.mesh.points.size();
+  for (std::size_t v = old_points; v < hex.mesh.points.size(); ++v) {
+    const Vec3& p = hex.mesh.points[v];
+    const EndPatch& end = hex.ends[p.z() < 5.0 ? 0 : 1];
+    const EndExtension& e = hex.extensions.ends[p.z() < 5.0 ? 0 : 1];
+    const EndPatch& before = plain.hex.ends.at(end.patch - 1);
+    const double along = (p - before.centre).dot(before.normal);
+    ASSERT_GT(along, 0.0);
+    ASSERT_LE(along, e.length * (1.0 + 1e-12));
+    const Vec3 foot = p - along * before.normal;
+    double nearest = 1e300;
+    for (std::size_t q = 0; q < plain.hex.boundary.quads.size(); ++q)
+      if (plain.hex.boundary_patch[q] == end.patch)
+        for (int w : plain.hex.boundary.quads[q]) nearest = std::min(nearest, (plain.hex.mesh.points[w] - foot).norm());
+    ASSERT_LT(nearest, 1e-6 * e.length) << v;
+  }
+  std::printf("hex cylinder-extended %zu hexes (%zu without), layers along %d and %d, scaled Jacobian %.3f\n",
+              hex.mesh.hexes.size(), plain.hex.mesh.hexes.size(), hex.extensions.ends[0].layers,
+              hex.extensions.ends[1].layers, hex.quality.min);
+}
+
+/// The issue's figures for a vessel wall on `lumen`: conforming, no inverted hex, scaled
+/// Jacobian >= 0.3, the thickness within 2 %, every lumen wall point one of its points, the
+/// lumen's branches, and a flat ring at every end.
+void expect_wall_as_asked(const HexResult& lumen, const VesselWallResult& wall, int layers, const char* name) {
+  HexResult as_hex;
+  as_hex.mesh = wall.mesh;
+  as_hex.boundary = wall.boundary;
+  expect_conforming(as_hex);
+  EXPECT_EQ(wall.quality.inverted, 0u);
+  EXPECT_GE(wall.quality.min, 0.3);
+  EXPECT_NEAR(wall.ratio_min, 1.0, 0.02);
+  EXPECT_NEAR(wall.ratio_max, 1.0, 0.02);
+  EXPECT_TRUE(wall.defects.empty());
+  std::size_t lumen_wall_quads = 0;
+  std::vector<char> on_wall(lumen.mesh.points.size(), 0);
+  for (std::size_t q = 0; q < lumen.boundary.quads.size(); ++q)
+    if (lumen.boundary_patch[q] == 0) {
+      ++lumen_wall_quads;
+      for (int v : lumen.boundary.quads[q]) on_wall[v] = 1;
+    }
+  EXPECT_EQ(wall.mesh.hexes.size(), lumen_wall_quads * static_cast<std::size_t>(layers));
+  // Shared: each lumen wall point is a wall point at exactly its position.
+  std::vector<char> shared(lumen.mesh.points.size(), 0);
+  for (std::size_t v = 0; v < wall.mesh.points.size(); ++v)
+    if (const int l = wall.lumen_point[v]; l >= 0) {
+      ASSERT_EQ(wall.mesh.points[v], lumen.mesh.points[l]);
+      shared[l] = 1;
+    }
+  EXPECT_EQ(std::count(shared.begin(), shared.end(), 1), std::count(on_wall.begin(), on_wall.end(), 1));
+  EXPECT_EQ(wall.shared_points, std::count(on_wall.begin(), on_wall.end(), 1));
+  std::vector<int> lumen_branches = lumen.hex_branch, wall_branches = wall.hex_branch;
+  for (auto* branches : {&lumen_branches, &wall_branches}) {
+    std::sort(branches->begin(), branches->end());
+    branches->erase(std::unique(branches->begin(), branches->end()), branches->end());
+  }
+  EXPECT_EQ(wall_branches, lumen_branches);
+  std::map<int, int> ring_quads;
+  for (std::size_t q = 0; q < wall.boundary.quads.size(); ++q) {
+    const int patch = wall.boundary_patch[q];
+    if (patch <= kWallOuter) continue;
+    ++ring_quads[patch];
+    const EndPatch& end = lumen.ends.at(patch - 2);
+    for (int v : wall.boundary.quads[q])
+      ASSERT_LT(std::abs((wall.mesh.points[v] - end.centre).dot(end.normal)), 1e-9 * lumen.diagonal) << patch;
+  }
+  EXPECT_EQ(ring_quads.size(), lumen.ends.size());
+  std::printf(
+      "wall %-22s %7zu hexes, %d layers, thickness %.4f .. %.4f asked, measured %.4f .. %.4f of it (inner "
+      "points %.4f .. %.4f), scaled Jacobian %.3f / %.3f\n",
+      name, wall.mesh.hexes.size(), layers, wall.requested_min, wall.requested_max, wall.ratio_min, wall.ratio_max,
+      wall.inner_ratio_min, wall.inner_ratio_max, wall.quality.min, wall.quality.median);
+}
+
+TEST(HexVesselWall, TheWallIsSweptFromTheLumensWallToTheThicknessAsked) {
+  const HexRun cylinder = meshed(testing::soup_of(synth::make_example("cylinder").surface));
+  VesselWallOptions options;
+  options.thickness = 0.2;
+  options.layers = 4;
+  const VesselWallResult wall = build_vessel_wall(cylinder.hex, cylinder.decomposition.centerline.graph, options);
+  expect_wall_as_asked(cylinder.hex, wall, 4, "cylinder 0.2");
+  EXPECT_DOUBLE_EQ(wall.requested_min, 0.2);
+  EXPECT_DOUBLE_EQ(wall.requested_max, 0.2);
+  // Junctions and a blind end, by the local radius.
+  for (const char* name : {"y", "stub"}) {
+    SCOPED_TRACE(name);
+    const HexRun run = meshed(testing::soup_of(synth::make_example(name).surface));
+    VesselWallOptions relative;
+    relative.thickness_radius = 0.15;
+    const VesselWallResult by_radius = build_vessel_wall(run.hex, run.decomposition.centerline.graph, relative);
+    expect_wall_as_asked(run.hex, by_radius, relative.layers, name);
+    // The y's children are narrower than its parent (radius 1): so is their wall.
+    EXPECT_LT(by_radius.requested_min, 0.15 * 0.9);
+    EXPECT_GT(by_radius.requested_max, 0.15 * 0.9);
+  }
+}
+
+TEST(HexVesselWall, AWallOnTheExtensionsToo) {
+  HexOptions options;
+  options.extensions.length = 2.0;
+  const HexRun run = meshed(testing::soup_of(synth::make_example("y").surface), options);
+  VesselWallOptions wall_options;
+  wall_options.thickness = 0.05;
+  wall_options.layers = 2;
+  expect_wall_as_asked(run.hex, build_vessel_wall(run.hex, run.decomposition.centerline.graph, wall_options), 2,
+                       "y extended");
+}
+
+TEST(HexVesselWall, TooThickAWallFoldsAndSaysWhere) {
+  const HexRun run = meshed(testing::soup_of(synth::make_example("y").surface));
+  VesselWallOptions options;
+  options.thickness_radius = 0.9;  // beyond the crotch's curvature
+  const VesselWallResult wall = build_vessel_wall(run.hex, run.decomposition.centerline.graph, options);
+  EXPECT_GT(wall.quality.inverted, 0u);
+  ASSERT_FALSE(wall.defects.empty());
+  EXPECT_NE(wall.defects[0].find("inverted"), std::string::npos) << wall.defects[0];
+}
+
+TEST(HexVesselWall, OptionsOutOfRangeAreRefused) {
+  for (const auto& change : std::vector<void (*)(VesselWallOptions&)>{
+           [](VesselWallOptions& o) { o.thickness = -1.0; }, [](VesselWallOptions& o) { o.thickness_radius = 1.0; },
+           [](VesselWallOptions& o) { o.thickness = std::nan(""); },
+           [](VesselWallOptions& o) {
+             o.thickness = 0.1;
+             o.thickness_radius = 0.1;
+           },
+           [](VesselWallOptions& o) { o.layers = 0; }, [](VesselWallOptions& o) { o.layers = 65; }}) {
+    VesselWallOptions options;
+    change(options);
+    EXPECT_THROW(options.validate(), InvalidInputError);
   }
 }
 

@@ -33,6 +33,9 @@ struct MeshArgs {
   std::string stop_after;
   std::optional<double> max_distance;
   std::string first_layer;
+  std::string extend;
+  std::string wall_thickness;
+  std::optional<int> wall_layers;
   std::string core = "ogrid";
   std::vector<std::string> formats{"vtu", "msh"};
   PipelineOptions options;
@@ -55,6 +58,58 @@ void parse_first_layer(const std::string& text, WallLayerOptions& layers) {
                                          "' is neither a positive thickness (0.02) nor a fraction below 1 of the "
                                          "local radius (0.01r)");
   (relative ? layers.first_layer_radius : layers.first_layer) = value;
+}
+
+/// A number that is all of `text`, or nothing.
+std::optional<double> whole_number(const std::string& text) {
+  std::size_t used = 0;
+  double value = 0.0;
+  try {
+    value = std::stod(text, &used);
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+  if (used != text.size() || !std::isfinite(value)) return std::nullopt;
+  return value;
+}
+
+/// "--extend": "L" for every end, "K:L,..." per end, or both ("2,1:10": end 1 10, the others 2).
+void parse_extend(const std::string& text, FlowExtensionOptions& extensions) {
+  if (text.empty()) return;
+  const auto refuse = [&] {
+    throw InvalidInputError("usage", "--extend: '" + text +
+                                         "' is neither a length in diameters for every end (5) nor a list of "
+                                         "K:length for vessel ends K (1:5,3:10)");
+  };
+  std::size_t begin = 0;
+  while (begin <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', begin), text.size());
+    const std::string item = text.substr(begin, comma - begin);
+    const std::size_t colon = item.find(':');
+    if (colon == std::string::npos) {
+      const std::optional<double> length = whole_number(item);
+      if (!length) refuse();
+      extensions.length = *length;
+    } else {
+      const std::optional<double> end = whole_number(item.substr(0, colon));
+      const std::optional<double> length = whole_number(item.substr(colon + 1));
+      if (!end || !length || *end != std::floor(*end) || std::abs(*end) > 1e6) refuse();
+      extensions.per_end.emplace_back(static_cast<int>(*end), *length);
+    }
+    begin = comma + 1;
+  }
+}
+
+/// "--wall-thickness": in the input's units, or "<fraction>r" of the local radius.
+void parse_wall_thickness(const std::string& text, VesselWallOptions& wall) {
+  if (text.empty()) return;
+  const bool relative = text.back() == 'r' || text.back() == 'R';
+  const std::optional<double> value = whole_number(relative ? text.substr(0, text.size() - 1) : text);
+  if (!value || !(*value > 0.0) || (relative && *value >= 1.0))
+    throw InvalidInputError("usage", "--wall-thickness: '" + text +
+                                         "' is neither a positive thickness (0.1) nor a fraction below 1 of the "
+                                         "local radius (0.15r)");
+  (relative ? wall.thickness_radius : wall.thickness) = *value;
 }
 
 struct ExampleArgs {
@@ -282,6 +337,18 @@ int main(int argc, char** argv) {
                    "(the other ends are outlet_1, outlet_2, ... in order)")
       ->capture_default_str()
       ->check(CLI::Range(0, 100000));
+  mesh_cmd->add_option("--extend", mesh.extend,
+                       "flow extensions: straight tubes on the vessel ends, with the end's cross-section, L of its "
+                       "diameters long: L for every end, K:L for vessel end K (as in --inlet), or both (2,1:10); "
+                       "shortened where one would run into the vessel");
+  mesh_cmd->add_option("--wall-thickness", mesh.wall_thickness,
+                       "a vessel-wall mesh outside the lumen, sharing its wall's nodes (wall.vtu, wall.msh, wall.inp, "
+                       "wall.exo for the formats asked): its thickness in the input's units (0.1), or x the local "
+                       "radius with a trailing r (0.15r)");
+  mesh_cmd
+      ->add_option("--wall-layers", mesh.wall_layers,
+                   "hexes through the vessel wall's thickness (default 3; needs --wall-thickness)")
+      ->check(CLI::Range(1, 64));
   mesh_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");
 
   ExampleArgs example;
@@ -341,6 +408,12 @@ int main(int argc, char** argv) {
   try {
     if (mesh_cmd->parsed()) {
       parse_first_layer(mesh.first_layer, mesh.options.hex.layers);
+      parse_extend(mesh.extend, mesh.options.hex.extensions);
+      parse_wall_thickness(mesh.wall_thickness, mesh.options.wall);
+      if (mesh.wall_layers) {
+        if (mesh.wall_thickness.empty()) throw InvalidInputError("usage", "--wall-layers needs --wall-thickness T");
+        mesh.options.wall.layers = *mesh.wall_layers;
+      }
       const auto asked = [&](const char* format) {
         return std::find(mesh.formats.begin(), mesh.formats.end(), format) != mesh.formats.end();
       };

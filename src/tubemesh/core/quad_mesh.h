@@ -32,4 +32,9 @@ inline constexpr std::array<std::array<int, 4>, 6> kHexFaces = {
 inline constexpr std::array<std::array<int, 2>, 12> kHexEdges = {
     {{0, 1}, {1, 2}, {2, 3}, {3, 0}, {4, 5}, {5, 6}, {6, 7}, {7, 4}, {0, 4}, {1, 5}, {2, 6}, {3, 7}}};
 
+/// \brief Per quad of `faces`, the hex of `hexes` it is a face of, whatever its corners' order
+/// (-1: none; the last such hex when there are two).
+[[nodiscard]] std::vector<int> face_owners(const std::vector<std::array<int, 8>>& hexes,
+                                           const std::vector<std::array<int, 4>>& faces);
+
 }  // namespace tubemesh

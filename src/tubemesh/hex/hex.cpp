@@ -392,6 +392,15 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     result.faces = std::move(result.mended.checks);
   }
   result.mended.checks = {};
+  result.volume = boundary_volume(mesh.points, mesh.boundary.quads);
+  result.extensions.first_quad = mesh.boundary.quads.size();
+  if (options.extensions.any()) {
+    result.extensions = add_flow_extensions(mesh, volume.end_patches, options.extensions);
+    if (mesh.hexes.size() > options.max_hexes)
+      throw InvalidInputError(kStage, "the flow extensions make " + std::to_string(mesh.hexes.size()) +
+                                          " hexes, more than the most allowed (" + std::to_string(options.max_hexes) +
+                                          ")");
+  }
   result.subdivision_seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count() - measuring_seconds;
 
@@ -410,7 +419,7 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   result.boundary.attributes.cell_data.push_back(
       {"PatchId", std::vector<std::int32_t>(result.boundary_patch.begin(), result.boundary_patch.end())});
   result.ends = end_patches(result.boundary, result.boundary_patch, volume.end_patches);
-  result.volume = boundary_volume(result.mesh.points, result.boundary.quads);
+  if (options.extensions.any()) result.faces = check_faces(result.mesh);  // the joints and the new cells
   result.input_volume = input_volume;
   // Measured again: the levels measured the wall before it went onto the limit surface.
   run_alongside(
@@ -418,11 +427,16 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
         if (while_measuring) while_measuring(result);
       },
       [&] {
-        result.distance = wall_distance(result.mesh.points, result.boundary.quads, result.boundary_patch,
-                                        decomposition.mesh, *trimmed_input);
+        const auto fitted = static_cast<std::ptrdiff_t>(result.extensions.first_quad);
+        result.distance =
+            wall_distance(result.mesh.points, {result.boundary.quads.begin(), result.boundary.quads.begin() + fitted},
+                          {result.boundary_patch.begin(), result.boundary_patch.begin() + fitted}, decomposition.mesh,
+                          *trimmed_input);
       });
   result.defects = mesh_defects(result, options);
   result.warnings = mesh_warnings(result);
+  for (const EndExtension& extension : result.extensions.ends)
+    if (!extension.shortened.empty()) result.warnings.push_back(extension.shortened);
   return result;
 }
 

@@ -8,6 +8,7 @@
 
 #include "tubemesh/core/quad_mesh.h"
 #include "tubemesh/decomposition/decomposition.h"
+#include "tubemesh/hex/flow_extensions.h"
 #include "tubemesh/hex/mend_faces.h"
 #include "tubemesh/hex/wall_layers.h"
 #include "tubemesh/quality/distance.h"
@@ -40,7 +41,8 @@ struct HexOptions {
   /// 64; 0: half as thick as the wall's quads are wide (round(V (1 - core scale) / pi) for the
   /// median branch's V: 2 at 12 around).  Unused by a fan core.
   int radial = 0;
-  WallLayerOptions layers;  ///< graded cells against the wall, after the last level
+  WallLayerOptions layers;          ///< graded cells against the wall, after the last level
+  FlowExtensionOptions extensions;  ///< straight tubes on the vessel ends, after the layers
 };
 
 /// \brief A vessel end's boundary patch.
@@ -82,6 +84,9 @@ struct HexResult {
   std::vector<EndPatch> ends;
   MendedFaces mended;  ///< the last level's faces that failed a solver's face-tets check, mended
   WallLayersResult layers;
+  /// The boundary's quads from extensions.first_quad on are the flow extensions'; the wall's
+  /// distance to the input and `volume` are the fitted part's, without them.
+  FlowExtensionsResult extensions;
   FaceChecks faces;  ///< as a finite-volume solver checks them
   /// What makes the mesh unfit for a solver, one sentence each with counts and the worst place:
   /// inverted hexes, a wall farther than max_wall_distance, faces a solver refuses.  Empty: none.

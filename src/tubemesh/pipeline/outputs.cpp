@@ -73,4 +73,13 @@ void write_hex_files(OutputStaging& staging, const HexResult& hex, const OutputO
   }
 }
 
+void write_wall_files(OutputStaging& staging, const VesselWallResult& wall, const std::vector<std::string>& lumen_names,
+                      const OutputOptions& options) {
+  const std::vector<std::string> names = wall_patch_names(lumen_names);
+  if (options.vtu) write_vtu(staging.file("wall.vtu"), wall.mesh);
+  if (options.msh) write_msh(staging.file("wall.msh"), wall.mesh, wall.boundary, names);
+  if (options.inp) write_inp(staging.file("wall.inp"), wall.mesh, wall.boundary, names);
+  if (options.exo) write_exodus(staging.file("wall.exo"), wall.mesh, wall.boundary, names);
+}
+
 }  // namespace tubemesh

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "tubemesh/hex/hex.h"
+#include "tubemesh/hex/vessel_wall.h"
 #include "tubemesh/pipeline/output_staging.h"
 
 namespace tubemesh {
@@ -29,5 +30,10 @@ struct OutputOptions {
 
 /// \brief Writes the hex mesh's files that `options` asks for into the staging folder.
 void write_hex_files(OutputStaging& staging, const HexResult& hex, const OutputOptions& options);
+
+/// \brief Writes the vessel wall's files that `options` asks for (wall.vtu, wall.msh, wall.inp,
+/// wall.exo; OpenFOAM's case is the lumen's only), its patches named by wall_patch_names.
+void write_wall_files(OutputStaging& staging, const VesselWallResult& wall, const std::vector<std::string>& lumen_names,
+                      const OutputOptions& options);
 
 }  // namespace tubemesh

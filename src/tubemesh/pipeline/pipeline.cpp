@@ -225,6 +225,8 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     throw InvalidInputError("mesh", "--inlet " + std::to_string(options.output.inlet) + ": the surface has " +
                                         std::to_string(ends) +
                                         " vessel end(s), numbered from 1 as in report.json's input.ends");
+  options.hex.extensions.validate(result.repaired.ends.size());
+  options.wall.validate();
   write_vtp(staging.file("repaired.vtp"), labelled_surface(result.repaired));
   result.report = {
       {"version", TUBEMESH_VERSION}, {"stop_after", stage_name(last)}, {"input", input_report(input, result.repaired)}};
@@ -351,8 +353,20 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     progress.warning(std::string("hex: kept the ") + (fan_is_better ? "fan" : "O-grid") + " core's volume (" +
                      (fan_is_better ? folding(*result.hex) : "the fan's folds as much or more, or failed") + ")");
   }
+  if (last >= Stage::hex && options.wall.any()) {
+    const std::vector<std::string> names = patch_names(result.hex->ends, options.output.inlet);
+    result.wall = timed("wall", progress, timings, [&] {
+      VesselWallResult wall = build_vessel_wall(*result.hex, result.decomposition->centerline.graph, options.wall);
+      write_wall_files(staging, wall, names, options.output);
+      return wall;
+    });
+    result.report["wall"] = wall_report(*result.wall, options.wall, wall_patch_names(names));
+    progress.note("wall: " + result.report["wall"].dump());
+  }
   if (last >= Stage::hex)
     for (const std::string& defect : result.hex->defects) result.defects.push_back("hex: " + defect);
+  if (result.wall)
+    for (const std::string& defect : result.wall->defects) result.defects.push_back("wall: " + defect);
   else if (last >= Stage::quad) {
     const QuadMesh& quads = last == Stage::surface ? result.surface->fit.sampled : result.quad->mesh;
     if (const std::string defect = inverted_quads(quads); !defect.empty())

@@ -36,6 +36,7 @@ struct PipelineOptions {
   ParameterizationOptions parameterization;
   SurfaceOptions surface;
   HexOptions hex;
+  VesselWallOptions wall;  ///< none unless a thickness is asked for
   OutputOptions output;
   std::optional<Stage> stop_after;  ///< default: the last available stage
 };
@@ -48,6 +49,7 @@ struct PipelineResult {
   std::optional<QuadResult> quad;  ///< as first built; the surface stage may add rows
   std::optional<RefinedSurface> surface;
   std::optional<HexResult> hex;
+  std::optional<VesselWallResult> wall;
   /// What makes the last stage's mesh unfit for use, "<stage>: <what, how many, where>" each
   /// (HexResult::defects; inverted quads when the run stops at the quad or surface stage).  The
   /// files are written all the same, for inspection; the command line exits with code 4.

@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tubemesh/pipeline/report.h"
 
+#include <map>
+
 #include <algorithm>
 
 #include "tubemesh/quality/scaled_jacobian.h"
@@ -194,14 +196,21 @@ nlohmann::json hex_report(const HexResult& hex, const HexOptions& options,
   const QualitySummary& quality = hex.quality;
   const double diagonal = hex.diagonal;
   nlohmann::json ends = nlohmann::json::array();
-  for (const EndPatch& end : hex.ends)
+  for (const EndPatch& end : hex.ends) {
+    nlohmann::json extension = nullptr;
+    for (const EndExtension& e : hex.extensions.ends)
+      if (e.patch == end.patch)
+        extension = {
+            {"requested", e.requested}, {"length", e.length}, {"layers", e.layers}, {"shortened", e.shortened}};
     ends.push_back({{"patch", end.patch},
                     {"name", patch_names.at(end.patch)},
                     {"vessel_end", end.vessel_end},
                     {"quads", end.quads},
                     {"area", end.area},
                     {"centre", vector_json(end.centre)},
-                    {"normal", vector_json(end.normal)}});
+                    {"normal", vector_json(end.normal)},
+                    {"extension", extension}});
+  }
   return {{"count", hex.mesh.hexes.size()},
           {"points", hex.mesh.points.size()},
           {"inverted", quality.inverted},
@@ -251,10 +260,44 @@ nlohmann::json hex_report(const HexResult& hex, const HexOptions& options,
             {"concave_cells", hex.faces.concave_cells},
             {"small_determinant_cells", hex.faces.small_determinant_cells}}},
           {"layers", layers_report(hex.layers, options.layers)},
+          {"extension_hexes", hex.extensions.hexes},
           {"max_wall_distance_relative", options.max_wall_distance},
           {"defects", hex.defects},
           {"warnings", hex.warnings},
           {"subdivision_s", hex.subdivision_seconds}};
+}
+
+nlohmann::json wall_report(const VesselWallResult& wall, const VesselWallOptions& options,
+                           const std::vector<std::string>& patch_names) {
+  std::map<int, int> faces;
+  for (int patch : wall.boundary_patch) ++faces[patch];
+  nlohmann::json patches = nlohmann::json::array();
+  for (const auto& [patch, count] : faces)
+    patches.push_back({{"patch", patch}, {"name", patch_names.at(patch)}, {"quads", count}});
+  const QualitySummary& quality = wall.quality;
+  return {
+      {"count", wall.mesh.hexes.size()},
+      {"points", wall.mesh.points.size()},
+      {"layers", wall.layers},
+      {"shared_points", wall.shared_points},
+      {"thickness_requested", options.thickness > 0.0 ? nlohmann::json(options.thickness) : nlohmann::json(nullptr)},
+      {"thickness_radius_requested",
+       options.thickness_radius > 0.0 ? nlohmann::json(options.thickness_radius) : nlohmann::json(nullptr)},
+      {"thickness_min", wall.requested_min},
+      {"thickness_max", wall.requested_max},
+      {"thickness_ratio_min", wall.ratio_min},
+      {"thickness_ratio_max", wall.ratio_max},
+      {"thickness_worst_at", vector_json(wall.worst_ratio_at)},
+      {"thickness_inner_ratio_min", wall.inner_ratio_min},
+      {"thickness_inner_ratio_max", wall.inner_ratio_max},
+      {"inverted", quality.inverted},
+      {"scaled_jacobian",
+       {{"min", quality.min},
+        {"median", quality.median},
+        {"max", quality.max},
+        {"fraction_above_0.5", quality.fraction_above_half}}},
+      {"patches", patches},
+      {"defects", wall.defects}};
 }
 
 nlohmann::json timings_report(const Timings& timings) {

@@ -10,6 +10,7 @@
 #include "tubemesh/centerline/centerline.h"
 #include "tubemesh/decomposition/decomposition.h"
 #include "tubemesh/hex/hex.h"
+#include "tubemesh/hex/vessel_wall.h"
 #include "tubemesh/parameterization/parameterization.h"
 #include "tubemesh/quad/quad.h"
 #include "tubemesh/repair/repair.h"
@@ -44,6 +45,10 @@ using Timings = std::vector<std::pair<std::string, double>>;
 /// `patch_names` by PatchId (patch_names()).
 [[nodiscard]] nlohmann::json hex_report(const HexResult& hex, const HexOptions& options,
                                         const std::vector<std::string>& patch_names);
+
+/// \brief The `wall` block of report.json; `patch_names` by the wall's PatchId (wall_patch_names()).
+[[nodiscard]] nlohmann::json wall_report(const VesselWallResult& wall, const VesselWallOptions& options,
+                                         const std::vector<std::string>& patch_names);
 
 /// \brief The `timings_s` block of report.json.
 [[nodiscard]] nlohmann::json timings_report(const Timings& timings);

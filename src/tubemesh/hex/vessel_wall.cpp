@@ -1,0 +1,289 @@
+// SPDX-License-Identifier: GPL-3.0-or-later
+#include "tubemesh/hex/vessel_wall.h"
+
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+
+#include "tubemesh/core/error.h"
+#include "tubemesh/quality/distance.h"
+
+namespace tubemesh {
+namespace {
+
+constexpr const char* kStage = "wall";
+constexpr int kMostLayers = 64;
+// Passes of neighbour averaging of the local radius: the distance to the centerline kinks where
+// the nearest centerline edge changes (at junctions most).
+constexpr int kRadiusSmoothing = 5;
+// Rounds of correcting the offsets by the thickness measured.
+constexpr int kThicknessRounds = 3;
+// The thickness the issue holds the wall to, over the one asked for.
+constexpr double kThicknessTolerance = 0.02;
+
+double segment_distance(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 ab = b - a;
+  const double length2 = ab.squaredNorm();
+  const double t = length2 > 0.0 ? std::clamp((p - a).dot(ab) / length2, 0.0, 1.0) : 0.0;
+  return (p - (a + t * ab)).norm();
+}
+
+/// Each point's distance to the centerline's nearest edge.
+std::vector<double> centerline_distances(const std::vector<Vec3>& points, const CenterlineGraph& centerline) {
+  if (centerline.edges.empty())
+    throw NotMeshableError(kStage,
+                           "the wall's thickness is a fraction of the local radius, but the centerline has "
+                           "no edge to measure it from");
+  std::vector<double> distance(points.size());
+  tbb::parallel_for(std::size_t{0}, points.size(), [&](std::size_t i) {
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& [a, b] : centerline.edges)
+      best = std::min(best, segment_distance(points[i], centerline.nodes[a].position, centerline.nodes[b].position));
+    distance[i] = best;
+  });
+  return distance;
+}
+
+std::string percent(double ratio) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.2f %%", 100.0 * ratio);
+  return text;
+}
+
+}  // namespace
+
+void VesselWallOptions::validate() const {
+  if (!(thickness >= 0.0 && std::isfinite(thickness)))
+    throw InvalidInputError(kStage,
+                            "the wall's thickness must be positive and finite, not " + std::to_string(thickness));
+  if (!(thickness_radius >= 0.0 && thickness_radius < 1.0))
+    throw InvalidInputError(kStage, "the wall's thickness must be below the local radius, not " +
+                                        std::to_string(thickness_radius) + " x it");
+  if (thickness > 0.0 && thickness_radius > 0.0)
+    throw InvalidInputError(kStage, "the wall's thickness is asked for twice: in the input's units and x the radius");
+  if (layers < 1 || layers > kMostLayers)
+    throw InvalidInputError(kStage, "the wall's layers must be between 1 and " + std::to_string(kMostLayers) +
+                                        ", not " + std::to_string(layers));
+}
+
+std::vector<std::string> wall_patch_names(const std::vector<std::string>& lumen_names) {
+  std::vector<std::string> names{"inner", "outer"};
+  for (std::size_t k = 1; k < lumen_names.size(); ++k) names.push_back("ring_" + lumen_names[k]);
+  return names;
+}
+
+VesselWallResult build_vessel_wall(const HexResult& lumen, const CenterlineGraph& centerline,
+                                   const VesselWallOptions& options) {
+  options.validate();
+  const std::vector<Vec3>& p = lumen.mesh.points;
+  const auto& quads = lumen.boundary.quads;
+  VesselWallResult wall;
+  wall.layers = options.layers;
+
+  // The lumen's wall quads and their points, in the lumen's order.
+  std::vector<std::array<int, 4>> wall_quads;
+  std::vector<int> slot(p.size(), -1);
+  for (std::size_t q = 0; q < quads.size(); ++q)
+    if (lumen.boundary_patch[q] == 0) {
+      wall_quads.push_back(quads[q]);
+      for (int v : quads[q]) slot[v] = 0;
+    }
+  for (std::size_t v = 0; v < p.size(); ++v)
+    if (slot[v] == 0) {
+      slot[v] = static_cast<int>(wall.lumen_point.size());
+      wall.lumen_point.push_back(static_cast<int>(v));
+    }
+  const std::size_t n = wall.lumen_point.size();
+  wall.shared_points = static_cast<int>(n);
+  if (wall_quads.empty()) throw InternalError(kStage, "the lumen has no wall quads to put a wall on");
+
+  // The ends' edges (a ring face on each wall quad edge among them) and the rims' points.
+  std::map<std::pair<int, int>, int> end_edge;
+  std::vector<int> rim_end(n, 0);
+  for (std::size_t q = 0; q < quads.size(); ++q) {
+    const int patch = lumen.boundary_patch[q];
+    if (patch < 1) continue;
+    for (int k = 0; k < 4; ++k) {
+      end_edge[std::minmax(quads[q][k], quads[q][(k + 1) % 4])] = patch;
+      if (slot[quads[q][k]] >= 0) rim_end[slot[quads[q][k]]] = patch;
+    }
+  }
+  const auto end_normal = [&](int patch) {
+    for (const EndPatch& end : lumen.ends)
+      if (end.patch == patch) return end.normal;
+    throw InternalError(kStage, "vessel end " + std::to_string(patch) + " has faces but no patch");
+  };
+
+  // The offset direction and how far along it: the wall quads' area vectors around each point;
+  // in the end's plane at a rim.
+  std::vector<Vec3> area_sum(n, Vec3::Zero());
+  std::vector<std::vector<Vec3>> face_normals(n);
+  for (const auto& quad : wall_quads) {
+    const Vec3 area = 0.5 * (p[quad[2]] - p[quad[0]]).cross(p[quad[3]] - p[quad[1]]);
+    for (int v : quad) {
+      area_sum[slot[v]] += area;
+      face_normals[slot[v]].push_back(area);
+    }
+  }
+  std::vector<Vec3> direction(n);
+  std::vector<double> stretch(n, 1.0);  // offset length over thickness
+  for (std::size_t i = 0; i < n; ++i) {
+    Vec3 d = area_sum[i];
+    if (rim_end[i] > 0) {
+      const Vec3 e = end_normal(rim_end[i]);
+      d -= d.dot(e) * e;
+    }
+    if (!(d.norm() > 0.0))
+      throw NotMeshableError(kStage, "the wall has no outward direction at " + format_position(p[wall.lumen_point[i]]));
+    direction[i] = d.normalized();
+    double cosine = 0.0, total = 0.0;
+    for (const Vec3& a : face_normals[i]) {
+      cosine += direction[i].dot(a);
+      total += a.norm();
+    }
+    stretch[i] = 1.0 / std::max(0.5, cosine / total);
+  }
+
+  // The thickness asked for at each point.
+  std::vector<double> thickness(n, options.thickness);
+  if (options.thickness_radius > 0.0) {
+    std::vector<Vec3> positions(n);
+    for (std::size_t i = 0; i < n; ++i) positions[i] = p[wall.lumen_point[i]];
+    std::vector<double> radius = centerline_distances(positions, centerline);
+    std::vector<std::vector<int>> neighbours(n);
+    for (const auto& quad : wall_quads)
+      for (int k = 0; k < 4; ++k) {
+        neighbours[slot[quad[k]]].push_back(slot[quad[(k + 1) % 4]]);
+        neighbours[slot[quad[(k + 1) % 4]]].push_back(slot[quad[k]]);
+      }
+    for (int pass = 0; pass < kRadiusSmoothing; ++pass) {
+      std::vector<double> next(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        double sum = 0.0;
+        for (int j : neighbours[i]) sum += radius[j];
+        next[i] = 0.5 * radius[i] + 0.5 * sum / static_cast<double>(neighbours[i].size());
+      }
+      radius = std::move(next);
+    }
+    for (std::size_t i = 0; i < n; ++i) thickness[i] = options.thickness_radius * radius[i];
+  }
+  wall.requested_min = *std::min_element(thickness.begin(), thickness.end());
+  wall.requested_max = *std::max_element(thickness.begin(), thickness.end());
+
+  // The offset's lengths: the thickness normal to the wall quads around, then corrected by the
+  // outer points' distance to the wall as measured (where the wall is concave the nearest point
+  // of it is the point itself, not its quads' planes).
+  std::vector<Vec3> inner_points(n), outer_points(n);
+  for (std::size_t i = 0; i < n; ++i) inner_points[i] = p[wall.lumen_point[i]];
+  std::vector<double> offset(n);
+  for (std::size_t i = 0; i < n; ++i) offset[i] = stretch[i] * thickness[i];
+  TriangleMesh inner_surface;
+  {
+    QuadMesh inner;
+    inner.points = inner_points;
+    for (const auto& quad : wall_quads)
+      inner.quads.push_back({slot[quad[0]], slot[quad[1]], slot[quad[2]], slot[quad[3]]});
+    inner_surface = triangulated(inner);
+  }
+  const SurfaceLocator inner_locator(inner_surface);
+  for (int round = 0; round <= kThicknessRounds; ++round) {
+    for (std::size_t i = 0; i < n; ++i) outer_points[i] = inner_points[i] + offset[i] * direction[i];
+    if (round == kThicknessRounds) break;
+    const std::vector<double> distance = inner_locator.distances(outer_points);
+    for (std::size_t i = 0; i < n; ++i)
+      if (distance[i] > 0.0) offset[i] *= std::clamp(thickness[i] / distance[i], 0.8, 1.25);
+  }
+
+  // Points: layer j of wall point i is j n + i.
+  const int layers = options.layers;
+  wall.mesh.points.reserve(n * (layers + 1));
+  for (int j = 0; j <= layers; ++j)
+    for (std::size_t i = 0; i < n; ++i)
+      wall.mesh.points.push_back(
+          j == 0 ? inner_points[i] : inner_points[i] + (static_cast<double>(j) / layers * offset[i]) * direction[i]);
+  wall.lumen_point.resize(wall.mesh.points.size(), -1);
+  const auto at = [&](int lumen_point, int j) { return j * static_cast<int>(n) + slot[lumen_point]; };
+
+  const std::vector<int> owner = face_owners(lumen.mesh.hexes, wall_quads);
+  for (std::size_t q = 0; q < wall_quads.size(); ++q) {
+    const auto& [a, b, c, d] = wall_quads[q];
+    if (owner[q] < 0) throw InternalError(kStage, "a wall quad of the lumen belongs to no hex");
+    for (int j = 1; j <= layers; ++j) {
+      wall.mesh.hexes.push_back(
+          {at(a, j - 1), at(b, j - 1), at(c, j - 1), at(d, j - 1), at(a, j), at(b, j), at(c, j), at(d, j)});
+      wall.hex_branch.push_back(lumen.hex_branch[owner[q]]);
+    }
+    wall.boundary.quads.push_back({at(d, 0), at(c, 0), at(b, 0), at(a, 0)});
+    wall.boundary_patch.push_back(kWallInner);
+    wall.boundary.quads.push_back({at(a, layers), at(b, layers), at(c, layers), at(d, layers)});
+    wall.boundary_patch.push_back(kWallOuter);
+    for (int k = 0; k < 4; ++k) {
+      const int u = wall_quads[q][k], v = wall_quads[q][(k + 1) % 4];
+      const auto ring = end_edge.find(std::minmax(u, v));
+      if (ring == end_edge.end()) continue;
+      for (int j = 1; j <= layers; ++j) {
+        wall.boundary.quads.push_back({at(u, j - 1), at(v, j - 1), at(v, j), at(u, j)});
+        wall.boundary_patch.push_back(1 + ring->second);
+      }
+    }
+  }
+
+  wall.scaled_jacobian = scaled_jacobians(wall.mesh);
+  wall.quality = summarize(wall.scaled_jacobian);
+  wall.mesh.attributes.cell_data.push_back(
+      {"BranchId", std::vector<std::int32_t>(wall.hex_branch.begin(), wall.hex_branch.end())});
+  wall.mesh.attributes.cell_data.push_back({"ScaledJacobian", wall.scaled_jacobian});
+  wall.mesh.attributes.point_data.push_back(
+      {"LumenPointId", std::vector<std::int32_t>(wall.lumen_point.begin(), wall.lumen_point.end())});
+  wall.boundary.points = wall.mesh.points;
+  wall.boundary.attributes.cell_data.push_back(
+      {"PatchId", std::vector<std::int32_t>(wall.boundary_patch.begin(), wall.boundary_patch.end())});
+
+  // The thickness as built: each outer point's distance to the inner face; and each inner
+  // point's to the outer face, which the outer quads' chords lengthen where the wall is concave.
+  QuadMesh outer;
+  outer.points = wall.mesh.points;
+  for (std::size_t q = 0; q < wall.boundary.quads.size(); ++q)
+    if (wall.boundary_patch[q] == kWallOuter) outer.quads.push_back(wall.boundary.quads[q]);
+  const std::vector<double> to_inner = inner_locator.distances(outer_points);
+  const std::vector<double> to_outer = SurfaceLocator(triangulated(outer)).distances(inner_points);
+  wall.ratio_min = std::numeric_limits<double>::infinity();
+  wall.ratio_max = 0.0;
+  double worst = -1.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double ratio = to_inner[i] / thickness[i];
+    wall.ratio_min = std::min(wall.ratio_min, ratio);
+    wall.ratio_max = std::max(wall.ratio_max, ratio);
+    if (std::abs(ratio - 1.0) > worst) {
+      worst = std::abs(ratio - 1.0);
+      wall.worst_ratio_at = outer_points[i];
+    }
+    wall.inner_ratio_min = std::min(wall.inner_ratio_min, to_outer[i] / thickness[i]);
+    wall.inner_ratio_max = std::max(wall.inner_ratio_max, to_outer[i] / thickness[i]);
+  }
+
+  char text[320];
+  if (wall.quality.inverted > 0) {
+    const auto bad = std::min_element(wall.scaled_jacobian.begin(), wall.scaled_jacobian.end());
+    const std::size_t h = static_cast<std::size_t>(bad - wall.scaled_jacobian.begin());
+    Vec3 centre = Vec3::Zero();
+    for (int v : wall.mesh.hexes[h]) centre += wall.mesh.points[v] / 8.0;
+    std::snprintf(
+        text, sizeof text,
+        "%zu of %zu wall hexes inverted (the wall thicker than the lumen's concave curvature allows), the worst "
+        "(scaled Jacobian %.3f) at %s in branch %d",
+        wall.quality.inverted, wall.mesh.hexes.size(), *bad, format_position(centre).c_str(), wall.hex_branch[h]);
+    wall.defects.emplace_back(text);
+  }
+  if (worst > kThicknessTolerance)
+    wall.defects.push_back("the wall's thickness is " + percent(wall.ratio_min) + " to " + percent(wall.ratio_max) +
+                           " of the one asked for (within " + percent(kThicknessTolerance) +
+                           " wanted), the farthest off at " + format_position(wall.worst_ratio_at));
+  return wall;
+}
+
+}  // namespace tubemesh
