@@ -9,7 +9,7 @@ packages=(
   libtbb-dev libcli11-dev nlohmann-json3-dev zlib1g-dev libvtk9-dev libsuitesparse-dev libglpk-dev libosd-dev libexodusii-dev
   libgtest-dev libbenchmark-dev
   gmsh clang-format
-  openfoam calculix-ccx python3 python3-meshio python3-netcdf4
+  openfoam calculix-ccx python3 python3-meshio python3-netcdf4 python3-vtk9
 )
 if [[ "${1:-}" == "--fuzz" ]]; then packages+=(clang libclang-rt-14-dev); fi
 

@@ -18,7 +18,8 @@ gtest_discover_tests(tubemesh_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 # and checkMesh's verdict, and fails above the given error or when the solver does not converge.
 # Within 0.5 % of the analytic gradient at the defaults and with wall layers, within 0.3 % at
 # --density 2 (312k cells, about 5 minutes of simpleFoam on one core).
-foreach(poiseuille_case "defaults;0.5" "wall-layers;0.5;--layers;4" "density-2;0.3;--density;2")
+foreach(poiseuille_case "defaults;0.5" "wall-layers;0.5;--layers;4" "density-2;0.3;--density;2"
+                        "extended;0.5;--extend;2")
   list(POP_FRONT poiseuille_case poiseuille_name poiseuille_max_error)
   add_test(NAME OpenFOAM.Poiseuille.${poiseuille_name}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/openfoam/poiseuille.sh $<TARGET_FILE:tubemesh_cli>
@@ -32,6 +33,11 @@ add_test(NAME OpenFOAM.CaseRunsAsWritten.y
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/openfoam/case.sh $<TARGET_FILE:tubemesh_cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/foam-case/y)
 set_tests_properties(OpenFOAM.CaseRunsAsWritten.y PROPERTIES TIMEOUT 900 COST 900)
+# The same with flow extensions of 5 diameters on every end.
+add_test(NAME OpenFOAM.CaseRunsAsWritten.y-extended
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/openfoam/case.sh $<TARGET_FILE:tubemesh_cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/foam-case/y-extended --extend 5)
+set_tests_properties(OpenFOAM.CaseRunsAsWritten.y-extended PROPERTIES TIMEOUT 900 COST 900)
 # checkMesh -allGeometry -allTopology on the case written for every real model to mesh (skipped
 # without ../shared): Mesh OK, the walls of type wall.
 add_test(NAME OpenFOAM.CheckMeshOnTheRealModels
@@ -44,7 +50,14 @@ add_test(NAME CalculiX.TheTubeUnderAxialPressure
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/calculix/uniaxial.sh $<TARGET_FILE:tubemesh_cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/calculix/uniaxial --levels 1)
 set_tests_properties(CalculiX.TheTubeUnderAxialPressure PROPERTIES TIMEOUT 600)
-# meshio (python3-meshio) reads hex.vtu, hex.msh and hex.inp with the report's counts and patches.
+# The vessel-wall mesh (--wall-thickness) solved by CalculiX: the pressurised thick-walled tube,
+# every element's hoop stress within 2 % of Lame's.
+add_test(NAME CalculiX.TheWallUnderInnerPressureIsLames
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/calculix/lame.sh $<TARGET_FILE:tubemesh_cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/calculix/lame --wall-thickness 0.25 --wall-layers 4)
+set_tests_properties(CalculiX.TheWallUnderInnerPressureIsLames PROPERTIES TIMEOUT 600)
+# meshio (python3-meshio) reads hex.* and wall.* (vtu, msh, inp, exo), and VTK's Exodus reader
+# (python3-vtk9) the .exo files, with the report's counts and patches.
 add_test(NAME Formats.MeshioReadsEveryVolumeFormat
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/formats/meshio_reads.sh $<TARGET_FILE:tubemesh_cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/formats/meshio)

@@ -17,6 +17,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <numbers>
 #include <sstream>
 
 #include "test_support.h"
@@ -548,6 +549,45 @@ TEST(Cli, WallLayersAreAskedInTheInputsUnitsOrByTheRadius) {
     const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "bad") + " " + bad + " -q");
     EXPECT_EQ(r.exit_code, 2) << r.stderr_text;
     EXPECT_EQ(lines_of(r.stderr_text).size(), 1u) << r.stderr_text;
+    EXPECT_FALSE(std::filesystem::exists(dir / "bad" / "report.json"));
+  }
+}
+
+TEST(Cli, FlowExtensionsAndAVesselWallAreAskedPerEndAndInUnitsOrByTheRadius) {
+  const auto dir = fresh_temp_dir("cli_extend_wall");
+  const auto input = dir / "cylinder.stl";
+  ASSERT_EQ(run_cli("example cylinder -o " + quoted(input) + " -q").exit_code, 0);
+  const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "out") +
+                         " --levels 1 --extend 1,2:3 --wall-thickness 0.1r --wall-layers 2 --formats vtu,inp -q");
+  ASSERT_EQ(r.exit_code, 0) << r.stderr_text;
+  const nlohmann::json report = read_report(dir / "out");
+  const nlohmann::json& ends = report["hex"]["ends"];
+  ASSERT_EQ(ends.size(), 2u);
+  for (const auto& end : ends) {
+    const double diameter = 2.0 * std::sqrt(end["area"].get<double>() / std::numbers::pi);
+    EXPECT_NEAR(end["extension"]["length"].get<double>(), (end["patch"] == 2 ? 3.0 : 1.0) * diameter, 1e-9);
+    EXPECT_EQ(end["extension"]["shortened"], "");
+  }
+  EXPECT_GT(report["hex"]["extension_hexes"].get<int>(), 0);
+  const nlohmann::json& wall = report["wall"];
+  EXPECT_EQ(wall["layers"], 2);
+  EXPECT_EQ(wall["thickness_radius_requested"], 0.1);
+  EXPECT_EQ(wall["inverted"], 0);
+  EXPECT_TRUE(wall["defects"].empty());
+  std::vector<std::string> names;
+  for (const auto& patch : wall["patches"]) names.push_back(patch["name"]);
+  EXPECT_EQ(names, (std::vector<std::string>{"inner", "outer", "ring_inlet", "ring_outlet_1"}));
+  for (const char* file : {"wall.vtu", "wall.inp", "hex.vtu", "hex.inp"})
+    EXPECT_TRUE(std::filesystem::exists(dir / "out" / file)) << file;
+  for (const char* file : {"wall.msh", "wall.exo"}) EXPECT_FALSE(std::filesystem::exists(dir / "out" / file)) << file;
+  for (const std::string& bad :
+       {"--extend 3:1", "--extend 0:1", "--extend x", "--extend 1:", "--extend 1,", "--extend 101", "--extend -1",
+        "--extend 1:1,1:2", "--wall-thickness 0", "--wall-thickness 1.2r", "--wall-thickness thick", "--wall-layers 2",
+        "--wall-thickness 0.1 --wall-layers 0"}) {
+    SCOPED_TRACE(bad);
+    const auto refused = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "bad") + " " + bad + " -q");
+    EXPECT_EQ(refused.exit_code, 2) << refused.stderr_text;
+    EXPECT_EQ(lines_of(refused.stderr_text).size(), 1u) << refused.stderr_text;
     EXPECT_FALSE(std::filesystem::exists(dir / "bad" / "report.json"));
   }
 }
