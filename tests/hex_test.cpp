@@ -706,6 +706,7 @@ void expect_wall_as_asked(const HexResult& lumen, const VesselWallResult& wall, 
   EXPECT_GE(wall.quality.min, 0.3);
   EXPECT_NEAR(wall.ratio_min, 1.0, 0.02);
   EXPECT_NEAR(wall.ratio_max, 1.0, 0.02);
+  EXPECT_EQ(wall.thinned_points, 0);
   EXPECT_TRUE(wall.defects.empty());
   std::size_t lumen_wall_quads = 0;
   std::vector<char> on_wall(lumen.mesh.points.size(), 0);
@@ -781,14 +782,20 @@ TEST(HexVesselWall, AWallOnTheExtensionsToo) {
                        "y extended");
 }
 
-TEST(HexVesselWall, TooThickAWallFoldsAndSaysWhere) {
+TEST(HexVesselWall, ATooThickWallThinsWhereItWouldFoldAndSaysWhere) {
   const HexRun run = meshed(testing::soup_of(synth::make_example("y").surface));
   VesselWallOptions options;
-  options.thickness_radius = 0.9;  // beyond the crotch's curvature
+  options.thickness_radius = 0.5;  // beyond the crotch's curvature
   const VesselWallResult wall = build_vessel_wall(run.hex, run.decomposition.centerline.graph, options);
-  EXPECT_GT(wall.quality.inverted, 0u);
-  ASSERT_FALSE(wall.defects.empty());
-  EXPECT_NE(wall.defects[0].find("inverted"), std::string::npos) << wall.defects[0];
+  EXPECT_EQ(wall.quality.inverted, 0u);
+  EXPECT_GE(wall.quality.min, 0.3);
+  EXPECT_GT(wall.thinned_points, 0);
+  EXPECT_LT(wall.ratio_min, 0.98);
+  EXPECT_TRUE(wall.defects.empty());  // thinned, not off where it could be as asked
+  ASSERT_EQ(wall.warnings.size(), 1u);
+  EXPECT_NE(wall.warnings[0].find("thinned"), std::string::npos) << wall.warnings[0];
+  std::printf("wall y at 0.5r: %d of %d points thinned, to %.3f of the request at the thinnest, scaled Jacobian %.3f\n",
+              wall.thinned_points, wall.shared_points, wall.ratio_min, wall.quality.min);
 }
 
 TEST(HexVesselWall, OptionsOutOfRangeAreRefused) {

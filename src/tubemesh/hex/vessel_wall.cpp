@@ -20,32 +20,59 @@ constexpr int kMostLayers = 64;
 // Passes of neighbour averaging of the local radius: the distance to the centerline kinks where
 // the nearest centerline edge changes (at junctions most).
 constexpr int kRadiusSmoothing = 5;
+// Passes of neighbour averaging of the offset directions.
+constexpr int kDirectionSmoothing = 2;
+// The wall's hexes keep a scaled Jacobian of this; the offsets of the points of those that do
+// not shrink by kThinning a round, spread over their neighbours, at most kThinningRounds rounds.
+constexpr double kLeastQuality = 0.3;
+constexpr double kThinning = 0.8;
+constexpr int kThinningRounds = 20;
 // Rounds of correcting the offsets by the thickness measured.
 constexpr int kThicknessRounds = 3;
 // The thickness the issue holds the wall to, over the one asked for.
 constexpr double kThicknessTolerance = 0.02;
 
-double segment_distance(const Vec3& p, const Vec3& a, const Vec3& b) {
-  const Vec3 ab = b - a;
-  const double length2 = ab.squaredNorm();
-  const double t = length2 > 0.0 ? std::clamp((p - a).dot(ab) / length2, 0.0, 1.0) : 0.0;
-  return (p - (a + t * ab)).norm();
-}
-
-/// Each point's distance to the centerline's nearest edge.
-std::vector<double> centerline_distances(const std::vector<Vec3>& points, const CenterlineGraph& centerline) {
+/// Each point's local radius: the centerline's radius (its nodes', linearly along an edge; a
+/// junction's node takes the other's) at the nearest point of the nearest edge; that point's
+/// distance where neither node has one.
+std::vector<double> local_radii(const std::vector<Vec3>& points, const CenterlineGraph& centerline) {
   if (centerline.edges.empty())
     throw NotMeshableError(kStage,
                            "the wall's thickness is a fraction of the local radius, but the centerline has "
                            "no edge to measure it from");
-  std::vector<double> distance(points.size());
+  // A junction node's radius is its inscribed sphere's, wider than any of its branches.
+  const auto radius_of = [](const CenterlineNode& node) { return node.type == NodeType::junction ? 0.0 : node.radius; };
+  std::vector<double> radius(points.size());
   tbb::parallel_for(std::size_t{0}, points.size(), [&](std::size_t i) {
     double best = std::numeric_limits<double>::infinity();
-    for (const auto& [a, b] : centerline.edges)
-      best = std::min(best, segment_distance(points[i], centerline.nodes[a].position, centerline.nodes[b].position));
-    distance[i] = best;
+    for (const auto& [a, b] : centerline.edges) {
+      const Vec3 &pa = centerline.nodes[a].position, &pb = centerline.nodes[b].position;
+      const Vec3 ab = pb - pa;
+      const double length2 = ab.squaredNorm();
+      const double t = length2 > 0.0 ? std::clamp((points[i] - pa).dot(ab) / length2, 0.0, 1.0) : 0.0;
+      const double distance = (points[i] - (pa + t * ab)).norm();
+      if (distance >= best) continue;
+      best = distance;
+      const double ra = radius_of(centerline.nodes[a]), rb = radius_of(centerline.nodes[b]);
+      radius[i] = ra > 0.0 && rb > 0.0 ? (1.0 - t) * ra + t * rb : ra > 0.0 ? ra : rb > 0.0 ? rb : distance;
+    }
   });
-  return distance;
+  return radius;
+}
+
+/// Half of each value and half of its neighbours' mean, `passes` times.
+template <class T>
+void smooth(std::vector<T>& values, const std::vector<std::vector<int>>& neighbours, int passes) {
+  for (int pass = 0; pass < passes; ++pass) {
+    std::vector<T> next(values);
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      if (neighbours[i].empty()) continue;
+      T sum = values[neighbours[i][0]];
+      for (std::size_t k = 1; k < neighbours[i].size(); ++k) sum += values[neighbours[i][k]];
+      next[i] = 0.5 * values[i] + (0.5 / static_cast<double>(neighbours[i].size())) * sum;
+    }
+    values = std::move(next);
+  }
 }
 
 std::string percent(double ratio) {
@@ -118,8 +145,15 @@ VesselWallResult build_vessel_wall(const HexResult& lumen, const CenterlineGraph
     throw InternalError(kStage, "vessel end " + std::to_string(patch) + " has faces but no patch");
   };
 
-  // The offset direction and how far along it: the wall quads' area vectors around each point;
-  // in the end's plane at a rim.
+  std::vector<std::vector<int>> neighbours(n);
+  for (const auto& quad : wall_quads)
+    for (int k = 0; k < 4; ++k) {
+      neighbours[slot[quad[k]]].push_back(slot[quad[(k + 1) % 4]]);
+      neighbours[slot[quad[(k + 1) % 4]]].push_back(slot[quad[k]]);
+    }
+
+  // The offset direction and how far along it: the wall quads' area vectors around each point,
+  // smoothed over its neighbours (a crotch's quads tilt apart); in the end's plane at a rim.
   std::vector<Vec3> area_sum(n, Vec3::Zero());
   std::vector<std::vector<Vec3>> face_normals(n);
   for (const auto& quad : wall_quads) {
@@ -130,14 +164,16 @@ VesselWallResult build_vessel_wall(const HexResult& lumen, const CenterlineGraph
     }
   }
   std::vector<Vec3> direction(n);
+  for (std::size_t i = 0; i < n; ++i) direction[i] = area_sum[i].normalized();
+  smooth(direction, neighbours, kDirectionSmoothing);
   std::vector<double> stretch(n, 1.0);  // offset length over thickness
   for (std::size_t i = 0; i < n; ++i) {
-    Vec3 d = area_sum[i];
+    Vec3 d = direction[i];
     if (rim_end[i] > 0) {
       const Vec3 e = end_normal(rim_end[i]);
       d -= d.dot(e) * e;
     }
-    if (!(d.norm() > 0.0))
+    if (!(d.norm() > 1e-6))
       throw NotMeshableError(kStage, "the wall has no outward direction at " + format_position(p[wall.lumen_point[i]]));
     direction[i] = d.normalized();
     double cosine = 0.0, total = 0.0;
@@ -153,22 +189,8 @@ VesselWallResult build_vessel_wall(const HexResult& lumen, const CenterlineGraph
   if (options.thickness_radius > 0.0) {
     std::vector<Vec3> positions(n);
     for (std::size_t i = 0; i < n; ++i) positions[i] = p[wall.lumen_point[i]];
-    std::vector<double> radius = centerline_distances(positions, centerline);
-    std::vector<std::vector<int>> neighbours(n);
-    for (const auto& quad : wall_quads)
-      for (int k = 0; k < 4; ++k) {
-        neighbours[slot[quad[k]]].push_back(slot[quad[(k + 1) % 4]]);
-        neighbours[slot[quad[(k + 1) % 4]]].push_back(slot[quad[k]]);
-      }
-    for (int pass = 0; pass < kRadiusSmoothing; ++pass) {
-      std::vector<double> next(n);
-      for (std::size_t i = 0; i < n; ++i) {
-        double sum = 0.0;
-        for (int j : neighbours[i]) sum += radius[j];
-        next[i] = 0.5 * radius[i] + 0.5 * sum / static_cast<double>(neighbours[i].size());
-      }
-      radius = std::move(next);
-    }
+    std::vector<double> radius = local_radii(positions, centerline);
+    smooth(radius, neighbours, kRadiusSmoothing);
     for (std::size_t i = 0; i < n; ++i) thickness[i] = options.thickness_radius * radius[i];
   }
   wall.requested_min = *std::min_element(thickness.begin(), thickness.end());
@@ -198,8 +220,43 @@ VesselWallResult build_vessel_wall(const HexResult& lumen, const CenterlineGraph
       if (distance[i] > 0.0) offset[i] *= std::clamp(thickness[i] / distance[i], 0.8, 1.25);
   }
 
-  // Points: layer j of wall point i is j n + i.
+  // Where a wall quad's hexes would come out poor (the rays from a crotch tighter than the wall
+  // is thick converge), its points' offsets shrink, and the thickness falls short there.
   const int layers = options.layers;
+  const std::vector<double> full_offset = offset;
+  std::vector<double> scale(n, 1.0);
+  for (int round = 0; round < kThinningRounds; ++round) {
+    HexMesh trial;
+    for (int j = 0; j <= layers; ++j)
+      for (std::size_t i = 0; i < n; ++i)
+        trial.points.push_back(inner_points[i] + (static_cast<double>(j) / layers * offset[i]) * direction[i]);
+    const int m = static_cast<int>(n);
+    for (const auto& q : wall_quads)
+      for (int j = 0; j < layers; ++j) {
+        const int a = slot[q[0]] + j * m, b = slot[q[1]] + j * m, c = slot[q[2]] + j * m, d = slot[q[3]] + j * m;
+        trial.hexes.push_back({a, b, c, d, a + m, b + m, c + m, d + m});
+      }
+    const std::vector<double> quality = scaled_jacobians(trial);
+    bool any = false;
+    for (std::size_t q = 0; q < wall_quads.size(); ++q) {
+      if (*std::min_element(quality.begin() + static_cast<std::ptrdiff_t>(q * layers),
+                            quality.begin() + static_cast<std::ptrdiff_t>((q + 1) * layers)) >= kLeastQuality)
+        continue;
+      for (int v : wall_quads[q]) scale[slot[v]] = std::min(scale[slot[v]], 1.0) * kThinning;
+      any = true;
+    }
+    if (!any) break;
+    // Spread over the neighbours, so that a thinned patch slopes instead of stepping (a step
+    // shears the hexes beside it).
+    smooth(scale, neighbours, 2);
+    for (std::size_t i = 0; i < n; ++i) offset[i] = full_offset[i] * scale[i];
+  }
+  std::vector<char> thinned(n, 0);
+  for (std::size_t i = 0; i < n; ++i) thinned[i] = scale[i] < 0.999;
+  for (std::size_t i = 0; i < n; ++i) outer_points[i] = inner_points[i] + offset[i] * direction[i];
+  wall.thinned_points = static_cast<int>(std::count(thinned.begin(), thinned.end(), 1));
+
+  // Points: layer j of wall point i is j n + i.
   wall.mesh.points.reserve(n * (layers + 1));
   for (int j = 0; j <= layers; ++j)
     for (std::size_t i = 0; i < n; ++i)
@@ -253,20 +310,44 @@ VesselWallResult build_vessel_wall(const HexResult& lumen, const CenterlineGraph
   const std::vector<double> to_outer = SurfaceLocator(triangulated(outer)).distances(inner_points);
   wall.ratio_min = std::numeric_limits<double>::infinity();
   wall.ratio_max = 0.0;
-  double worst = -1.0;
+  double worst = -1.0, thinnest = 1.0;
+  Vec3 thinnest_at = Vec3::Zero();
   for (std::size_t i = 0; i < n; ++i) {
     const double ratio = to_inner[i] / thickness[i];
     wall.ratio_min = std::min(wall.ratio_min, ratio);
     wall.ratio_max = std::max(wall.ratio_max, ratio);
-    if (std::abs(ratio - 1.0) > worst) {
+    wall.inner_ratio_min = std::min(wall.inner_ratio_min, to_outer[i] / thickness[i]);
+    wall.inner_ratio_max = std::max(wall.inner_ratio_max, to_outer[i] / thickness[i]);
+    if (thinned[i]) {
+      if (ratio < thinnest) {
+        thinnest = ratio;
+        thinnest_at = outer_points[i];
+      }
+    } else if (std::abs(ratio - 1.0) > worst) {
       worst = std::abs(ratio - 1.0);
       wall.worst_ratio_at = outer_points[i];
     }
-    wall.inner_ratio_min = std::min(wall.inner_ratio_min, to_outer[i] / thickness[i]);
-    wall.inner_ratio_max = std::max(wall.inner_ratio_max, to_outer[i] / thickness[i]);
   }
+  if (wall.thinned_points > 0)
+    wall.warnings.push_back(std::to_string(wall.thinned_points) + " of " + std::to_string(n) +
+                            " wall points thinned where the lumen's wall is more concave than the wall is thick "
+                            "(its hexes would fold), to " +
+                            percent(thinnest) + " of the thickness asked for at the thinnest, at " +
+                            format_position(thinnest_at));
 
   char text[320];
+  if (const auto poor = static_cast<std::size_t>(std::count_if(wall.scaled_jacobian.begin(), wall.scaled_jacobian.end(),
+                                                               [](double sj) { return sj < kLeastQuality; }));
+      poor > wall.quality.inverted) {
+    const auto bad = std::min_element(wall.scaled_jacobian.begin(), wall.scaled_jacobian.end());
+    Vec3 centre = Vec3::Zero();
+    for (int v : wall.mesh.hexes[static_cast<std::size_t>(bad - wall.scaled_jacobian.begin())])
+      centre += wall.mesh.points[v] / 8.0;
+    std::snprintf(text, sizeof text,
+                  "%zu wall hexes below a scaled Jacobian of %.1f after thinning, the worst %.3f at %s", poor,
+                  kLeastQuality, *bad, format_position(centre).c_str());
+    wall.warnings.emplace_back(text);
+  }
   if (wall.quality.inverted > 0) {
     const auto bad = std::min_element(wall.scaled_jacobian.begin(), wall.scaled_jacobian.end());
     const std::size_t h = static_cast<std::size_t>(bad - wall.scaled_jacobian.begin());
@@ -280,8 +361,8 @@ VesselWallResult build_vessel_wall(const HexResult& lumen, const CenterlineGraph
     wall.defects.emplace_back(text);
   }
   if (worst > kThicknessTolerance)
-    wall.defects.push_back("the wall's thickness is " + percent(wall.ratio_min) + " to " + percent(wall.ratio_max) +
-                           " of the one asked for (within " + percent(kThicknessTolerance) +
+    wall.defects.push_back("the wall's thickness is " + percent(1.0 - worst) + " to " + percent(1.0 + worst) +
+                           " of the one asked for off the thinned points (within " + percent(kThicknessTolerance) +
                            " wanted), the farthest off at " + format_position(wall.worst_ratio_at));
   return wall;
 }

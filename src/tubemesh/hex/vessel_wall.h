@@ -49,9 +49,13 @@ struct VesselWallResult {
   /// Each inner point's distance to the outer face over the thickness asked for: above 1 where
   /// the wall is concave, as the outer quads' chords there lie farther out than their corners.
   double inner_ratio_min = std::numeric_limits<double>::infinity(), inner_ratio_max = 0.0;
-  /// What makes the wall unfit for a solver (inverted hexes, a thickness off by more than 2 %),
-  /// one sentence each with counts and the worst place.  Empty: none.
+  /// Wall points whose offset shrank so that the wall's hexes keep a scaled Jacobian of 0.3 (in
+  /// a crotch tighter than the wall is thick).
+  int thinned_points = 0;
+  /// What makes the wall unfit for a solver (inverted hexes; a thickness off by more than 2 %
+  /// away from the thinned points), one sentence each with counts and the worst place.
   std::vector<std::string> defects;
+  std::vector<std::string> warnings;  ///< thinned points, how thin and where
 };
 
 /// \brief The wall's patch names by PatchId: "inner", "outer" and "ring_<name>" for each vessel
@@ -61,9 +65,11 @@ struct VesselWallResult {
 /// \brief A conforming all-hex mesh of the vessel wall: every wall quad of the lumen (PatchId 0,
 /// extensions included) swept outward through `layers` equal hexes to the thickness asked for,
 /// along the wall's normal at each point (its wall quads' area vectors, the offset lengthened so
-/// that the thickness normal to those quads is the one asked), in the end's plane at the rims so
-/// that each ring is flat.  The local radius (for `thickness_radius`) is a wall point's distance
-/// to the centerline, smoothed over the wall's neighbours.  Each hex takes the branch of the
+/// that the thickness normal to those quads is the one asked, then corrected by the thickness
+/// measured), in the end's plane at the rims so that each ring is flat; thinner where the
+/// wall's hexes would fall below a scaled Jacobian of 0.3.  The local radius (for
+/// `thickness_radius`) is the centerline's (its nodes' radii, linearly along the edge) nearest
+/// a wall point, smoothed over the wall's neighbours.  Each hex takes the branch of the
 /// lumen hex under its wall quad.
 /// \pre `lumen` is a finished hex mesh (boundary quads outward, PatchIds, ends)
 /// \throw InvalidInputError for options out of range; NotMeshableError when the local radius is

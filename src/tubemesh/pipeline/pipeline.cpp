@@ -360,6 +360,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
       write_wall_files(staging, wall, names, options.output);
       return wall;
     });
+    for (const std::string& warning : result.wall->warnings) progress.warning("wall: " + warning);
     result.report["wall"] = wall_report(*result.wall, options.wall, wall_patch_names(names));
     progress.note("wall: " + result.report["wall"].dump());
   }

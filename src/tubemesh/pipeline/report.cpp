@@ -296,8 +296,10 @@ nlohmann::json wall_report(const VesselWallResult& wall, const VesselWallOptions
         {"median", quality.median},
         {"max", quality.max},
         {"fraction_above_0.5", quality.fraction_above_half}}},
+      {"thinned_points", wall.thinned_points},
       {"patches", patches},
-      {"defects", wall.defects}};
+      {"defects", wall.defects},
+      {"warnings", wall.warnings}};
 }
 
 nlohmann::json timings_report(const Timings& timings) {
