@@ -246,9 +246,11 @@ VesselWallResult build_vessel_wall(const HexResult& lumen, const CenterlineGraph
       any = true;
     }
     if (!any) break;
-    // Spread over the neighbours, so that a thinned patch slopes instead of stepping (a step
-    // shears the hexes beside it).
-    smooth(scale, neighbours, 2);
+    // Spread over the neighbours (never thickening), so that a thinned patch slopes instead of
+    // stepping (a step shears the hexes beside it).
+    std::vector<double> spread = scale;
+    smooth(spread, neighbours, 2);
+    for (std::size_t i = 0; i < n; ++i) scale[i] = std::min(scale[i], spread[i]);
     for (std::size_t i = 0; i < n; ++i) offset[i] = full_offset[i] * scale[i];
   }
   std::vector<char> thinned(n, 0);
