@@ -41,25 +41,6 @@ struct MeshArgs {
   PipelineOptions options;
 };
 
-/// "--first-layer": a thickness in the input's units, or "<fraction>r" of the local radius.
-void parse_first_layer(const std::string& text, WallLayerOptions& layers) {
-  if (text.empty()) return;
-  const bool relative = text.back() == 'r' || text.back() == 'R';
-  const std::string number = relative ? text.substr(0, text.size() - 1) : text;
-  std::size_t used = 0;
-  double value = 0.0;
-  try {
-    value = std::stod(number, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != number.size() || number.empty() || !(value > 0.0) || !std::isfinite(value) || (relative && value >= 1.0))
-    throw InvalidInputError("usage", "--first-layer: '" + text +
-                                         "' is neither a positive thickness (0.02) nor a fraction below 1 of the "
-                                         "local radius (0.01r)");
-  (relative ? layers.first_layer_radius : layers.first_layer) = value;
-}
-
 /// A number that is all of `text`, or nothing.
 std::optional<double> whole_number(const std::string& text) {
   std::size_t used = 0;
@@ -100,16 +81,18 @@ void parse_extend(const std::string& text, FlowExtensionOptions& extensions) {
   }
 }
 
-/// "--wall-thickness": in the input's units, or "<fraction>r" of the local radius.
-void parse_wall_thickness(const std::string& text, VesselWallOptions& wall) {
+/// A thickness option's value (`flag` "--first-layer", "--wall-thickness"): in the input's
+/// units into `absolute`, or "<fraction>r" of the local radius into `relative`; `examples` shows
+/// both forms in the refusal.
+void parse_thickness(const std::string& text, const std::string& flag, const std::string& examples, double& absolute,
+                     double& relative) {
   if (text.empty()) return;
-  const bool relative = text.back() == 'r' || text.back() == 'R';
-  const std::optional<double> value = whole_number(relative ? text.substr(0, text.size() - 1) : text);
-  if (!value || !(*value > 0.0) || (relative && *value >= 1.0))
-    throw InvalidInputError("usage", "--wall-thickness: '" + text +
-                                         "' is neither a positive thickness (0.1) nor a fraction below 1 of the "
-                                         "local radius (0.15r)");
-  (relative ? wall.thickness_radius : wall.thickness) = *value;
+  const bool by_radius = text.back() == 'r' || text.back() == 'R';
+  const std::optional<double> value = whole_number(by_radius ? text.substr(0, text.size() - 1) : text);
+  if (!value || !(*value > 0.0) || (by_radius && *value >= 1.0))
+    throw InvalidInputError("usage", flag + ": '" + text + "' is neither a positive thickness nor a fraction below 1 " +
+                                         "of the local radius (" + examples + ")");
+  (by_radius ? relative : absolute) = *value;
 }
 
 struct ExampleArgs {
@@ -407,13 +390,11 @@ int main(int argc, char** argv) {
   Progress progress(quiet);
   try {
     if (mesh_cmd->parsed()) {
-      parse_first_layer(mesh.first_layer, mesh.options.hex.layers);
+      parse_thickness(mesh.first_layer, "--first-layer", "0.02 or 0.01r", mesh.options.hex.layers.first_layer,
+                      mesh.options.hex.layers.first_layer_radius);
       parse_extend(mesh.extend, mesh.options.hex.extensions);
-      parse_wall_thickness(mesh.wall_thickness, mesh.options.wall);
-      if (mesh.wall_layers) {
-        if (mesh.wall_thickness.empty()) throw InvalidInputError("usage", "--wall-layers needs --wall-thickness T");
-        mesh.options.wall.layers = *mesh.wall_layers;
-      }
+      parse_thickness(mesh.wall_thickness, "--wall-thickness", "0.1 or 0.15r", mesh.options.wall.thickness,
+                      mesh.options.wall.thickness_radius);
       const auto asked = [&](const char* format) {
         return std::find(mesh.formats.begin(), mesh.formats.end(), format) != mesh.formats.end();
       };
@@ -422,6 +403,14 @@ int main(int argc, char** argv) {
       mesh.options.output.foam = asked("foam");
       mesh.options.output.inp = asked("inp");
       mesh.options.output.exo = asked("exo");
+      if (!mesh.wall_thickness.empty() && !(asked("vtu") || asked("msh") || asked("inp") || asked("exo")))
+        throw InvalidInputError("usage",
+                                "--wall-thickness: the vessel wall is written as vtu, msh, inp or exo, and "
+                                "--formats asks for none of them");
+      if (mesh.wall_layers) {
+        if (mesh.wall_thickness.empty()) throw InvalidInputError("usage", "--wall-layers needs --wall-thickness T");
+        mesh.options.wall.layers = *mesh.wall_layers;
+      }
       mesh.options.parameterization.block_core = mesh.core == "ogrid";
       if (!mesh.first_layer.empty() && mesh.options.hex.layers.layers == 0)
         throw InvalidInputError("usage", "--first-layer needs --layers N");
