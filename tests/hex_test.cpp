@@ -791,11 +791,44 @@ TEST(HexVesselWall, ATooThickWallThinsWhereItWouldFoldAndSaysWhere) {
   EXPECT_GE(wall.quality.min, 0.3);
   EXPECT_GT(wall.thinned_points, 0);
   EXPECT_LT(wall.ratio_min, 0.98);
-  EXPECT_TRUE(wall.defects.empty());  // thinned, not off where it could be as asked
+  // Thinned, not off where it could be as asked; in the gap between the children at the
+  // crotch the two children's walls meet and overlap, and are counted.
+  for (const std::string& defect : wall.defects) EXPECT_NE(defect.find("overlap"), std::string::npos) << defect;
   ASSERT_EQ(wall.warnings.size(), 1u);
   EXPECT_NE(wall.warnings[0].find("thinned"), std::string::npos) << wall.warnings[0];
-  std::printf("wall y at 0.5r: %d of %d points thinned, to %.3f of the request at the thinnest, scaled Jacobian %.3f\n",
-              wall.thinned_points, wall.shared_points, wall.ratio_min, wall.quality.min);
+  std::printf(
+      "wall y at 0.5r: %d of %d points thinned, to %.3f of the request at the thinnest, scaled Jacobian %.3f, "
+      "%d outer points overlapping\n",
+      wall.thinned_points, wall.shared_points, wall.ratio_min, wall.quality.min, wall.overlapping_points);
+}
+
+TEST(HexVesselWall, AWallThatRunsIntoAnotherVesselIsADefect) {
+  // Two copies of the cylinder (radius about 1), their axes 2.1 apart: a wall of 0.2 overlaps.
+  const HexRun run = meshed(testing::soup_of(synth::make_example("cylinder").surface));
+  HexResult twins = run.hex;
+  const int offset = static_cast<int>(twins.mesh.points.size());
+  for (const Vec3& p : run.hex.mesh.points) twins.mesh.points.push_back(p + Vec3(2.1, 0.0, 0.0));
+  for (auto hex : run.hex.mesh.hexes) {
+    for (int& v : hex) v += offset;
+    twins.mesh.hexes.push_back(hex);
+  }
+  twins.hex_branch.insert(twins.hex_branch.end(), run.hex.hex_branch.begin(), run.hex.hex_branch.end());
+  for (std::size_t q = 0; q < run.hex.boundary.quads.size(); ++q) {
+    auto quad = run.hex.boundary.quads[q];
+    for (int& v : quad) v += offset;
+    twins.boundary.quads.push_back(quad);
+    twins.boundary_patch.push_back(run.hex.boundary_patch[q]);
+  }
+  twins.boundary.points = twins.mesh.points;
+  VesselWallOptions options;
+  options.thickness = 0.2;
+  const VesselWallResult wall = build_vessel_wall(twins, run.decomposition.centerline.graph, options);
+  EXPECT_GT(wall.overlapping_points, 0);
+  ASSERT_FALSE(wall.defects.empty());
+  EXPECT_NE(wall.defects[0].find("overlap"), std::string::npos) << wall.defects[0];
+  // Where it overlaps, x is between the two: 1 < x < 1.1.
+  EXPECT_GT(wall.first_overlap_at.x(), 0.9);
+  EXPECT_LT(wall.first_overlap_at.x(), 1.2);
 }
 
 TEST(HexVesselWall, OptionsOutOfRangeAreRefused) {

@@ -163,26 +163,56 @@ VesselWallResult build_vessel_wall(const HexResult& lumen, const CenterlineGraph
       face_normals[slot[v]].push_back(area);
     }
   }
-  std::vector<Vec3> direction(n);
-  for (std::size_t i = 0; i < n; ++i) direction[i] = area_sum[i].normalized();
-  smooth(direction, neighbours, kDirectionSmoothing);
-  std::vector<double> stretch(n, 1.0);  // offset length over thickness
-  for (std::size_t i = 0; i < n; ++i) {
-    Vec3 d = direction[i];
+  // A direction in the end's plane at a rim; and the offset's length over the thickness normal
+  // to the point's quads.
+  const auto in_plane = [&](std::size_t i, Vec3 d) {
     if (rim_end[i] > 0) {
       const Vec3 e = end_normal(rim_end[i]);
       d -= d.dot(e) * e;
     }
     if (!(d.norm() > 1e-6))
       throw NotMeshableError(kStage, "the wall has no outward direction at " + format_position(p[wall.lumen_point[i]]));
-    direction[i] = d.normalized();
+    return Vec3(d.normalized());
+  };
+  const auto stretch_of = [&](std::size_t i, const Vec3& d) {
     double cosine = 0.0, total = 0.0;
     for (const Vec3& a : face_normals[i]) {
-      cosine += direction[i].dot(a);
+      cosine += d.dot(a);
       total += a.norm();
     }
-    stretch[i] = 1.0 / std::max(0.5, cosine / total);
-  }
+    return 1.0 / std::max(0.5, cosine / total);
+  };
+  std::vector<Vec3> direction(n);
+  for (std::size_t i = 0; i < n; ++i) direction[i] = area_sum[i].normalized();
+  smooth(direction, neighbours, kDirectionSmoothing);
+  for (std::size_t i = 0; i < n; ++i) direction[i] = in_plane(i, direction[i]);
+
+  const int layers = options.layers;
+  // Each quad's hexes, their least scaled Jacobian, with the offsets `length`.
+  const auto least_quality = [&](const std::vector<double>& length) {
+    HexMesh trial;
+    for (int j = 0; j <= layers; ++j)
+      for (std::size_t i = 0; i < n; ++i)
+        trial.points.push_back(p[wall.lumen_point[i]] + (static_cast<double>(j) / layers * length[i]) * direction[i]);
+    const int m = static_cast<int>(n);
+    for (const auto& q : wall_quads)
+      for (int j = 0; j < layers; ++j) {
+        const int a = slot[q[0]] + j * m, b = slot[q[1]] + j * m, c = slot[q[2]] + j * m, d = slot[q[3]] + j * m;
+        trial.hexes.push_back({a, b, c, d, a + m, b + m, c + m, d + m});
+      }
+    const std::vector<double> quality = scaled_jacobians(trial);
+    std::vector<double> least(wall_quads.size());
+    for (std::size_t q = 0; q < wall_quads.size(); ++q)
+      least[q] = *std::min_element(quality.begin() + static_cast<std::ptrdiff_t>(q * layers),
+                                   quality.begin() + static_cast<std::ptrdiff_t>((q + 1) * layers));
+    return least;
+  };
+  // The hexes as thin as can be are as good as their quad and the directions' tilt make them.
+  std::vector<double> thin(n);
+  for (std::size_t i = 0; i < n; ++i) thin[i] = 1e-6 * std::sqrt(area_sum[i].norm());
+  const std::vector<double> limit = least_quality(thin);
+  std::vector<double> stretch(n);
+  for (std::size_t i = 0; i < n; ++i) stretch[i] = stretch_of(i, direction[i]);
 
   // The thickness asked for at each point.
   std::vector<double> thickness(n, options.thickness);
@@ -212,36 +242,37 @@ VesselWallResult build_vessel_wall(const HexResult& lumen, const CenterlineGraph
     inner_surface = triangulated(inner);
   }
   const SurfaceLocator inner_locator(inner_surface);
+  // An outer point whose nearest point of the lumen faces away from the direction it left in
+  // has run into another part of the vessel (two vessels closer than twice the wall is thick:
+  // their walls overlap); where the lumen is only concave, the nearest faces along.
+  const auto elsewhere = [&](std::size_t i, const SurfacePoint& nearest) {
+    const auto& [a, b, c] = inner_surface.triangles[static_cast<std::size_t>(nearest.triangle)];
+    const Vec3 normal =
+        (inner_surface.points[b] - inner_surface.points[a]).cross(inner_surface.points[c] - inner_surface.points[a]);
+    return normal.dot(direction[i]) < 0.0;
+  };
   for (int round = 0; round <= kThicknessRounds; ++round) {
     for (std::size_t i = 0; i < n; ++i) outer_points[i] = inner_points[i] + offset[i] * direction[i];
     if (round == kThicknessRounds) break;
-    const std::vector<double> distance = inner_locator.distances(outer_points);
-    for (std::size_t i = 0; i < n; ++i)
-      if (distance[i] > 0.0) offset[i] *= std::clamp(thickness[i] / distance[i], 0.8, 1.25);
+    const std::vector<SurfacePoint> nearest = inner_locator.nearest(outer_points);
+    for (std::size_t i = 0; i < n; ++i) {
+      const double distance = (nearest[i].point - outer_points[i]).norm();
+      if (distance > 0.0 && !elsewhere(i, nearest[i])) offset[i] *= std::clamp(thickness[i] / distance, 0.8, 1.25);
+    }
   }
 
   // Where a wall quad's hexes would come out poor (the rays from a crotch tighter than the wall
   // is thick converge), its points' offsets shrink, and the thickness falls short there.
-  const int layers = options.layers;
+  // Thinning cannot make a quad's hexes better than their thin limit: it aims at 0.9 of it.
+  std::vector<double> aim(limit);
+  for (double& value : aim) value = std::min(kLeastQuality, 0.9 * value);
   const std::vector<double> full_offset = offset;
   std::vector<double> scale(n, 1.0);
   for (int round = 0; round < kThinningRounds; ++round) {
-    HexMesh trial;
-    for (int j = 0; j <= layers; ++j)
-      for (std::size_t i = 0; i < n; ++i)
-        trial.points.push_back(inner_points[i] + (static_cast<double>(j) / layers * offset[i]) * direction[i]);
-    const int m = static_cast<int>(n);
-    for (const auto& q : wall_quads)
-      for (int j = 0; j < layers; ++j) {
-        const int a = slot[q[0]] + j * m, b = slot[q[1]] + j * m, c = slot[q[2]] + j * m, d = slot[q[3]] + j * m;
-        trial.hexes.push_back({a, b, c, d, a + m, b + m, c + m, d + m});
-      }
-    const std::vector<double> quality = scaled_jacobians(trial);
+    const std::vector<double> quality = least_quality(offset);
     bool any = false;
     for (std::size_t q = 0; q < wall_quads.size(); ++q) {
-      if (*std::min_element(quality.begin() + static_cast<std::ptrdiff_t>(q * layers),
-                            quality.begin() + static_cast<std::ptrdiff_t>((q + 1) * layers)) >= kLeastQuality)
-        continue;
+      if (quality[q] >= aim[q]) continue;
       for (int v : wall_quads[q]) scale[slot[v]] = std::min(scale[slot[v]], 1.0) * kThinning;
       any = true;
     }
@@ -308,14 +339,18 @@ VesselWallResult build_vessel_wall(const HexResult& lumen, const CenterlineGraph
   outer.points = wall.mesh.points;
   for (std::size_t q = 0; q < wall.boundary.quads.size(); ++q)
     if (wall.boundary_patch[q] == kWallOuter) outer.quads.push_back(wall.boundary.quads[q]);
-  const std::vector<double> to_inner = inner_locator.distances(outer_points);
+  const std::vector<SurfacePoint> nearest_inner = inner_locator.nearest(outer_points);
   const std::vector<double> to_outer = SurfaceLocator(triangulated(outer)).distances(inner_points);
   wall.ratio_min = std::numeric_limits<double>::infinity();
   wall.ratio_max = 0.0;
   double worst = -1.0, thinnest = 1.0;
   Vec3 thinnest_at = Vec3::Zero();
   for (std::size_t i = 0; i < n; ++i) {
-    const double ratio = to_inner[i] / thickness[i];
+    if (elsewhere(i, nearest_inner[i])) {
+      if (wall.overlapping_points++ == 0) wall.first_overlap_at = outer_points[i];
+      continue;
+    }
+    const double ratio = (nearest_inner[i].point - outer_points[i]).norm() / thickness[i];
     wall.ratio_min = std::min(wall.ratio_min, ratio);
     wall.ratio_max = std::max(wall.ratio_max, ratio);
     wall.inner_ratio_min = std::min(wall.inner_ratio_min, to_outer[i] / thickness[i]);
@@ -350,6 +385,11 @@ VesselWallResult build_vessel_wall(const HexResult& lumen, const CenterlineGraph
                   kLeastQuality, *bad, format_position(centre).c_str());
     wall.warnings.emplace_back(text);
   }
+  if (wall.overlapping_points > 0)
+    wall.defects.push_back(std::to_string(wall.overlapping_points) +
+                           " outer wall points lie nearer another part of the lumen than their own (two vessels "
+                           "closer than twice the wall is thick: their walls overlap), the first at " +
+                           format_position(wall.first_overlap_at));
   if (wall.quality.inverted > 0) {
     const auto bad = std::min_element(wall.scaled_jacobian.begin(), wall.scaled_jacobian.end());
     const std::size_t h = static_cast<std::size_t>(bad - wall.scaled_jacobian.begin());

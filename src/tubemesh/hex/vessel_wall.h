@@ -52,8 +52,13 @@ struct VesselWallResult {
   /// Wall points whose offset shrank so that the wall's hexes keep a scaled Jacobian of 0.3 (in
   /// a crotch tighter than the wall is thick).
   int thinned_points = 0;
-  /// What makes the wall unfit for a solver (inverted hexes; a thickness off by more than 2 %
-  /// away from the thinned points), one sentence each with counts and the worst place.
+  /// Outer points nearer to another part of the lumen than to where they left it: the wall runs
+  /// into another vessel there (not counted in the ratios).
+  int overlapping_points = 0;
+  Vec3 first_overlap_at = Vec3::Zero();
+  /// What makes the wall unfit for a solver (inverted hexes; a wall running into another vessel;
+  /// a thickness off by more than 2 % away from the thinned points), one sentence each with
+  /// counts and the worst place.
   std::vector<std::string> defects;
   std::vector<std::string> warnings;  ///< thinned points, how thin and where
 };

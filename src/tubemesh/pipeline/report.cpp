@@ -297,6 +297,7 @@ nlohmann::json wall_report(const VesselWallResult& wall, const VesselWallOptions
         {"max", quality.max},
         {"fraction_above_0.5", quality.fraction_above_half}}},
       {"thinned_points", wall.thinned_points},
+      {"overlapping_points", wall.overlapping_points},
       {"patches", patches},
       {"defects", wall.defects},
       {"warnings", wall.warnings}};
