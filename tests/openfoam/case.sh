@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 #
 # The OpenFOAM case tubemesh writes (--formats foam), run as written: meshes the Y bifurcation
-# example, checks the case with checkMesh -allGeometry -allTopology, its patches (walls of type
+# example, checks the case with checkMesh -allGeometry -allTopology (and its counts of points,
+# cells and boundary faces against report.json's), its patches (walls of type
 # wall, the inlet and outlets of type patch, named as in report.json), runs simpleFoam on it
 # until every initial residual is under 1e-5, and compares the flow into the inlet with the flow
 # out of the outlets (the case's flowRatePatch function objects).
@@ -53,6 +54,18 @@ verdict=$(grep -E '^ *(Mesh OK\.|Failed [0-9]+ mesh checks\.)' "$work/log.checkM
 cells=$(sed -n 's/^ *cells: *\([0-9]*\).*/\1/p' "$work/log.checkMesh" | head -1)
 non_orth=$(sed -n 's/.*Mesh non-orthogonality Max: *\([^ ]*\).*/\1/p' "$work/log.checkMesh" | head -1)
 echo "case: checkMesh: ${verdict:-no verdict} ($cells cells, max non-orthogonality ${non_orth:-?})"
+# The same counts as the report: points, cells, boundary faces (faces - internal faces).
+python3 - "$work/mesh/report.json" "$work/log.checkMesh" <<'PYEOF' || fail "checkMesh's counts differ from report.json's"
+import json, re, sys
+hexes = json.load(open(sys.argv[1]))['hex']
+log = open(sys.argv[2]).read()
+count = {k: int(re.search(r'^\s*%s:\s*(\d+)' % k, log, re.M).group(1)) for k in ('points', 'faces', 'internal faces', 'cells')}
+ours = {'points': hexes['points'], 'cells': hexes['count'], 'boundary faces': hexes['boundary_quads']}
+theirs = {'points': count['points'], 'cells': count['cells'], 'boundary faces': count['faces'] - count['internal faces']}
+print('case: checkMesh reads %(points)d points, %(cells)d cells, %(boundary faces)d boundary faces' % theirs)
+if ours != theirs:
+    raise SystemExit('case: report.json has %s' % ours)
+PYEOF
 [[ $verdict == "Mesh OK." ]] || {
   grep -E '^ *\*\*\*' "$work/log.checkMesh" >&2 || true
   fail "checkMesh does not say Mesh OK (see $work/log.checkMesh)"
