@@ -51,7 +51,7 @@ add_test(NAME CalculiX.TheTubeUnderAxialPressure
                  ${CMAKE_CURRENT_BINARY_DIR}/calculix/uniaxial --levels 1)
 set_tests_properties(CalculiX.TheTubeUnderAxialPressure PROPERTIES TIMEOUT 600)
 # The vessel-wall mesh (--wall-thickness) solved by CalculiX: the pressurised thick-walled tube,
-# every element's hoop stress within 2 % of Lame's.
+# every element's hoop stress (but the 6 on the three pins) within 2 % of Lame's.
 add_test(NAME CalculiX.TheWallUnderInnerPressureIsLames
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/calculix/lame.sh $<TARGET_FILE:tubemesh_cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/calculix/lame --wall-thickness 0.25 --wall-layers 4)

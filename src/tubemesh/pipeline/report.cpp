@@ -18,6 +18,13 @@ nlohmann::json min_median_max(double min, double median, double max) {
   return {{"min", min}, {"median", median}, {"max", max}};
 }
 
+/// A hex mesh's scaled Jacobian: min, median, max and the fraction above 0.5.
+nlohmann::json hex_quality_json(const QualitySummary& quality) {
+  nlohmann::json json = min_median_max(quality.min, quality.median, quality.max);
+  json["fraction_above_0.5"] = quality.fraction_above_half;
+  return json;
+}
+
 }  // namespace
 
 nlohmann::json input_report(const std::filesystem::path& input, const RepairResult& repaired) {
@@ -214,11 +221,7 @@ nlohmann::json hex_report(const HexResult& hex, const HexOptions& options,
   return {{"count", hex.mesh.hexes.size()},
           {"points", hex.mesh.points.size()},
           {"inverted", quality.inverted},
-          {"scaled_jacobian",
-           {{"min", quality.min},
-            {"median", quality.median},
-            {"max", quality.max},
-            {"fraction_above_0.5", quality.fraction_above_half}}},
+          {"scaled_jacobian", hex_quality_json(quality)},
           {"levels", hex.levels},
           {"levels_requested", options.levels},
           {"levels_stopped", hex.levels_stopped},
@@ -291,11 +294,7 @@ nlohmann::json wall_report(const VesselWallResult& wall, const VesselWallOptions
       {"thickness_inner_ratio_min", wall.inner_ratio_min},
       {"thickness_inner_ratio_max", wall.inner_ratio_max},
       {"inverted", quality.inverted},
-      {"scaled_jacobian",
-       {{"min", quality.min},
-        {"median", quality.median},
-        {"max", quality.max},
-        {"fraction_above_0.5", quality.fraction_above_half}}},
+      {"scaled_jacobian", hex_quality_json(quality)},
       {"thinned_points", wall.thinned_points},
       {"overlapping_points", wall.overlapping_points},
       {"patches", patches},
