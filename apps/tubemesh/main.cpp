@@ -198,7 +198,8 @@ int main(int argc, char** argv) {
   app.footer(
       "Exit codes: 0 success; 1 internal error; 2 bad usage, unreadable or invalid input; 3 valid input that "
       "cannot be meshed; 4 meshed with defects (inverted hexes, a wall beyond --max-distance, faces a solver "
-      "refuses): the files are written for inspection, report.json lists them, one line says so even under -q.");
+      "refuses, a vessel wall that folds, overlaps or misses its thickness): the files are written for inspection, "
+      "report.json lists them, one line says so even under -q.");
   app.require_subcommand(1);
   bool quiet = false;
   app.add_flag("-q,--quiet", quiet, "no progress lines on stderr");
