@@ -56,6 +56,11 @@ add_test(NAME CalculiX.TheWallUnderInnerPressureIsLames
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/calculix/lame.sh $<TARGET_FILE:tubemesh_cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/calculix/lame --wall-thickness 0.25 --wall-layers 4)
 set_tests_properties(CalculiX.TheWallUnderInnerPressureIsLames PROPERTIES TIMEOUT 600)
+# SIGINT and SIGTERM mid-run: exit 128 + the signal, one line, no staging folder or earlier result left.
+add_test(NAME Cli.ASignalLeavesNoResultAndExits128PlusIt
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/signals.sh $<TARGET_FILE:tubemesh_cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/cli/signals)
+set_tests_properties(Cli.ASignalLeavesNoResultAndExits128PlusIt PROPERTIES TIMEOUT 300)
 # meshio (python3-meshio) reads hex.* and wall.* (vtu, msh, inp, exo), and VTK's Exodus reader
 # (python3-vtk9) the .exo files, with the report's counts and patches.
 add_test(NAME Formats.MeshioReadsEveryVolumeFormat

@@ -18,6 +18,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <set>
 #include <sstream>
 
 #include "test_support.h"
@@ -590,6 +591,35 @@ TEST(Cli, FlowExtensionsAndAVesselWallAreAskedPerEndAndInUnitsOrByTheRadius) {
     EXPECT_EQ(lines_of(refused.stderr_text).size(), 1u) << refused.stderr_text;
     EXPECT_FALSE(std::filesystem::exists(dir / "bad" / "report.json"));
   }
+}
+
+TEST(Cli, WhatOutdirHoldsAfterAnyRunIsThatRunsOnly) {
+  const auto dir = fresh_temp_dir("cli_stale");
+  const auto input = dir / "y.stl";
+  ASSERT_EQ(run_cli("example y -o " + quoted(input) + " -q").exit_code, 0);
+  const auto out = dir / "out";
+  const auto listing = [&] {
+    std::set<std::string> names;
+    for (const auto& entry : std::filesystem::directory_iterator(out)) names.insert(entry.path().filename().string());
+    return names;
+  };
+  ASSERT_EQ(run_cli("mesh " + quoted(input) + " -o " + quoted(out) + " --levels 1 --formats vtu,msh,foam -q").exit_code,
+            0);
+  EXPECT_TRUE(listing().count("hex.vtu") && listing().count("openfoam"));
+  // A user's own file stays; a staging folder a killed run left goes.
+  std::ofstream(out / "notes.txt") << "mine\n";
+  std::filesystem::create_directory(out / ".tubemesh-partial-4194303");
+  ASSERT_EQ(run_cli("mesh " + quoted(input) + " -o " + quoted(out) + " --stop-after centerline -q").exit_code, 0);
+  EXPECT_EQ(listing(), (std::set<std::string>{"centerline.vtp", "notes.txt", "repaired.vtp", "report.json"}));
+  // A run that fails after it started leaves none of the earlier results.
+  const auto failed = run_cli("mesh " + quoted(input) + " -o " + quoted(out) + " --inlet 9 -q");
+  ASSERT_EQ(failed.exit_code, 2) << failed.stderr_text;
+  EXPECT_EQ(listing(), (std::set<std::string>{"notes.txt"}));
+  // An input among the results' names, meshed into its own folder, is not removed.
+  ASSERT_EQ(run_cli("mesh " + quoted(input) + " -o " + quoted(out) + " --stop-after surface -q").exit_code, 0);
+  ASSERT_EQ(run_cli("mesh " + quoted(out / "surface.vtp") + " -o " + quoted(out) + " --stop-after repair -q").exit_code,
+            0);
+  EXPECT_TRUE(std::filesystem::exists(out / "surface.vtp"));
 }
 
 TEST(Cli, QualityOfAHexAndQuadFile) {

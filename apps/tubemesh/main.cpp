@@ -2,6 +2,8 @@
 // The command line: flags -> options -> library calls; exception type -> exit code.
 // Exit codes: 0 success, 1 internal error, 2 bad usage or invalid input, 3 not meshable,
 // 4 meshed with defects (the files are written for inspection).
+#include <pthread.h>
+#include <signal.h>
 #include <CLI/CLI.hpp>
 
 #include <cmath>
@@ -9,11 +11,13 @@
 #include <filesystem>
 #include <iostream>
 #include <optional>
+#include <thread>
 
 #include "tubemesh/core/batch_allocation.h"
 #include "tubemesh/core/error.h"
 #include "tubemesh/io/read_cells.h"
 #include "tubemesh/io/write_mesh.h"
+#include "tubemesh/pipeline/output_staging.h"
 #include "tubemesh/pipeline/pipeline.h"
 #include "tubemesh/quality/scaled_jacobian.h"
 #include "tubemesh/synth/examples.h"
@@ -21,6 +25,22 @@
 namespace {
 
 using namespace tubemesh;
+
+/// SIGINT, SIGTERM and SIGHUP go to one thread, which removes the staging folders and exits
+/// with 128 + the signal (every other thread, TBB's included, starts with them blocked).
+void watch_signals() {
+  sigset_t signals;
+  sigemptyset(&signals);
+  for (int signal : {SIGINT, SIGTERM, SIGHUP}) sigaddset(&signals, signal);
+  if (pthread_sigmask(SIG_BLOCK, &signals, nullptr) != 0) return;
+  std::thread([signals] {
+    int signal = 0;
+    if (sigwait(&signals, &signal) != 0) return;
+    tubemesh::abandon_staging();
+    std::fprintf(stderr, "tubemesh: error: interrupted by SIG%s: no result written\n", sigabbrev_np(signal));
+    std::_Exit(128 + signal);
+  }).detach();
+}
 
 int fail(int code, const std::string& what) {
   std::fprintf(stderr, "tubemesh: error: %s\n", what.c_str());
@@ -191,6 +211,7 @@ int run_quality(const std::filesystem::path& file) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  watch_signals();
   tubemesh::use_batch_allocation();
   CLI::App app{"tubemesh: structured all-quad and all-hex meshes of tubular surfaces (vessel trees, pipes)",
                "tubemesh"};

@@ -1,23 +1,63 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tubemesh/pipeline/output_staging.h"
 
-#include <algorithm>
-
+#include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <fstream>
+#include <mutex>
 
 #include "tubemesh/core/error.h"
 
 namespace tubemesh {
+namespace {
 
-OutputStaging::OutputStaging(std::filesystem::path output_dir) : output_dir_(std::move(output_dir)) {
+constexpr const char* kStagingPrefix = ".tubemesh-partial-";
+
+// The live staging folders, for abandon_staging; held while a commit moves files.
+std::mutex& registry_mutex() {
+  static std::mutex mutex;
+  return mutex;
+}
+std::vector<std::filesystem::path>& registry() {
+  static std::vector<std::filesystem::path> folders;
+  return folders;
+}
+
+/// Removes the staging folders in `output_dir` whose process is gone (a run killed by SIGKILL).
+void remove_dead_staging(const std::filesystem::path& output_dir) {
+  std::error_code error;
+  for (const auto& entry : std::filesystem::directory_iterator(output_dir, error)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(kStagingPrefix, 0) != 0) continue;
+    const std::string pid = name.substr(std::string(kStagingPrefix).size());
+    if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    if (::kill(static_cast<pid_t>(std::stol(pid)), 0) == 0 || errno == EPERM) continue;  // alive
+    std::error_code ignored;
+    std::filesystem::remove_all(entry.path(), ignored);
+  }
+}
+
+}  // namespace
+
+void abandon_staging() {
+  registry_mutex().lock();  // never released: the process exits
+  for (const auto& folder : registry()) {
+    std::error_code ignored;
+    std::filesystem::remove_all(folder, ignored);
+  }
+}
+
+OutputStaging::OutputStaging(std::filesystem::path output_dir, const std::vector<std::string>& earlier_results)
+    : output_dir_(std::move(output_dir)) {
   std::error_code error;
   std::filesystem::create_directories(output_dir_, error);
   if (error || !std::filesystem::is_directory(output_dir_))
     throw IoError("write", output_dir_.string() + ": cannot create output folder" +
                                (error ? " (" + error.message() + ")" : " (a file of that name exists)"));
-  staging_dir_ = output_dir_ / (".tubemesh-partial-" + std::to_string(::getpid()));
+  staging_dir_ = output_dir_ / (kStagingPrefix + std::to_string(::getpid()));
   std::filesystem::remove_all(staging_dir_, error);
   std::filesystem::create_directory(staging_dir_, error);
   const auto probe = staging_dir_ / ".probe";
@@ -25,11 +65,25 @@ OutputStaging::OutputStaging(std::filesystem::path output_dir) : output_dir_(std
     throw IoError("write", output_dir_.string() + ": output folder is not writable" +
                                (error ? " (" + error.message() + ")" : ""));
   std::filesystem::remove(probe, error);
+  {
+    const std::lock_guard<std::mutex> lock(registry_mutex());
+    registry().push_back(staging_dir_);
+  }
+  remove_dead_staging(output_dir_);
+  for (const std::string& name : earlier_results) {
+    std::filesystem::remove_all(output_dir_ / name, error);
+    if (error)
+      throw IoError("write", (output_dir_ / name).string() + ": cannot remove the earlier run's result (" +
+                                 error.message() + ")");
+  }
 }
 
 OutputStaging::~OutputStaging() {
+  const std::lock_guard<std::mutex> lock(registry_mutex());
   std::error_code ignored;
   std::filesystem::remove_all(staging_dir_, ignored);
+  auto& folders = registry();
+  folders.erase(std::remove(folders.begin(), folders.end(), staging_dir_), folders.end());
 }
 
 std::filesystem::path OutputStaging::file(const std::string& name) {
@@ -48,6 +102,7 @@ std::filesystem::path OutputStaging::folder(const std::string& name) {
 }
 
 void OutputStaging::commit() {
+  const std::lock_guard<std::mutex> lock(registry_mutex());  // a signal's cleanup waits for it
   for (const std::string& name : names_) {
     std::error_code error;
     if (std::filesystem::is_directory(output_dir_ / name, error))

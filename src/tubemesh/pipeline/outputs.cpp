@@ -18,6 +18,14 @@ constexpr double kReynolds = 100.0;
 
 }  // namespace
 
+const std::vector<std::string>& result_names() {
+  static const std::vector<std::string> names{
+      "report.json", "repaired.vtp", "centerline.vtp", "branches.vtp", "contours.vtp", "quad_initial.vtp",
+      "surface.vtp", "hex.vtu",      "boundary.vtp",   "hex.msh",      "hex.inp",      "hex.exo",
+      "openfoam",    "wall.vtu",     "wall.msh",       "wall.inp",     "wall.exo"};
+  return names;
+}
+
 std::vector<std::string> patch_names(const std::vector<EndPatch>& ends, int inlet) {
   int most = 0;
   for (const EndPatch& end : ends) most = std::max(most, end.patch);

@@ -28,6 +28,10 @@ struct OutputOptions {
 /// \throw InvalidInputError (stage "mesh") when `inlet` names no vessel end of the mesh
 [[nodiscard]] std::vector<std::string> patch_names(const std::vector<EndPatch>& ends, int inlet);
 
+/// \brief Every file and folder name a run of `tubemesh mesh` may write into OUTDIR, whatever its
+/// options: what the next run removes first.
+[[nodiscard]] const std::vector<std::string>& result_names();
+
 /// \brief Writes the hex mesh's files that `options` asks for into the staging folder.
 void write_hex_files(OutputStaging& staging, const HexResult& hex, const OutputOptions& options);
 

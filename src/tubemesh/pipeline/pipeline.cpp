@@ -211,7 +211,13 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
   if (std::find(available.begin(), available.end(), last) == available.end())
     throw InvalidInputError("mesh", "stage '" + stage_name(last) + "' is not implemented in this version; available: " +
                                         stage_name(available.front()) + " to " + stage_name(available.back()));
-  OutputStaging staging(output_dir);
+  // The earlier run's results go first, but never the input itself (an earlier surface.vtp
+  // meshed again into the same folder).
+  std::vector<std::string> earlier = result_names();
+  std::error_code same_error;
+  if (std::filesystem::equivalent(input.parent_path().empty() ? "." : input.parent_path(), output_dir, same_error))
+    earlier.erase(std::remove(earlier.begin(), earlier.end(), input.filename().string()), earlier.end());
+  OutputStaging staging(output_dir, earlier);
   const Stopwatch total;
   PipelineResult result;
   Timings timings;
