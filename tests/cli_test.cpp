@@ -24,6 +24,7 @@
 #include "test_support.h"
 #include "tubemesh/core/centerline_graph.h"
 #include "tubemesh/io/write_mesh.h"
+#include "tubemesh/pipeline/outputs.h"
 
 namespace tubemesh {
 namespace {
@@ -615,6 +616,15 @@ TEST(Cli, WhatOutdirHoldsAfterAnyRunIsThatRunsOnly) {
   const auto failed = run_cli("mesh " + quoted(input) + " -o " + quoted(out) + " --inlet 9 -q");
   ASSERT_EQ(failed.exit_code, 2) << failed.stderr_text;
   EXPECT_EQ(listing(), (std::set<std::string>{"notes.txt"}));
+  // Every file and folder the fullest run writes is among the names a run removes.
+  ASSERT_EQ(run_cli("mesh " + quoted(input) + " -o " + quoted(out) +
+                    " --levels 1 --formats vtu,msh,foam,inp,exo --wall-thickness 0.1r --extend 1 -q")
+                .exit_code,
+            0);
+  for (const std::string& name : listing())
+    if (name != "notes.txt")
+      EXPECT_NE(std::find(result_names().begin(), result_names().end(), name), result_names().end()) << name;
+  EXPECT_EQ(listing().size(), result_names().size() + 1);
   // An input among the results' names, meshed into its own folder, is not removed.
   ASSERT_EQ(run_cli("mesh " + quoted(input) + " -o " + quoted(out) + " --stop-after surface -q").exit_code, 0);
   ASSERT_EQ(run_cli("mesh " + quoted(out / "surface.vtp") + " -o " + quoted(out) + " --stop-after repair -q").exit_code,
