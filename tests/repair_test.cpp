@@ -187,6 +187,27 @@ TEST(Repair, RefusesTwoComponentsUnlessAskedForTheLargest) {
   EXPECT_NE(find_repair(r, "keep_largest_component"), nullptr);
 }
 
+TEST(Repair, RefusesASurfaceThatIntersectsItselfSayingHowOftenAndWhere) {
+  // One wall point of a tube pushed through the opposite wall: its triangles cross it.
+  TriangleMesh tube = open_cylinder(12, 16, 1.0, 4.0);
+  std::size_t pushed = 0;
+  for (std::size_t v = 0; v < tube.points.size(); ++v)
+    if (std::abs(tube.points[v].z() - 2.0) < 0.2 && tube.points[v].x() > 0.99) pushed = v;
+  ASSERT_GT(tube.points[pushed].x(), 0.99);
+  tube.points[pushed].x() = -1.5;
+  try {
+    (void)repair_surface(soup_of(tube));
+    FAIL() << "a self-intersecting surface accepted";
+  } catch (const InvalidInputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("intersects itself"), std::string::npos) << what;
+    EXPECT_NE(what.find("pair(s) of triangles"), std::string::npos) << what;
+    EXPECT_NE(what.find("near ("), std::string::npos) << what;
+  }
+  // Untouched, it passes.
+  EXPECT_NO_THROW((void)repair_surface(soup_of(open_cylinder(12, 16, 1.0, 4.0))));
+}
+
 TEST(Repair, RefusesASingleTriangle) {
   PolygonSoup soup;
   soup.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)};

@@ -2,7 +2,9 @@
 #include "tubemesh/repair/repair.h"
 
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
+#include <CGAL/Surface_mesh.h>
 
 #include <algorithm>
 #include <cmath>
@@ -17,6 +19,10 @@ namespace tubemesh {
 namespace {
 
 constexpr const char* kStage = "repair";
+// Crossing triangles at most this many rings of faces apart are a local fold, not two parts of
+// the vessel through each other; the far crossings counted up to kMostFarCrossings.
+constexpr int kFoldRings = 3;
+constexpr std::size_t kMostFarCrossings = 1000;
 
 struct UnionFind {
   std::vector<int> parent;
@@ -307,6 +313,79 @@ int genus_of(const TriangleMesh& mesh, const TriangleAdjacency& adjacency, std::
 
 }  // namespace
 
+/// Whether faces `f` and `g` of `mesh` lie within `rings` rings of faces sharing a vertex.
+bool within_rings(const TriangleMesh& mesh, const std::vector<std::vector<int>>& vertex_faces, int f, int g,
+                  int rings) {
+  std::vector<int> frontier{f}, seen{f};
+  for (int ring = 0; ring < rings && !frontier.empty(); ++ring) {
+    std::vector<int> next;
+    for (int face : frontier)
+      for (int v : mesh.triangles[static_cast<std::size_t>(face)])
+        for (int h : vertex_faces[static_cast<std::size_t>(v)]) {
+          if (h == g) return true;
+          if (std::find(seen.begin(), seen.end(), h) != seen.end()) continue;
+          seen.push_back(h);
+          next.push_back(h);
+        }
+    frontier = std::move(next);
+  }
+  return false;
+}
+
+/// Refuses a surface that crosses itself (two vessels overlapping, a tube bent through itself):
+/// no vessel tree does, and the stages after would mesh both sides into one volume.  Crossings
+/// only of triangles a few rings apart are a local fold of the triangulation, which the fit
+/// smooths over: they are recorded, not refused.
+void check_self_intersections(const TriangleMesh& mesh, std::vector<RepairRecord>& repairs) {
+  using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+  using Mesh = CGAL::Surface_mesh<Kernel::Point_3>;
+  Mesh surface;
+  std::vector<Mesh::Vertex_index> vertex;
+  vertex.reserve(mesh.points.size());
+  for (const Vec3& p : mesh.points) vertex.push_back(surface.add_vertex({p.x(), p.y(), p.z()}));
+  for (const auto& [a, b, c] : mesh.triangles)
+    if (surface.add_face(vertex[a], vertex[b], vertex[c]) == Mesh::null_face())
+      throw InternalError(kStage, "a repaired triangle cannot be added to CGAL's surface mesh");
+  std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> pairs;
+  CGAL::Polygon_mesh_processing::self_intersections<CGAL::Parallel_if_available_tag>(faces(surface), surface,
+                                                                                     std::back_inserter(pairs));
+  if (pairs.empty()) return;
+  std::sort(pairs.begin(), pairs.end());
+  std::vector<std::vector<int>> vertex_faces(mesh.points.size());
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
+    for (int v : mesh.triangles[f]) vertex_faces[static_cast<std::size_t>(v)].push_back(static_cast<int>(f));
+  std::vector<std::pair<Mesh::Face_index, Mesh::Face_index>> far;
+  for (const auto& pair : pairs) {
+    if (far.size() >= kMostFarCrossings) break;
+    if (!within_rings(mesh, vertex_faces, static_cast<int>(pair.first), static_cast<int>(pair.second), kFoldRings))
+      far.push_back(pair);
+  }
+  const auto centre = [&](Mesh::Face_index f) {
+    const auto& t = mesh.triangles[static_cast<std::size_t>(f)];
+    return Vec3((mesh.points[t[0]] + mesh.points[t[1]] + mesh.points[t[2]]) / 3.0);
+  };
+  const auto places = [&](const auto& list) {
+    std::string where;
+    for (std::size_t k = 0; k < std::min<std::size_t>(3, list.size()); ++k)
+      where += (k > 0 ? ", " : "") + format_position(0.5 * (centre(list[k].first) + centre(list[k].second)));
+    return where;
+  };
+  if (far.empty()) {
+    repairs.push_back({"local_self_intersections", pairs.size(),
+                       "pairs of triangles within " + std::to_string(kFoldRings) +
+                           " rings of each other cross (a fold of the triangulation, smoothed over by the fit), "
+                           "near " +
+                           places(pairs)});
+    return;
+  }
+  throw InvalidInputError(kStage, "the surface intersects itself: " + std::to_string(pairs.size()) +
+                                      " pair(s) of triangles cross, " +
+                                      (far.size() >= kMostFarCrossings ? "many" : std::to_string(far.size())) +
+                                      " of them far apart on the surface (two vessels overlapping, or a tube "
+                                      "through itself), near " +
+                                      places(far));
+}
+
 RepairResult repair_surface(const PolygonSoup& soup, const RepairOptions& options) {
   RepairResult result;
   result.input_points = soup.points.size();
@@ -344,6 +423,7 @@ RepairResult repair_surface(const PolygonSoup& soup, const RepairOptions& option
     result.repairs.push_back({"orient_outward", mesh.triangles.size(), "all faces flipped so normals point outward"});
     adjacency = triangle_adjacency(mesh);
   }
+  check_self_intersections(mesh, result.repairs);
   result.genus = genus_of(mesh, adjacency, boundary_loops(mesh, adjacency).size());
   result.ends = vessel_ends(mesh, options.ends);
   return result;
