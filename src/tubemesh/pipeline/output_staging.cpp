@@ -33,7 +33,7 @@ void remove_dead_staging(const std::filesystem::path& output_dir) {
     const std::string name = entry.path().filename().string();
     if (name.rfind(kStagingPrefix, 0) != 0) continue;
     const std::string pid = name.substr(std::string(kStagingPrefix).size());
-    if (pid.empty() || pid.find_first_not_of("0123456789") != std::string::npos) continue;
+    if (pid.empty() || pid.size() > 9 || pid.find_first_not_of("0123456789") != std::string::npos) continue;
     if (::kill(static_cast<pid_t>(std::stol(pid)), 0) == 0 || errno == EPERM) continue;  // alive
     std::error_code ignored;
     std::filesystem::remove_all(entry.path(), ignored);
@@ -57,18 +57,6 @@ OutputStaging::OutputStaging(std::filesystem::path output_dir, const std::vector
   if (error || !std::filesystem::is_directory(output_dir_))
     throw IoError("write", output_dir_.string() + ": cannot create output folder" +
                                (error ? " (" + error.message() + ")" : " (a file of that name exists)"));
-  staging_dir_ = output_dir_ / (kStagingPrefix + std::to_string(::getpid()));
-  std::filesystem::remove_all(staging_dir_, error);
-  std::filesystem::create_directory(staging_dir_, error);
-  const auto probe = staging_dir_ / ".probe";
-  if (error || !std::ofstream(probe).good())
-    throw IoError("write", output_dir_.string() + ": output folder is not writable" +
-                               (error ? " (" + error.message() + ")" : ""));
-  std::filesystem::remove(probe, error);
-  {
-    const std::lock_guard<std::mutex> lock(registry_mutex());
-    registry().push_back(staging_dir_);
-  }
   remove_dead_staging(output_dir_);
   for (const std::string& name : earlier_results) {
     std::filesystem::remove_all(output_dir_ / name, error);
@@ -76,6 +64,19 @@ OutputStaging::OutputStaging(std::filesystem::path output_dir, const std::vector
       throw IoError("write", (output_dir_ / name).string() + ": cannot remove the earlier run's result (" +
                                  error.message() + ")");
   }
+  staging_dir_ = output_dir_ / (kStagingPrefix + std::to_string(::getpid()));
+  std::filesystem::remove_all(staging_dir_, error);
+  std::filesystem::create_directory(staging_dir_, error);
+  const auto probe = staging_dir_ / ".probe";
+  if (error || !std::ofstream(probe).good()) {
+    std::error_code ignored;
+    std::filesystem::remove_all(staging_dir_, ignored);
+    throw IoError("write", output_dir_.string() + ": output folder is not writable" +
+                               (error ? " (" + error.message() + ")" : ""));
+  }
+  std::filesystem::remove(probe, error);
+  const std::lock_guard<std::mutex> lock(registry_mutex());
+  registry().push_back(staging_dir_);
 }
 
 OutputStaging::~OutputStaging() {
