@@ -208,31 +208,6 @@ TEST(Repair, RefusesASurfaceThatIntersectsItselfSayingHowOftenAndWhere) {
   EXPECT_NO_THROW((void)repair_surface(soup_of(open_cylinder(12, 16, 1.0, 4.0))));
 }
 
-TEST(Repair, RefusesAHoleInTheWallNamingItsSizeAndPlace) {
-  // Two triangles of the cylinder's wall, halfway along, taken out.
-  TriangleMesh tube = open_cylinder(12, 16, 1.0, 4.0);
-  std::vector<std::array<int, 3>> kept;
-  int removed = 0;
-  for (const auto& t : tube.triangles) {
-    const Vec3 c = (tube.points[t[0]] + tube.points[t[1]] + tube.points[t[2]]) / 3.0;
-    if (removed < 2 && std::abs(c.z() - 2.0) < 0.3 && c.x() > 0.8) {
-      ++removed;
-      continue;
-    }
-    kept.push_back(t);
-  }
-  ASSERT_EQ(removed, 2);
-  tube.triangles = kept;
-  try {
-    (void)repair_surface(soup_of(tube));
-    FAIL() << "a hole in the wall taken for a vessel end";
-  } catch (const InvalidInputError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("is a hole in the wall"), std::string::npos) << what;
-    EXPECT_NE(what.find("x the widest end's"), std::string::npos) << what;
-  }
-}
-
 TEST(Repair, RefusesASingleTriangle) {
   PolygonSoup soup;
   soup.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)};

@@ -8,7 +8,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <map>
 #include <numeric>
 #include <set>
@@ -24,9 +23,6 @@ constexpr const char* kStage = "repair";
 // the vessel through each other; the far crossings counted up to kMostFarCrossings.
 constexpr int kFoldRings = 3;
 constexpr std::size_t kMostFarCrossings = 1000;
-// An open boundary whose bordering triangles' normals make a mean |cos| above this with its own
-// is a hole in the wall (about 1), not a vessel end (about 0; an end cut at 45 degrees 0.45).
-constexpr double kHoleCosine = 0.7;
 
 struct UnionFind {
   std::vector<int> parent;
@@ -390,40 +386,6 @@ void check_self_intersections(const TriangleMesh& mesh, std::vector<RepairRecord
                                       places(far));
 }
 
-/// Refuses an open boundary that is a hole in the wall rather than a vessel end: the surface
-/// around a vessel end leaves the end's plane (the tube goes on behind it); around a hole it
-/// lies in that plane, as a wall does.
-void check_holes(const TriangleMesh& mesh, const std::vector<VesselEnd>& ends) {
-  std::map<std::pair<int, int>, int> edge_face;
-  for (std::size_t f = 0; f < mesh.triangles.size(); ++f)
-    for (int k = 0; k < 3; ++k)
-      edge_face[std::minmax(mesh.triangles[f][k], mesh.triangles[f][(k + 1) % 3])] = static_cast<int>(f);
-  double widest_end = 0.0;
-  for (const VesselEnd& end : ends) widest_end = std::max(widest_end, end.radius);
-  for (std::size_t e = 0; e < ends.size(); ++e) {
-    const VesselEnd& end = ends[e];
-    if (end.kind != VesselEnd::Kind::open || end.rim.size() < 3) continue;
-    double in_plane = 0.0;
-    for (std::size_t k = 0; k < end.rim.size(); ++k) {
-      const auto face = edge_face.find(std::minmax(end.rim[k], end.rim[(k + 1) % end.rim.size()]));
-      if (face == edge_face.end()) continue;
-      const auto& t = mesh.triangles[static_cast<std::size_t>(face->second)];
-      const Vec3 n = (mesh.points[t[1]] - mesh.points[t[0]]).cross(mesh.points[t[2]] - mesh.points[t[0]]);
-      if (n.norm() > 0.0) in_plane += std::abs(n.normalized().dot(end.normal));
-    }
-    in_plane /= static_cast<double>(end.rim.size());
-    if (in_plane <= kHoleCosine) continue;
-    char text[400];
-    std::snprintf(text, sizeof text,
-                  "the open boundary %zu (%zu edges, radius %.3g, %.2g x the widest end's) at %s is a hole in the "
-                  "wall, not a vessel end: the surface around it lies in its plane (mean |cos| %.2f to its normal), "
-                  "where a vessel end's leaves it; close the hole",
-                  e + 1, end.rim.size(), end.radius, widest_end > 0.0 ? end.radius / widest_end : 1.0,
-                  format_position(end.centre).c_str(), in_plane);
-    throw InvalidInputError(kStage, text);
-  }
-}
-
 RepairResult repair_surface(const PolygonSoup& soup, const RepairOptions& options) {
   RepairResult result;
   result.input_points = soup.points.size();
@@ -464,7 +426,6 @@ RepairResult repair_surface(const PolygonSoup& soup, const RepairOptions& option
   check_self_intersections(mesh, result.repairs);
   result.genus = genus_of(mesh, adjacency, boundary_loops(mesh, adjacency).size());
   result.ends = vessel_ends(mesh, options.ends);
-  check_holes(mesh, result.ends);
   return result;
 }
 
