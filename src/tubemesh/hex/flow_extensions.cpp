@@ -10,6 +10,7 @@
 #include <unordered_map>
 
 #include "tubemesh/core/error.h"
+#include "tubemesh/hex/end_patches.h"
 
 namespace tubemesh {
 namespace {
@@ -49,29 +50,23 @@ struct EndFace {
   double area = 0.0, radius = 0.0, step = 0.0;
 };
 
-EndFace end_face(const SubdividedMesh& mesh, int patch) {
+EndFace end_face(const SubdividedMesh& mesh, const EndPatch& patch) {
   EndFace end;
   const std::vector<Vec3>& p = mesh.points;
-  Vec3 area_normal = Vec3::Zero();
+  end.centre = patch.centre;
+  end.normal = patch.normal;
+  end.area = patch.area;
   std::map<std::pair<int, int>, int> edge_uses;
   for (std::size_t q = 0; q < mesh.boundary.quads.size(); ++q) {
-    if (mesh.boundary_patch[q] != patch) continue;
+    if (mesh.boundary_patch[q] != patch.patch) continue;
     end.quads.push_back(static_cast<int>(q));
     const Face& quad = mesh.boundary.quads[q];
-    for (const auto& [u, v, w] : {std::array{quad[0], quad[1], quad[2]}, std::array{quad[0], quad[2], quad[3]}}) {
-      const Vec3 n = 0.5 * (p[v] - p[u]).cross(p[w] - p[u]);
-      area_normal += n;
-      end.area += n.norm();
-      end.centre += n.norm() * (p[u] + p[v] + p[w]) / 3.0;
-    }
     for (int k = 0; k < 4; ++k) {
       ++edge_uses[std::minmax(quad[k], quad[(k + 1) % 4])];
       end.points.push_back(quad[k]);
     }
   }
   if (end.quads.empty()) return end;
-  end.centre /= end.area;
-  end.normal = area_normal.normalized();
   std::sort(end.points.begin(), end.points.end());
   end.points.erase(std::unique(end.points.begin(), end.points.end()), end.points.end());
   double rim_length = 0.0;
@@ -151,6 +146,8 @@ void FlowExtensionOptions::validate(std::size_t end_count) const {
 FlowExtensionsResult add_flow_extensions(SubdividedMesh& mesh, int end_count, const FlowExtensionOptions& options) {
   options.validate(static_cast<std::size_t>(end_count));
   FlowExtensionsResult result;
+  // Every end's patch as it is before any is extended (extending one leaves the others' faces).
+  const std::vector<EndPatch> patches = end_patches(mesh.points, mesh.boundary.quads, mesh.boundary_patch, end_count);
   const std::size_t original_points = mesh.points.size();
   std::vector<char> obstacle(original_points, 0);
   for (const Face& quad : mesh.boundary.quads)
@@ -162,7 +159,7 @@ FlowExtensionsResult add_flow_extensions(SubdividedMesh& mesh, int end_count, co
   for (int patch = 1; patch <= end_count; ++patch) {
     const double diameters = options.length_of(patch);
     if (!(diameters > 0.0)) continue;
-    const EndFace end = end_face(mesh, patch);
+    const EndFace end = end_face(mesh, patches[static_cast<std::size_t>(patch - 1)]);
     if (end.quads.empty() || end.step <= 0.0)
       throw InternalError(kStage, "vessel end " + std::to_string(patch) + " has no faces with a rim to extend");
     EndExtension extension;

@@ -44,34 +44,6 @@ double signed_volume(const Vec3& a, const Vec3& b, const Vec3& c) {
   return a.dot(b.cross(c)) / 6.0;
 }
 
-/// Area, area-weighted centre and outward normal of every vessel end's patch.
-std::vector<EndPatch> end_patches(const QuadMesh& boundary, const std::vector<int>& patch, int end_count) {
-  std::vector<EndPatch> ends(end_count);
-  std::vector<Vec3> area_normal(ends.size(), Vec3::Zero());
-  for (std::size_t k = 0; k < ends.size(); ++k) {
-    ends[k].patch = static_cast<int>(k) + 1;
-    ends[k].vessel_end = static_cast<int>(k);
-  }
-  for (std::size_t q = 0; q < boundary.quads.size(); ++q) {
-    if (patch[q] < 1) continue;
-    EndPatch& end = ends.at(patch[q] - 1);
-    const auto& [a, b, c, d] = boundary.quads[q];
-    const auto& p = boundary.points;
-    for (const auto& [u, v, w] : {std::array{a, b, c}, std::array{a, c, d}}) {
-      const Vec3 n = 0.5 * (p[v] - p[u]).cross(p[w] - p[u]);
-      end.area += n.norm();
-      end.centre += n.norm() * (p[u] + p[v] + p[w]) / 3.0;
-      area_normal[patch[q] - 1] += n;
-    }
-    ++end.quads;
-  }
-  for (std::size_t k = 0; k < ends.size(); ++k) {
-    if (ends[k].area > 0.0) ends[k].centre /= ends[k].area;
-    ends[k].normal = area_normal[k].normalized();
-  }
-  return ends;
-}
-
 double boundary_volume(const std::vector<Vec3>& p, const std::vector<std::array<int, 4>>& quads) {
   double volume = 0.0;
   for (const auto& [a, b, c, d] : quads) volume += signed_volume(p[a], p[b], p[c]) + signed_volume(p[a], p[c], p[d]);
@@ -418,7 +390,7 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   result.boundary_patch = std::move(mesh.boundary_patch);
   result.boundary.attributes.cell_data.push_back(
       {"PatchId", std::vector<std::int32_t>(result.boundary_patch.begin(), result.boundary_patch.end())});
-  result.ends = end_patches(result.boundary, result.boundary_patch, volume.end_patches);
+  result.ends = end_patches(result.mesh.points, result.boundary.quads, result.boundary_patch, volume.end_patches);
   if (options.extensions.any()) result.faces = check_faces(result.mesh);  // the joints and the new cells
   result.input_volume = input_volume;
   // Measured again: the levels measured the wall before it went onto the limit surface.

@@ -8,6 +8,7 @@
 
 #include "tubemesh/core/quad_mesh.h"
 #include "tubemesh/decomposition/decomposition.h"
+#include "tubemesh/hex/end_patches.h"
 #include "tubemesh/hex/flow_extensions.h"
 #include "tubemesh/hex/mend_faces.h"
 #include "tubemesh/hex/wall_layers.h"
@@ -43,16 +44,6 @@ struct HexOptions {
   int radial = 0;
   WallLayerOptions layers;          ///< graded cells against the wall, after the last level
   FlowExtensionOptions extensions;  ///< straight tubes on the vessel ends, after the layers
-};
-
-/// \brief A vessel end's boundary patch.
-struct EndPatch {
-  int patch = 0;       ///< PatchId, k >= 1
-  int vessel_end = 0;  ///< index of the vessel end of the repaired surface it closes
-  int quads = 0;
-  double area = 0.0;
-  Vec3 centre = Vec3::Zero();
-  Vec3 normal = Vec3::Zero();  ///< unit, out of the volume
 };
 
 struct HexResult {
