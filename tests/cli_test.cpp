@@ -49,6 +49,18 @@ nlohmann::json read_report(const std::filesystem::path& out) {
   return nlohmann::json::parse(in);
 }
 
+/// Each of `options` on `mesh INPUT -o OUT` is bad usage: exit 2, one line, no report written.
+void expect_usage_errors(const std::filesystem::path& input, const std::filesystem::path& out,
+                         const std::vector<std::string>& options) {
+  for (const std::string& bad : options) {
+    SCOPED_TRACE(bad);
+    const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(out) + " " + bad + " -q");
+    EXPECT_EQ(r.exit_code, 2) << r.stderr_text;
+    EXPECT_EQ(lines_of(r.stderr_text).size(), 1u) << r.stderr_text;
+    EXPECT_FALSE(std::filesystem::exists(out / "report.json"));
+  }
+}
+
 void write_off(const std::filesystem::path& path, const TriangleMesh& mesh) {
   std::ofstream out(path);
   out.precision(17);
@@ -544,15 +556,9 @@ TEST(Cli, WallLayersAreAskedInTheInputsUnitsOrByTheRadius) {
       EXPECT_NEAR(b["growth"]["median"].get<double>(), 1.2, 0.02);
     }
   }
-  for (const std::string& bad :
-       {"--layers 2 --first-layer 0", "--layers 2 --first-layer 1.5r", "--layers 2 --first-layer thin",
-        "--first-layer 0.01", "--layers 2 --growth 0.9", "--layers -1"}) {
-    SCOPED_TRACE(bad);
-    const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "bad") + " " + bad + " -q");
-    EXPECT_EQ(r.exit_code, 2) << r.stderr_text;
-    EXPECT_EQ(lines_of(r.stderr_text).size(), 1u) << r.stderr_text;
-    EXPECT_FALSE(std::filesystem::exists(dir / "bad" / "report.json"));
-  }
+  expect_usage_errors(input, dir / "bad",
+                      {"--layers 2 --first-layer 0", "--layers 2 --first-layer 1.5r", "--layers 2 --first-layer thin",
+                       "--first-layer 0.01", "--layers 2 --growth 0.9", "--layers -1"});
 }
 
 TEST(Cli, FlowExtensionsAndAVesselWallAreAskedPerEndAndInUnitsOrByTheRadius) {
@@ -582,16 +588,11 @@ TEST(Cli, FlowExtensionsAndAVesselWallAreAskedPerEndAndInUnitsOrByTheRadius) {
   for (const char* file : {"wall.vtu", "wall.inp", "hex.vtu", "hex.inp"})
     EXPECT_TRUE(std::filesystem::exists(dir / "out" / file)) << file;
   for (const char* file : {"wall.msh", "wall.exo"}) EXPECT_FALSE(std::filesystem::exists(dir / "out" / file)) << file;
-  for (const std::string& bad :
-       {"--extend 3:1", "--extend 0:1", "--extend x", "--extend 1:", "--extend 1,", "--extend 101", "--extend -1",
-        "--extend 1:1,1:2", "--wall-thickness 0", "--wall-thickness 1.2r", "--wall-thickness thick", "--wall-layers 2",
-        "--wall-thickness 0.1 --wall-layers 0"}) {
-    SCOPED_TRACE(bad);
-    const auto refused = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "bad") + " " + bad + " -q");
-    EXPECT_EQ(refused.exit_code, 2) << refused.stderr_text;
-    EXPECT_EQ(lines_of(refused.stderr_text).size(), 1u) << refused.stderr_text;
-    EXPECT_FALSE(std::filesystem::exists(dir / "bad" / "report.json"));
-  }
+  expect_usage_errors(
+      input, dir / "bad",
+      {"--extend 3:1", "--extend 0:1", "--extend x", "--extend 1:", "--extend 1,", "--extend 101", "--extend -1",
+       "--extend 1:1,1:2", "--wall-thickness 0", "--wall-thickness 1.2r", "--wall-thickness thick", "--wall-layers 2",
+       "--wall-thickness 0.1 --wall-layers 0", "--wall-thickness 0.1 --formats foam"});
 }
 
 TEST(Cli, WhatOutdirHoldsAfterAnyRunIsThatRunsOnly) {
