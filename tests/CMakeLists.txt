@@ -67,3 +67,15 @@ add_test(NAME Formats.MeshioReadsEveryVolumeFormat
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/formats/meshio_reads.sh $<TARGET_FILE:tubemesh_cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/formats/meshio)
 set_tests_properties(Formats.MeshioReadsEveryVolumeFormat PROPERTIES TIMEOUT 600)
+# The exit-code contract under random damage to real models (fuzz/pipeline_fuzz.py): jittered
+# vertices, dropped and flipped triangles; never a signal, a hang, exit 1, or exit 0 with a hex
+# that VTK finds inverted.  A short run here (skipped without ../shared); the long one is in
+# fuzz/README.md.
+add_test(NAME PipelineFuzz.RandomDamageToRealModelsKeepsTheExitCodeContract
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/fuzz/pipeline_fuzz.py
+                 --tubemesh $<TARGET_FILE:tubemesh_cli> --out ${CMAKE_CURRENT_BINARY_DIR}/pipeline-fuzz
+                 --runs 6 --seed 1 --time-limit 300
+                 ${PROJECT_SOURCE_DIR}/../shared/data/real/gmsh_carotid.stl
+                 ${PROJECT_SOURCE_DIR}/../shared/data/real/vampy_artery_tiny.stl)
+set_tests_properties(PipelineFuzz.RandomDamageToRealModelsKeepsTheExitCodeContract PROPERTIES
+  TIMEOUT 1200 SKIP_RETURN_CODE 77)

@@ -153,10 +153,11 @@ TEST_F(CliBadInput, EachGivesExitCodeTwoAndOneLine) {
                          " --stop-after repair -q --largest-component");
   EXPECT_EQ(r.exit_code, 0) << r.stderr_text;
 
+  // Doubles 1e8 from the origin are 1.5e-8 apart: a tube of 4e-6 edges there is not held.
   TriangleMesh starved = testing::open_cylinder();
-  for (Vec3& p : starved.points) p = p * 1e-2 + Vec3::Constant(1e8);
+  for (Vec3& p : starved.points) p = p * 1e-5 + Vec3::Constant(1e8);
   write_off(dir_ / "starved.off", starved);
-  expect_refused(dir_ / "starved.off", 2, "precision");
+  expect_refused(dir_ / "starved.off", 2, "median edge");
 }
 
 TEST_F(CliBadInput, ClosedBlobsAreNotTubular) {

@@ -1,9 +1,16 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include "tubemesh/core/types.h"
 
+#include <cmath>
 #include <cstdio>
+#include <limits>
 
 namespace tubemesh {
+namespace {
+
+Vec3 shown_origin = Vec3::Zero();
+
+}  // namespace
 
 BoundingBox bounding_box(const std::vector<Vec3>& points) {
   BoundingBox box;
@@ -16,9 +23,32 @@ BoundingBox bounding_box(const std::vector<Vec3>& points) {
   return box;
 }
 
+Vec3 centring_origin(const std::vector<Vec3>& points) {
+  const BoundingBox box = bounding_box(points);
+  const double largest = std::max(box.min.cwiseAbs().maxCoeff(), box.max.cwiseAbs().maxCoeff());
+  if (!std::isfinite(largest) || largest == 0.0) return Vec3::Zero();
+  const double spacing = std::ldexp(1.0, std::ilogb(largest) - std::numeric_limits<double>::digits + 1);
+  const Vec3 centre = 0.5 * (box.min + box.max);
+  return Vec3(std::round(centre.x() / spacing) * spacing, std::round(centre.y() / spacing) * spacing,
+              std::round(centre.z() / spacing) * spacing);
+}
+
+ShownFrame::ShownFrame(const Vec3& origin) : previous_(shown_origin) {
+  shown_origin = origin;
+}
+
+ShownFrame::~ShownFrame() {
+  shown_origin = previous_;
+}
+
+Vec3 shown_position(const Vec3& p) {
+  return p + shown_origin;
+}
+
 std::string format_position(const Vec3& p) {
+  const Vec3 shown = shown_position(p);
   char buffer[96];
-  std::snprintf(buffer, sizeof buffer, "(%.6g, %.6g, %.6g)", p.x(), p.y(), p.z());
+  std::snprintf(buffer, sizeof buffer, "(%.6g, %.6g, %.6g)", shown.x(), shown.y(), shown.z());
   return buffer;
 }
 

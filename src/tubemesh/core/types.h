@@ -37,7 +37,33 @@ struct BoundingBox {
 /// \brief The bounding box of `points` (all zero when empty).
 BoundingBox bounding_box(const std::vector<Vec3>& points);
 
-/// \brief "(x, y, z)" with enough digits to find the place again.
+/// \brief The centre of the points' bounding box, rounded to a multiple of the spacing of the
+/// doubles at the largest coordinate: for a model far from the origin, subtracting it and adding
+/// it back give the same numbers again (Sterbenz), and elsewhere lose at most that last bit.
+/// \details The pipeline works in a frame with this origin: a scan in scanner coordinates, far
+/// from the origin, then keeps as many digits in differences of positions (volumes, planes, small
+/// moves) as one around it.
+[[nodiscard]] Vec3 centring_origin(const std::vector<Vec3>& points);
+
+/// \brief While one lives, positions shown to the user (format_position, report.json) are
+/// moved by `origin`: back from the pipeline's working frame into the input's.
+/// \details One at a time per process (it restores the previous origin when it dies); the
+/// stages' threads read it, so it is set before they start.
+class ShownFrame {
+ public:
+  explicit ShownFrame(const Vec3& origin);
+  ~ShownFrame();
+  ShownFrame(const ShownFrame&) = delete;
+  ShownFrame& operator=(const ShownFrame&) = delete;
+
+ private:
+  Vec3 previous_;
+};
+
+/// \brief `p` in the frame positions are shown in (see ShownFrame).
+[[nodiscard]] Vec3 shown_position(const Vec3& p);
+
+/// \brief "(x, y, z)" of shown_position(p), with enough digits to find the place again.
 std::string format_position(const Vec3& p);
 
 }  // namespace tubemesh

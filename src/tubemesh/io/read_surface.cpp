@@ -24,6 +24,8 @@
 #include <algorithm>
 #include <cctype>
 #include <fstream>
+#include <limits>
+#include <sstream>
 
 #include "tubemesh/core/error.h"
 #include "tubemesh/io/file_extension.h"
@@ -38,6 +40,14 @@ using namespace detail;
 
 constexpr const char* kStage = "read";
 
+/// The spacing of numbers of `bits` significant bits at the largest coordinate of `points`.
+double resolution(const std::vector<Vec3>& points, int bits) {
+  double largest = 0.0;
+  for (const Vec3& p : points)
+    if (p.allFinite()) largest = std::max(largest, p.cwiseAbs().maxCoeff());
+  return largest > 0.0 ? std::ldexp(1.0, std::ilogb(largest) - bits + 1) : 0.0;
+}
+
 PolygonSoup soup_from_polydata(vtkPolyData* data) {
   PolygonSoup soup;
   if (data == nullptr) return soup;
@@ -48,6 +58,9 @@ PolygonSoup soup_from_polydata(vtkPolyData* data) {
       points->GetPoint(i, p);
       soup.points[static_cast<std::size_t>(i)] = Vec3(p[0], p[1], p[2]);
     }
+    const bool floats = points->GetDataType() == VTK_FLOAT;
+    soup.resolution =
+        resolution(soup.points, floats ? std::numeric_limits<float>::digits : std::numeric_limits<double>::digits);
   }
   const auto n_points = static_cast<vtkIdType>(soup.points.size());
   auto copy_cell = [&](vtkIdType count, const vtkIdType* ids, std::vector<int>& out) {
@@ -105,6 +118,7 @@ PolygonSoup read_with_cgal(const std::filesystem::path& path, const char* format
   if (!read_soup(in, points, polygons)) throw IoError(kStage, path.string() + ": malformed " + format + " file");
   PolygonSoup soup;
   for (const Point& p : points) soup.points.emplace_back(p.x(), p.y(), p.z());
+  soup.resolution = resolution(soup.points, std::numeric_limits<double>::digits);
   for (const auto& polygon : polygons) {
     std::vector<int> cell;
     for (std::size_t v : polygon) {
@@ -116,6 +130,19 @@ PolygonSoup read_with_cgal(const std::filesystem::path& path, const char* format
     soup.polygons.push_back(std::move(cell));
   }
   return soup;
+}
+
+/// Whether a PLY header (checked already) declares the vertex's x as a 32-bit float.
+bool ply_coordinates_are_floats(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  while (std::getline(in, line) && line.rfind("end_header", 0) != 0) {
+    std::istringstream words(line);
+    std::string property, type, name;
+    if (words >> property >> type >> name && property == "property" && name == "x")
+      return type == "float" || type == "float32";
+  }
+  return false;
 }
 
 PolygonSoup read_by_extension(const std::filesystem::path& path, const std::string& ext, std::uintmax_t size) {
@@ -134,9 +161,11 @@ PolygonSoup read_by_extension(const std::filesystem::path& path, const std::stri
     // kept finding new ways); CGAL's soup reader is used instead, behind the same checks.
     if (read_prefix(path, 3) != "ply") throw IoError(kStage, path.string() + ": not a PLY file (no 'ply' magic)");
     check_ply(path, size);
-    return read_with_cgal(path, "PLY", [](std::istream& in, auto& points, auto& polygons) {
+    PolygonSoup soup = read_with_cgal(path, "PLY", [](std::istream& in, auto& points, auto& polygons) {
       return CGAL::IO::read_PLY(in, points, polygons, CGAL::parameters::verbose(false));
     });
+    if (ply_coordinates_are_floats(path)) soup.resolution = resolution(soup.points, std::numeric_limits<float>::digits);
+    return soup;
   }
   if (ext == ".vtp") {
     check_vtk_xml_counts(path, size);

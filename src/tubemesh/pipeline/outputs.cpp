@@ -50,15 +50,21 @@ std::vector<std::string> patch_names(const std::vector<EndPatch>& ends, int inle
   return names;
 }
 
-void write_hex_files(OutputStaging& staging, const HexResult& hex, const OutputOptions& options) {
+CenterlineGraph moved_by(CenterlineGraph graph, const Vec3& origin) {
+  for (CenterlineNode& node : graph.nodes) node.position += origin;
+  return graph;
+}
+
+void write_hex_files(OutputStaging& staging, const HexResult& hex, const OutputOptions& options, const Vec3& origin) {
   const std::vector<std::string> names = patch_names(hex.ends, options.inlet);
+  const HexMesh mesh = moved_by(hex.mesh, origin);
   if (options.vtu) {
-    write_vtu(staging.file("hex.vtu"), hex.mesh);
-    write_vtp(staging.file("boundary.vtp"), compact_boundary(hex));
+    write_vtu(staging.file("hex.vtu"), mesh);
+    write_vtp(staging.file("boundary.vtp"), moved_by(compact_boundary(hex), origin));
   }
-  if (options.msh) write_msh(staging.file("hex.msh"), hex.mesh, hex.boundary, names);
-  if (options.inp) write_inp(staging.file("hex.inp"), hex.mesh, hex.boundary, names);
-  if (options.exo) write_exodus(staging.file("hex.exo"), hex.mesh, hex.boundary, names);
+  if (options.msh) write_msh(staging.file("hex.msh"), mesh, hex.boundary, names);
+  if (options.inp) write_inp(staging.file("hex.inp"), mesh, hex.boundary, names);
+  if (options.exo) write_exodus(staging.file("hex.exo"), mesh, hex.boundary, names);
   if (options.foam) {
     std::vector<FoamPatch> patches;
     FoamFlow flow;
@@ -77,17 +83,18 @@ void write_hex_files(OutputStaging& staging, const HexResult& hex, const OutputO
     for (std::size_t id = 1; id < names.size(); ++id)
       if (!names[id].empty() && names[id] != "inlet") patches.push_back({static_cast<int>(id), names[id], "patch"});
     patches.push_back({0, names[0], "wall"});
-    write_openfoam_case(staging.folder("openfoam"), hex.mesh, hex.boundary, patches, flow);
+    write_openfoam_case(staging.folder("openfoam"), mesh, hex.boundary, patches, flow);
   }
 }
 
 void write_wall_files(OutputStaging& staging, const VesselWallResult& wall, const std::vector<std::string>& lumen_names,
-                      const OutputOptions& options) {
+                      const OutputOptions& options, const Vec3& origin) {
   const std::vector<std::string> names = wall_patch_names(lumen_names);
-  if (options.vtu) write_vtu(staging.file("wall.vtu"), wall.mesh);
-  if (options.msh) write_msh(staging.file("wall.msh"), wall.mesh, wall.boundary, names);
-  if (options.inp) write_inp(staging.file("wall.inp"), wall.mesh, wall.boundary, names);
-  if (options.exo) write_exodus(staging.file("wall.exo"), wall.mesh, wall.boundary, names);
+  const HexMesh mesh = moved_by(wall.mesh, origin);
+  if (options.vtu) write_vtu(staging.file("wall.vtu"), mesh);
+  if (options.msh) write_msh(staging.file("wall.msh"), mesh, wall.boundary, names);
+  if (options.inp) write_inp(staging.file("wall.inp"), mesh, wall.boundary, names);
+  if (options.exo) write_exodus(staging.file("wall.exo"), mesh, wall.boundary, names);
 }
 
 }  // namespace tubemesh

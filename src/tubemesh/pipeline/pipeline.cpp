@@ -31,8 +31,8 @@ const std::vector<std::pair<Stage, std::string>>& stage_names() {
 }
 
 /// The repaired surface with cell data `VesselEndId`: 0 on the wall, k on the triangles of cap k.
-TriangleMesh labelled_surface(const RepairResult& repaired) {
-  TriangleMesh mesh = repaired.mesh;
+TriangleMesh labelled_surface(const RepairResult& repaired, const Vec3& origin) {
+  TriangleMesh mesh = moved_by(repaired.mesh, origin);
   std::vector<std::int32_t> end_id(mesh.triangles.size(), 0);
   for (std::size_t k = 0; k < repaired.ends.size(); ++k)
     for (int f : repaired.ends[k].cap_triangles) end_id[f] = static_cast<std::int32_t>(k + 1);
@@ -41,8 +41,8 @@ TriangleMesh labelled_surface(const RepairResult& repaired) {
 }
 
 /// The decomposed surface with cell data `BranchId` (and `BlindCap`: 1 on a blind end's disk).
-TriangleMesh branch_surface(const DecompositionResult& decomposition) {
-  TriangleMesh mesh = decomposition.mesh;
+TriangleMesh branch_surface(const DecompositionResult& decomposition, const Vec3& origin) {
+  TriangleMesh mesh = moved_by(decomposition.mesh, origin);
   std::vector<std::int32_t> branch(decomposition.triangle_branch.begin(), decomposition.triangle_branch.end());
   std::vector<std::int32_t> cap(decomposition.triangle_is_cap.begin(), decomposition.triangle_is_cap.end());
   mesh.attributes.cell_data = {{"BranchId", branch}, {"BlindCap", cap}};
@@ -51,7 +51,7 @@ TriangleMesh branch_surface(const DecompositionResult& decomposition) {
 
 /// Every contour edge as a line, cell data `BranchId` (the patch it bounds) and `NeighbourId`
 /// (the branch across it; -1 at an open end).
-void write_contours(const std::filesystem::path& path, const DecompositionResult& decomposition) {
+void write_contours(const std::filesystem::path& path, const DecompositionResult& decomposition, const Vec3& origin) {
   std::vector<Vec3> points;
   std::vector<std::array<int, 2>> segments;
   std::vector<std::int32_t> branch;
@@ -59,7 +59,7 @@ void write_contours(const std::filesystem::path& path, const DecompositionResult
   std::map<int, int> index;
   auto point = [&](int v) {
     const auto [it, added] = index.emplace(v, static_cast<int>(points.size()));
-    if (added) points.push_back(decomposition.mesh.points[v]);
+    if (added) points.push_back(decomposition.mesh.points[v] + origin);
     return it->second;
   };
   for (int b = 0; b < static_cast<int>(decomposition.branches.size()); ++b)
@@ -222,8 +222,17 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
   PipelineResult result;
   Timings timings;
 
-  result.repaired =
-      timed("repair", progress, timings, [&] { return repair_surface(read_polygon_soup(input), options.repair); });
+  // The stages work in a frame centred on the model (a scan far from the origin keeps its digits);
+  // the files, the report and the messages are in the input's.
+  Vec3& origin = result.origin;
+  std::optional<ShownFrame> shown;
+  result.repaired = timed("repair", progress, timings, [&] {
+    PolygonSoup soup = read_polygon_soup(input);
+    origin = centring_origin(soup.points);
+    for (Vec3& p : soup.points) p -= origin;
+    shown.emplace(origin);
+    return repair_surface(soup, options.repair);
+  });
   report_repairs(result.repaired, progress);
   check_tubular(result.repaired);
   if (const auto ends = result.repaired.ends.size();
@@ -233,14 +242,14 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
                                         " vessel end(s), numbered from 1 as in report.json's input.ends");
   options.hex.extensions.validate(result.repaired.ends.size());
   options.wall.validate();
-  write_vtp(staging.file("repaired.vtp"), labelled_surface(result.repaired));
+  write_vtp(staging.file("repaired.vtp"), labelled_surface(result.repaired, origin));
   result.report = {
       {"version", TUBEMESH_VERSION}, {"stop_after", stage_name(last)}, {"input", input_report(input, result.repaired)}};
 
   if (last >= Stage::centerline) {
     result.centerline =
         timed("centerline", progress, timings, [&] { return extract_centerline(result.repaired, options.centerline); });
-    write_vtp(staging.file("centerline.vtp"), result.centerline->graph);
+    write_vtp(staging.file("centerline.vtp"), moved_by(result.centerline->graph, origin));
     result.report["centerline"] = centerline_report(*result.centerline);
     progress.note("centerline: " + result.report["centerline"].dump());
   }
@@ -252,7 +261,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     if (decomposition.merged_junctions > 0 || decomposition.reattached_branches > 0) {
       // The branches now follow the edited centerline.
       result.centerline = decomposition.centerline;
-      write_vtp(staging.file("centerline.vtp"), result.centerline->graph);
+      write_vtp(staging.file("centerline.vtp"), moved_by(result.centerline->graph, origin));
       result.report["centerline"] = centerline_report(*result.centerline);
     }
     if (decomposition.merged_junctions > 0)
@@ -261,8 +270,8 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     if (decomposition.reattached_branches > 0)
       progress.warning("decomposition: " + std::to_string(decomposition.reattached_branches) +
                        " side branch(es) moved from a junction onto the branch they open from");
-    write_vtp(staging.file("branches.vtp"), branch_surface(*result.decomposition));
-    write_contours(staging.file("contours.vtp"), *result.decomposition);
+    write_vtp(staging.file("branches.vtp"), branch_surface(*result.decomposition, origin));
+    write_contours(staging.file("contours.vtp"), *result.decomposition, origin);
     result.report["decomposition"] = decomposition_report(*result.decomposition);
     progress.note("decomposition: " + std::to_string(result.decomposition->branches.size()) + " branch patches, " +
                   std::to_string(result.decomposition->mesh.triangles.size()) + " triangles");
@@ -290,7 +299,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     if (last >= Stage::quad) {
       result.quad = timed("quad", progress, timings,
                           [&] { return build_quad_mesh(*result.decomposition, *result.parameterization); });
-      write_vtp(staging.file("quad_initial.vtp"), result.quad->mesh);
+      write_vtp(staging.file("quad_initial.vtp"), moved_by(result.quad->mesh, origin));
       result.report["quad"] = quad_report(*result.quad);
       // Every quad point is meant to lie on the (trimmed) input: say how far the farthest is.
       result.report["quad"]["max_point_distance_relative"] =
@@ -304,7 +313,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
         return fit_refined_surface(*result.decomposition, *result.parameterization, *result.quad,
                                    parameterization_options, options.surface, &*trimmed_input);
       });
-      write_vtp(staging.file("surface.vtp"), result.surface->fit.sampled);
+      write_vtp(staging.file("surface.vtp"), moved_by(result.surface->fit.sampled, origin));
       report_surface(*result.surface, options.surface, progress);
       result.report["surface"] = surface_report(*result.surface, options.surface);
       progress.note("surface: " + result.report["surface"].dump());
@@ -314,7 +323,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
       // The files are written while the wall's distance is measured (their time is the stage's).
       result.hex = timed("hex", progress, timings, [&] {
         return build_hex_mesh(*result.surface, *result.decomposition, options.hex, &*trimmed_input,
-                              [&](const HexResult& hex) { write_hex_files(staging, hex, options.output); });
+                              [&](const HexResult& hex) { write_hex_files(staging, hex, options.output, origin); });
       });
       const HexResult& hex = *result.hex;
       for (const std::string& warning : hex.warnings) progress.warning("hex: " + warning);
@@ -352,9 +361,9 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
       result.surface = std::move(ogrid.surface);
       result.hex = std::move(ogrid.hex);
       result.report = std::move(ogrid.report);
-      write_vtp(staging.file("quad_initial.vtp"), result.quad->mesh);
-      write_vtp(staging.file("surface.vtp"), result.surface->fit.sampled);
-      write_hex_files(staging, *result.hex, options.output);
+      write_vtp(staging.file("quad_initial.vtp"), moved_by(result.quad->mesh, origin));
+      write_vtp(staging.file("surface.vtp"), moved_by(result.surface->fit.sampled, origin));
+      write_hex_files(staging, *result.hex, options.output, origin);
     }
     progress.warning(std::string("hex: kept the ") + (fan_is_better ? "fan" : "O-grid") + " core's volume (" +
                      (fan_is_better ? folding(*result.hex) : "the fan's folds as much or more, or failed") + ")");
@@ -363,7 +372,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     const std::vector<std::string> names = patch_names(result.hex->ends, options.output.inlet);
     result.wall = timed("wall", progress, timings, [&] {
       VesselWallResult wall = build_vessel_wall(*result.hex, result.decomposition->centerline.graph, options.wall);
-      write_wall_files(staging, wall, names, options.output);
+      write_wall_files(staging, wall, names, options.output, origin);
       return wall;
     });
     for (const std::string& warning : result.wall->warnings) progress.warning("wall: " + warning);

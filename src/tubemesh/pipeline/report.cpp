@@ -14,6 +14,11 @@ nlohmann::json vector_json(const Vec3& v) {
   return nlohmann::json::array({v.x(), v.y(), v.z()});
 }
 
+/// A position, in the frame positions are shown in (the input's; see ShownFrame).
+nlohmann::json position_json(const Vec3& p) {
+  return vector_json(shown_position(p));
+}
+
 nlohmann::json min_median_max(double min, double median, double max) {
   return {{"min", min}, {"median", median}, {"max", max}};
 }
@@ -38,7 +43,7 @@ nlohmann::json input_report(const std::filesystem::path& input, const RepairResu
     const bool is_open = end.kind == VesselEnd::Kind::open;
     (is_open ? open : caps)++;
     ends.push_back({{"kind", is_open ? "open" : "cap"},
-                    {"centre", vector_json(end.centre)},
+                    {"centre", position_json(end.centre)},
                     {"normal", vector_json(end.normal)},
                     {"radius", end.radius},
                     {"rim_vertices", end.rim.size()},
@@ -214,7 +219,7 @@ nlohmann::json hex_report(const HexResult& hex, const HexOptions& options,
                     {"vessel_end", end.vessel_end},
                     {"quads", end.quads},
                     {"area", end.area},
-                    {"centre", vector_json(end.centre)},
+                    {"centre", position_json(end.centre)},
                     {"normal", vector_json(end.normal)},
                     {"extension", extension}});
   }
@@ -290,7 +295,7 @@ nlohmann::json wall_report(const VesselWallResult& wall, const VesselWallOptions
       {"thickness_max", wall.requested_max},
       {"thickness_ratio_min", wall.ratio_min},
       {"thickness_ratio_max", wall.ratio_max},
-      {"thickness_worst_at", vector_json(wall.worst_ratio_at)},
+      {"thickness_worst_at", position_json(wall.worst_ratio_at)},
       {"thickness_inner_ratio_min", wall.inner_ratio_min},
       {"thickness_inner_ratio_max", wall.inner_ratio_max},
       {"inverted", quality.inverted},

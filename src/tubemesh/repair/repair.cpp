@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 #include <numeric>
 #include <set>
@@ -55,6 +56,41 @@ void check_extent(const BoundingBox& box) {
     throw InvalidInputError(kStage, "bounding box diagonal " + std::to_string(diagonal) +
                                         " is too small for coordinates of magnitude " + std::to_string(magnitude) +
                                         " (precision lost); translate the model");
+}
+
+// A file whose coordinates are stored more coarsely than this fraction of the surface's median
+// edge has normals and cut planes made of rounding: the carotid (0.5 mm edges) written as 32-bit
+// floats 76 m from the origin (steps of 1 % of an edge) fails at the decomposition, and 760 m
+// away (13 %) it is meshed with its volume 5 % off.
+constexpr double kCoarsestResolution = 0.002;
+
+/// Refuses coordinates that the file's number format resolved too coarsely for the surface.
+void check_resolution(const PolygonSoup& soup) {
+  if (!(soup.resolution > 0.0)) return;
+  std::vector<double> edges;
+  const std::size_t stride = std::max<std::size_t>(1, soup.polygons.size() / 100000);  // a sample will do
+  for (std::size_t f = 0; f < soup.polygons.size(); f += stride) {
+    const std::vector<int>& polygon = soup.polygons[f];
+    for (std::size_t k = 0; k < polygon.size(); ++k) {
+      const auto a = static_cast<std::size_t>(polygon[k]);
+      const auto b = static_cast<std::size_t>(polygon[(k + 1) % polygon.size()]);
+      if (a >= soup.points.size() || b >= soup.points.size()) continue;  // triangulate() says so
+      if (const double length = (soup.points[a] - soup.points[b]).norm(); length > 0.0) edges.push_back(length);
+    }
+  }
+  if (edges.empty()) return;  // no face: later checks say so
+  const auto middle = edges.begin() + static_cast<std::ptrdiff_t>(edges.size() / 2);
+  std::nth_element(edges.begin(), middle, edges.end());
+  const double median_edge = *middle;
+  if (soup.resolution <= kCoarsestResolution * median_edge) return;
+  char message[400];
+  std::snprintf(message, sizeof message,
+                "the file resolves the coordinates only in steps of %.2g (its number format at the largest "
+                "coordinate), %.2g %% of the surface's median edge %.2g (at most %.2g %%): it cannot hold this "
+                "surface so far from the origin; write it nearer the origin, or with double precision (a VTP "
+                "with Float64 points)",
+                soup.resolution, 100.0 * soup.resolution / median_edge, median_edge, 100.0 * kCoarsestResolution);
+  throw InvalidInputError(kStage, message);
 }
 
 /// Quads along their shorter diagonal, larger polygons by CGAL's minimal-area hole filling.
@@ -395,6 +431,7 @@ RepairResult repair_surface(const PolygonSoup& soup, const RepairOptions& option
   check_coordinates(soup);
   const BoundingBox box = bounding_box(soup.points);
   check_extent(box);
+  check_resolution(soup);
   result.bbox_diagonal = box.diagonal();
 
   TriangleMesh& mesh = result.mesh;
