@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 
 #include "test_support.h"
@@ -206,6 +208,36 @@ TEST(Repair, RefusesASurfaceThatIntersectsItselfSayingHowOftenAndWhere) {
   }
   // Untouched, it passes.
   EXPECT_NO_THROW((void)repair_surface(soup_of(open_cylinder(12, 16, 1.0, 4.0))));
+}
+
+TEST(Repair, RefusesAHoleInTheWallWithItsSizeAndPlace) {
+  // Five triangles around a wall vertex halfway up the tube: a hole of about one edge.
+  TriangleMesh tube = open_cylinder(24, 32, 1.0, 8.0);
+  int centre = -1;
+  for (int v = 0; v < static_cast<int>(tube.points.size()); ++v)
+    if (std::abs(tube.points[v].z() - 4.0) < 0.2 && tube.points[v].x() > 0.99) centre = v;
+  ASSERT_GE(centre, 0);
+  std::vector<std::array<int, 3>> kept;
+  int dropped = 0;
+  for (const auto& t : tube.triangles)
+    if (std::find(t.begin(), t.end(), centre) != t.end() && dropped < 5)
+      ++dropped;
+    else
+      kept.push_back(t);
+  tube.triangles = kept;
+  try {
+    (void)repair_surface(soup_of(tube));
+    FAIL() << "a tube with a hole of " << dropped << " triangles accepted";
+  } catch (const InvalidInputError& e) {
+    const std::string what = e.what();
+    std::printf("%s\n", what.c_str());
+    EXPECT_NE(what.find("1 hole(s) in the wall"), std::string::npos) << what;
+    EXPECT_NE(what.find("radius 0."), std::string::npos) << what;
+    EXPECT_NE(what.find("the smallest vessel end has radius"), std::string::npos) << what;
+  }
+  // The tube's own two ends reach the wall within about a radius.
+  for (const VesselEnd& end : repair_surface(soup_of(open_cylinder(24, 32, 1.0, 8.0))).ends)
+    EXPECT_LT(end.wall_reach, 1.5);
 }
 
 TEST(Repair, RefusesASingleTriangle) {

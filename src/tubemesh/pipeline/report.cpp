@@ -46,6 +46,7 @@ nlohmann::json input_report(const std::filesystem::path& input, const RepairResu
                     {"centre", position_json(end.centre)},
                     {"normal", vector_json(end.normal)},
                     {"radius", end.radius},
+                    {"wall_reach", is_open ? nlohmann::json(end.wall_reach) : nlohmann::json()},
                     {"rim_vertices", end.rim.size()},
                     {"cap_triangles", end.cap_triangles.size()}});
   }

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <set>
@@ -422,6 +423,44 @@ void check_self_intersections(const TriangleMesh& mesh, std::vector<RepairRecord
                                       places(far));
 }
 
+// An open end whose wall reaches farther than this, in its own radii, from half a radius behind it
+// is a hole in the side of a vessel, not a cut across it: across a tube every ray meets the wall
+// within about one radius (1.7 behind an end rolled in to half the tube's radius, 1.2 across an
+// end cut 45 degrees off the axis); along the vessel behind a hole a ray runs free.
+constexpr double kHoleReach = 3.0;
+
+/// Refuses open boundary loops that are holes in a wall rather than vessel ends.
+void check_holes(const std::vector<VesselEnd>& ends) {
+  std::vector<const VesselEnd*> holes;
+  double smallest_end = std::numeric_limits<double>::infinity();
+  for (const VesselEnd& end : ends) {
+    if (end.kind != VesselEnd::Kind::open) continue;
+    if (end.wall_reach > kHoleReach)
+      holes.push_back(&end);
+    else
+      smallest_end = std::min(smallest_end, end.radius);
+  }
+  if (holes.empty()) return;
+  std::string where;
+  for (std::size_t k = 0; k < holes.size() && k < 3; ++k) {
+    char text[200];
+    std::snprintf(text, sizeof text, "%s%zu edges, radius %.3g, at ", k > 0 ? "; " : "", holes[k]->rim.size(),
+                  holes[k]->radius);
+    where += text + format_position(holes[k]->centre);
+  }
+  char figures[240];
+  if (std::isfinite(smallest_end))
+    std::snprintf(figures, sizeof figures, " (the smallest vessel end has radius %.3g)", smallest_end);
+  else
+    figures[0] = '\0';
+  throw InvalidInputError(kStage, std::to_string(holes.size()) +
+                                      " hole(s) in the wall: open boundary loop(s) with the vessel's wall "
+                                      "going on around them for more than " +
+                                      std::to_string(static_cast<int>(kHoleReach)) +
+                                      " of their radii, not cut across a vessel: " + where + figures +
+                                      "; fill them (a vessel end is a cut across the whole vessel)");
+}
+
 RepairResult repair_surface(const PolygonSoup& soup, const RepairOptions& options) {
   RepairResult result;
   result.input_points = soup.points.size();
@@ -463,6 +502,7 @@ RepairResult repair_surface(const PolygonSoup& soup, const RepairOptions& option
   check_self_intersections(mesh, result.repairs);
   result.genus = genus_of(mesh, adjacency, boundary_loops(mesh, adjacency).size());
   result.ends = vessel_ends(mesh, options.ends);
+  check_holes(result.ends);
   return result;
 }
 

@@ -22,6 +22,58 @@
 namespace tubemesh {
 namespace {
 
+/// Ray shooting against the whole surface.
+class RayCaster {
+ public:
+  explicit RayCaster(const TriangleMesh& mesh) {
+    triangles_.reserve(mesh.triangles.size());
+    auto point = [&](int v) { return Point(mesh.points[v].x(), mesh.points[v].y(), mesh.points[v].z()); };
+    for (const auto& t : mesh.triangles) triangles_.emplace_back(point(t[0]), point(t[1]), point(t[2]));
+    tree_.insert(triangles_.begin(), triangles_.end());
+    tree_.build();
+  }
+  /// Distance to the first surface hit along `direction`, or infinity.
+  double hit_distance(const Vec3& origin, const Vec3& direction) const {
+    const Kernel::Ray_3 ray(Point(origin.x(), origin.y(), origin.z()),
+                            Kernel::Vector_3(direction.x(), direction.y(), direction.z()));
+    const auto hit = tree_.first_intersection(ray);
+    if (!hit) return std::numeric_limits<double>::infinity();
+    if (const Point* p = boost::get<Point>(&hit->first))
+      return std::sqrt(CGAL::to_double(CGAL::squared_distance(*p, ray.source())));
+    return 0.0;
+  }
+
+ private:
+  using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+  using Point = Kernel::Point_3;
+  using Triangles = std::vector<Kernel::Triangle_3>;
+  using Primitive = CGAL::AABB_triangle_primitive<Kernel, Triangles::const_iterator>;
+  Triangles triangles_;
+  CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>> tree_;
+};
+
+/// How far the wall is, in radii, seen from a point half a radius behind an end's centre: the
+/// longest of 12 rays in the end's plane before it meets the wall (infinity for one that never
+/// does).  About 1 where the end closes a tube; a flattish patch or a hole on the side of a vessel
+/// is far more: along the vessel's axis a ray runs free until the vessel turns or ends.
+double wall_reach(const RayCaster& rays, const Vec3& centre, const Vec3& normal, double radius) {
+  const Vec3 inside = centre - 0.5 * radius * normal;
+  const Vec3 u = normal.unitOrthogonal();
+  const Vec3 w = normal.cross(u);
+  constexpr int kRays = 12;
+  double reach = 0.0;
+  for (int k = 0; k < kRays; ++k) {
+    const double angle = 2.0 * std::numbers::pi * k / kRays;
+    reach = std::max(reach, rays.hit_distance(inside, std::cos(angle) * u + std::sin(angle) * w) / radius);
+  }
+  return reach;
+}
+
+/// True when the region closes a tube: the wall surrounds it on every side within two radii.
+bool closes_a_tube(const RayCaster& rays, const Vec3& centre, const Vec3& normal, double radius) {
+  return wall_reach(rays, centre, normal, radius) <= 2.0;
+}
+
 /// Centre, outward normal and equivalent radius of a closed vertex loop on the mesh.
 VesselEnd open_end(const TriangleMesh& mesh, const std::vector<int>& loop, const Vec3& wall_point) {
   VesselEnd end;
@@ -45,7 +97,7 @@ VesselEnd open_end(const TriangleMesh& mesh, const std::vector<int>& loop, const
   return end;
 }
 
-std::vector<VesselEnd> open_ends(const TriangleMesh& mesh, const TriangleAdjacency& adjacency) {
+std::vector<VesselEnd> open_ends(const TriangleMesh& mesh, const TriangleAdjacency& adjacency, const RayCaster& rays) {
   // The wall behind each loop: mean of the apexes of the triangles on its edges.
   std::unordered_map<int, Vec3> apex_of_start;
   for (int h = 0; h < static_cast<int>(adjacency.opposite.size()); ++h) {
@@ -56,7 +108,9 @@ std::vector<VesselEnd> open_ends(const TriangleMesh& mesh, const TriangleAdjacen
   for (const auto& loop : boundary_loops(mesh, adjacency)) {
     Vec3 wall = Vec3::Zero();
     for (int v : loop) wall += apex_of_start[v];
-    ends.push_back(open_end(mesh, loop, wall / static_cast<double>(loop.size())));
+    VesselEnd end = open_end(mesh, loop, wall / static_cast<double>(loop.size()));
+    end.wall_reach = wall_reach(rays, end.centre, end.normal, end.radius);
+    ends.push_back(std::move(end));
   }
   return ends;
 }
@@ -162,51 +216,6 @@ double rim_elongation(const TriangleMesh& mesh, const Region& region, const std:
   for (std::size_t i = 0; i < rim.size(); ++i)
     perimeter += (mesh.points[rim[i]] - mesh.points[rim[(i + 1) % rim.size()]]).norm();
   return perimeter * perimeter / (4.0 * std::numbers::pi * region.area);
-}
-
-/// Ray shooting against the whole surface.
-class RayCaster {
- public:
-  explicit RayCaster(const TriangleMesh& mesh) {
-    triangles_.reserve(mesh.triangles.size());
-    auto point = [&](int v) { return Point(mesh.points[v].x(), mesh.points[v].y(), mesh.points[v].z()); };
-    for (const auto& t : mesh.triangles) triangles_.emplace_back(point(t[0]), point(t[1]), point(t[2]));
-    tree_.insert(triangles_.begin(), triangles_.end());
-    tree_.build();
-  }
-  /// Distance to the first surface hit along `direction`, or infinity.
-  double hit_distance(const Vec3& origin, const Vec3& direction) const {
-    const Kernel::Ray_3 ray(Point(origin.x(), origin.y(), origin.z()),
-                            Kernel::Vector_3(direction.x(), direction.y(), direction.z()));
-    const auto hit = tree_.first_intersection(ray);
-    if (!hit) return std::numeric_limits<double>::infinity();
-    if (const Point* p = boost::get<Point>(&hit->first))
-      return std::sqrt(CGAL::to_double(CGAL::squared_distance(*p, ray.source())));
-    return 0.0;
-  }
-
- private:
-  using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-  using Point = Kernel::Point_3;
-  using Triangles = std::vector<Kernel::Triangle_3>;
-  using Primitive = CGAL::AABB_triangle_primitive<Kernel, Triangles::const_iterator>;
-  Triangles triangles_;
-  CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>> tree_;
-};
-
-/// True when the region closes a tube: seen from a point a little inside, behind its centre, the
-/// wall surrounds it on every side within about its radius.  A flattish patch on the side of a
-/// vessel fails: along the vessel's axis a ray runs free for far longer.
-bool closes_a_tube(const RayCaster& rays, const Vec3& centre, const Vec3& normal, double radius) {
-  const Vec3 inside = centre - 0.5 * radius * normal;
-  const Vec3 u = normal.unitOrthogonal();
-  const Vec3 w = normal.cross(u);
-  constexpr int kRays = 12;
-  for (int k = 0; k < kRays; ++k) {
-    const double angle = 2.0 * std::numbers::pi * k / kRays;
-    if (rays.hit_distance(inside, std::cos(angle) * u + std::sin(angle) * w) > 2.0 * radius) return false;
-  }
-  return true;
 }
 
 /// Adds to the region the small pockets of faces it encloses (noisy faces inside a rough cap that
@@ -330,7 +339,7 @@ VesselEnd cap_end(const TriangleMesh& mesh, const Region& region, std::vector<in
   return end;
 }
 
-std::vector<VesselEnd> flat_caps(const TriangleMesh& mesh, const TriangleAdjacency& adjacency,
+std::vector<VesselEnd> flat_caps(const TriangleMesh& mesh, const TriangleAdjacency& adjacency, const RayCaster& rays,
                                  const VesselEndOptions& options) {
   std::vector<Vec3> normals(mesh.triangles.size());
   for (int f = 0; f < static_cast<int>(mesh.triangles.size()); ++f)
@@ -340,7 +349,6 @@ std::vector<VesselEnd> flat_caps(const TriangleMesh& mesh, const TriangleAdjacen
   const double flat_cos = std::cos(options.flatness_angle * std::numbers::pi / 180.0);
   std::vector<Region> regions = planar_regions(mesh, adjacency, normals, flat_cos, crease_cos, region_of);
   const double total_area = surface_area(mesh);
-  const RayCaster rays(mesh);
 
   std::vector<std::vector<int>> rims(regions.size());
   std::vector<bool> candidate(regions.size(), false);
@@ -380,8 +388,9 @@ std::vector<VesselEnd> flat_caps(const TriangleMesh& mesh, const TriangleAdjacen
 
 std::vector<VesselEnd> vessel_ends(const TriangleMesh& mesh, const VesselEndOptions& options) {
   const TriangleAdjacency adjacency = triangle_adjacency(mesh);
-  std::vector<VesselEnd> ends = open_ends(mesh, adjacency);
-  for (VesselEnd& cap : flat_caps(mesh, adjacency, options)) ends.push_back(std::move(cap));
+  const RayCaster rays(mesh);
+  std::vector<VesselEnd> ends = open_ends(mesh, adjacency, rays);
+  for (VesselEnd& cap : flat_caps(mesh, adjacency, rays, options)) ends.push_back(std::move(cap));
   return ends;
 }
 

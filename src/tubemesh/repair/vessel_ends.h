@@ -22,8 +22,11 @@ struct VesselEnd {
   enum class Kind { open, cap };
   Kind kind = Kind::open;
   Vec3 centre = Vec3::Zero();
-  Vec3 normal = Vec3::Zero();      ///< unit, pointing out of the vessel
-  double radius = 0.0;             ///< of the disc with the same area
+  Vec3 normal = Vec3::Zero();  ///< unit, pointing out of the vessel
+  double radius = 0.0;         ///< of the disc with the same area
+  /// Open ends: the longest of 12 rays in the end's plane, from half a radius behind its centre,
+  /// before it meets the wall, in radii: about 1 across a tube, far more for a hole in a wall.
+  double wall_reach = 0.0;
   std::vector<int> rim;            ///< vertex loop where the end meets the wall
   std::vector<int> cap_triangles;  ///< triangles of a flat cap (empty for an open end)
 };
