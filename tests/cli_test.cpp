@@ -16,6 +16,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <set>
@@ -632,6 +633,26 @@ TEST(Cli, WhatOutdirHoldsAfterAnyRunIsThatRunsOnly) {
   ASSERT_EQ(run_cli("mesh " + quoted(out / "surface.vtp") + " -o " + quoted(out) + " --stop-after repair -q").exit_code,
             0);
   EXPECT_TRUE(std::filesystem::exists(out / "surface.vtp"));
+}
+
+TEST(Cli, TheSameInputGivesTheSameBytesTwiceAndOnOneThread) {
+  const auto dir = fresh_temp_dir("cli_determinism");
+  const auto input = dir / "y.stl";
+  ASSERT_EQ(run_cli("example y -o " + quoted(input) + " -q").exit_code, 0);
+  const auto bytes = [](const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  std::vector<std::string> files;
+  for (const std::string& run : {"first --threads 0", "second", "one --threads 1"}) {
+    const std::string name = run.substr(0, run.find(' '));
+    const std::string flags = run.find(' ') == std::string::npos ? "" : run.substr(run.find(' '));
+    ASSERT_EQ(run_cli("mesh " + quoted(input) + " -o " + quoted(dir / name) + flags + " -q").exit_code, 0) << run;
+    files.push_back(bytes(dir / name / "hex.vtu"));
+  }
+  ASSERT_GT(files[0].size(), 1000u);
+  EXPECT_TRUE(files[1] == files[0]) << "a second run wrote another hex.vtu";
+  EXPECT_TRUE(files[2] == files[0]) << "one thread wrote another hex.vtu";
 }
 
 TEST(Cli, QualityOfAHexAndQuadFile) {

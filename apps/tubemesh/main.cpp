@@ -4,6 +4,8 @@
 // 4 meshed with defects (the files are written for inspection).
 #include <pthread.h>
 #include <signal.h>
+#include <tbb/global_control.h>
+
 #include <CLI/CLI.hpp>
 
 #include <cmath>
@@ -58,6 +60,7 @@ struct MeshArgs {
   std::optional<int> wall_layers;
   std::string core = "ogrid";
   std::vector<std::string> formats{"vtu", "msh"};
+  int threads = 0;
   PipelineOptions options;
 };
 
@@ -354,6 +357,11 @@ int main(int argc, char** argv) {
       ->add_option("--wall-layers", mesh.wall_layers,
                    "hexes through the vessel wall's thickness (default 3; needs --wall-thickness)")
       ->check(CLI::Range(1, 64));
+  mesh_cmd
+      ->add_option("--threads", mesh.threads,
+                   "threads to use at most; 0: every core (the mesh is the same for any count)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1024));
   mesh_cmd->add_flag("-q,--quiet", quiet, "no progress lines on stderr");
 
   ExampleArgs example;
@@ -441,6 +449,8 @@ int main(int argc, char** argv) {
         mesh.options.surface.max_distance = mesh.options.hex.max_distance = 0.8 * *mesh.max_distance;
         mesh.options.hex.max_wall_distance = *mesh.max_distance;
       }
+      std::optional<tbb::global_control> threads;
+      if (mesh.threads > 0) threads.emplace(tbb::global_control::max_allowed_parallelism, mesh.threads);
       return run_mesh(mesh.input, mesh.output, mesh.options, mesh.stop_after, progress);
     }
     if (example_cmd->parsed()) return run_example(example, progress);
