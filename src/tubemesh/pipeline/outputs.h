@@ -33,7 +33,7 @@ struct OutputOptions {
 [[nodiscard]] const std::vector<std::string>& result_names();
 
 /// \brief `mesh` (a mesh with `points`) moved by `origin`: from the pipeline's working frame back
-/// into the input's (RepairResult::origin), as every file holds it.
+/// into the input's (PipelineResult::origin), as every file holds it.
 template <typename Mesh>
 [[nodiscard]] Mesh moved_by(Mesh mesh, const Vec3& origin) {
   for (Vec3& p : mesh.points) p += origin;

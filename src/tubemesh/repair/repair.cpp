@@ -425,8 +425,8 @@ void check_self_intersections(const TriangleMesh& mesh, std::vector<RepairRecord
 
 // An open end whose wall reaches farther than this, in its own radii, from half a radius behind it
 // is a hole in the side of a vessel, not a cut across it: across a tube every ray meets the wall
-// within about one radius (1.7 behind an end rolled in to half the tube's radius, 1.2 across an
-// end cut 45 degrees off the axis); along the vessel behind a hole a ray runs free.
+// within about one radius (0.98 to 1.30 at the real models' open ends, 1.7 behind an end rolled in
+// to half the tube's radius); along the vessel behind a hole a ray runs free.
 constexpr double kHoleReach = 3.0;
 
 /// Refuses open boundary loops that are holes in a wall rather than vessel ends.

@@ -41,10 +41,11 @@ struct RepairResult {
 /// checks what cannot be repaired and finds the vessel ends.
 /// \throw InvalidInputError (stage "repair") for NaN/Inf coordinates, a zero-size or
 ///        precision-starved bounding box, coordinates the file stored too coarsely for the
-///        surface's edges (PolygonSoup::resolution: 32-bit floats far from the origin), non-manifold edges or vertices,
-///        a non-orientable surface, several components (unless `largest_component`), too few triangles, a surface that
-///        intersects itself (the count of crossing triangle pairs and where; pairs only a few rings apart, a local
-///        fold, are a repair record instead).
+///        surface's edges (PolygonSoup::resolution: 32-bit floats far from the origin),
+///        non-manifold edges or vertices, a non-orientable surface, several components (unless
+///        `largest_component`), too few triangles, a surface that intersects itself (the count of
+///        crossing triangle pairs and where; pairs only a few rings apart, a local fold, are a
+///        repair record instead), a hole in a wall (VesselEnd::wall_reach over 3 radii).
 [[nodiscard]] RepairResult repair_surface(const PolygonSoup& soup, const RepairOptions& options = {});
 
 }  // namespace tubemesh
