@@ -191,9 +191,9 @@ FlowExtensionsResult add_flow_extensions(SubdividedMesh& mesh, int end_count, co
     if (extension.length > 0.0) {
       // A step of 0 (an end whose faces collapsed) would add layers for ever.
       if (!(end.step > 1e-6 * extension.length))
-        throw InternalError(kStage, "vessel end " + std::to_string(patch) + "'s faces are " +
-                                        std::to_string(end.step) + " deep, too thin to step an extension of " +
-                                        format_length(extension.length) + " along");
+        throw InternalError(kStage, "vessel end " + std::to_string(patch) + "'s faces are " + std::to_string(end.step) +
+                                        " deep, too thin to step an extension of " + format_length(extension.length) +
+                                        " along");
       const std::vector<double> distance = layer_distances(extension.length, end.step);
       const int layers = static_cast<int>(distance.size());
       extension.layers = layers;
