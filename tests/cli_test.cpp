@@ -644,7 +644,7 @@ TEST(Cli, TheSameInputGivesTheSameBytesTwiceAndOnOneThread) {
     return std::string(std::istreambuf_iterator<char>(in), {});
   };
   std::vector<std::string> files;
-  for (const std::string& run : {"first --threads 0", "second", "one --threads 1"}) {
+  for (const std::string run : {"first --threads 0", "second", "one --threads 1"}) {
     const std::string name = run.substr(0, run.find(' '));
     const std::string flags = run.find(' ') == std::string::npos ? "" : run.substr(run.find(' '));
     ASSERT_EQ(run_cli("mesh " + quoted(input) + " -o " + quoted(dir / name) + flags + " -q").exit_code, 0) << run;
