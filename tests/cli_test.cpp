@@ -543,7 +543,7 @@ TEST(Cli, WallLayersAreAskedInTheInputsUnitsOrByTheRadius) {
   const auto dir = fresh_temp_dir("cli_layers");
   const auto input = dir / "cylinder.stl";
   ASSERT_EQ(run_cli("example cylinder -o " + quoted(input) + " -q").exit_code, 0);
-  for (const std::string& first : {"0.01r", "0.01"}) {
+  for (const std::string first : {"0.01r", "0.01"}) {
     SCOPED_TRACE(first);
     const auto r = run_cli("mesh " + quoted(input) + " -o " + quoted(dir / "out") +
                            " --layers 5 --growth 1.2 --first-layer " + first + " -q");
@@ -624,9 +624,10 @@ TEST(Cli, WhatOutdirHoldsAfterAnyRunIsThatRunsOnly) {
                     " --levels 1 --formats vtu,msh,foam,inp,exo --wall-thickness 0.1r --extend 1 -q")
                 .exit_code,
             0);
-  for (const std::string& name : listing())
-    if (name != "notes.txt")
-      EXPECT_NE(std::find(result_names().begin(), result_names().end(), name), result_names().end()) << name;
+  for (const std::string& name : listing()) {
+    if (name == "notes.txt") continue;
+    EXPECT_NE(std::find(result_names().begin(), result_names().end(), name), result_names().end()) << name;
+  }
   EXPECT_EQ(listing().size(), result_names().size() + 1);
   // An input among the results' names, meshed into its own folder, is not removed.
   ASSERT_EQ(run_cli("mesh " + quoted(input) + " -o " + quoted(out) + " --stop-after surface -q").exit_code, 0);
