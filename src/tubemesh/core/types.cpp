@@ -23,11 +23,15 @@ BoundingBox bounding_box(const std::vector<Vec3>& points) {
   return box;
 }
 
+double number_spacing(double magnitude, int significant_bits) {
+  return magnitude > 0.0 ? std::ldexp(1.0, std::ilogb(magnitude) - significant_bits + 1) : 0.0;
+}
+
 Vec3 centring_origin(const std::vector<Vec3>& points) {
   const BoundingBox box = bounding_box(points);
   const double largest = std::max(box.min.cwiseAbs().maxCoeff(), box.max.cwiseAbs().maxCoeff());
   if (!std::isfinite(largest) || largest == 0.0) return Vec3::Zero();
-  const double spacing = std::ldexp(1.0, std::ilogb(largest) - std::numeric_limits<double>::digits + 1);
+  const double spacing = number_spacing(largest, std::numeric_limits<double>::digits);
   const Vec3 centre = 0.5 * (box.min + box.max);
   return Vec3(std::round(centre.x() / spacing) * spacing, std::round(centre.y() / spacing) * spacing,
               std::round(centre.z() / spacing) * spacing);

@@ -37,6 +37,10 @@ struct BoundingBox {
 /// \brief The bounding box of `points` (all zero when empty).
 BoundingBox bounding_box(const std::vector<Vec3>& points);
 
+/// \brief The spacing of the numbers of `significant_bits` bits (24 for float, 53 for double) at
+/// `magnitude`: the step in which a coordinate that large is resolved (0 for a magnitude of 0).
+[[nodiscard]] double number_spacing(double magnitude, int significant_bits);
+
 /// \brief The centre of the points' bounding box, rounded to a multiple of the spacing of the
 /// doubles at the largest coordinate: for a model far from the origin, subtracting it and adding
 /// it back give the same numbers again (Sterbenz), and elsewhere lose at most that last bit.

@@ -189,7 +189,8 @@ FlowExtensionsResult add_flow_extensions(SubdividedMesh& mesh, int end_count, co
       if (!built) extension.length = 0.0;
     }
     if (extension.length > 0.0) {
-      // A step of 0 (an end whose faces collapsed) would add layers for ever.
+      // An end whose faces all but collapsed (a step of 0 is refused above) would be extended by
+      // millions of layers.
       if (!(end.step > 1e-6 * extension.length))
         throw InternalError(kStage, "vessel end " + std::to_string(patch) + "'s faces are " + std::to_string(end.step) +
                                         " deep, too thin to step an extension of " + format_length(extension.length) +

@@ -45,7 +45,7 @@ double resolution(const std::vector<Vec3>& points, int bits) {
   double largest = 0.0;
   for (const Vec3& p : points)
     if (p.allFinite()) largest = std::max(largest, p.cwiseAbs().maxCoeff());
-  return largest > 0.0 ? std::ldexp(1.0, std::ilogb(largest) - bits + 1) : 0.0;
+  return number_spacing(largest, bits);
 }
 
 PolygonSoup soup_from_polydata(vtkPolyData* data) {

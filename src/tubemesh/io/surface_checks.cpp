@@ -479,10 +479,8 @@ class LegacyVtkScanner {
         // vtkPolyDataReader 9.1 goes on after a value that is not a number ("3\0" included) and
         // dereferences null; an integer type's value must be all digits, since VTK reads "6." as 6
         // and then fails on the "." left over in the same way.
-        const std::size_t digits =
-            w.find_first_not_of("+-") == std::string::npos ? w.size() : w.find_first_not_of("+-");
-        const bool integer_literal =
-            digits <= 1 && digits < w.size() && w.find_first_not_of("0123456789", digits) == std::string::npos;
+        const std::size_t sign = !w.empty() && (w[0] == '+' || w[0] == '-') ? 1 : 0;
+        const bool integer_literal = w.size() > sign && w.find_first_not_of("0123456789", sign) == std::string::npos;
         if (w.empty() || end != w.c_str() + w.size() || (integer && !integer_literal) ||
             (use && value != std::floor(value)))
           fail("bad value '" + w.substr(0, 20) + "'");
