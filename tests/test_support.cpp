@@ -4,9 +4,13 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <mutex>
 #include <sstream>
 
 namespace tubemesh::testing {
@@ -43,12 +47,36 @@ std::vector<std::string> real_mesh_files() {
   return files;
 }
 
+namespace {
+
+std::mutex temp_dirs_mutex;
+std::vector<std::filesystem::path>& temp_dirs() {
+  static std::vector<std::filesystem::path> dirs;
+  return dirs;
+}
+
+// At exit, the folders of a process whose tests all passed go (every CI run left about 2 GB in
+// /tmp); a failure keeps them to look at.
+void remove_temp_dirs_if_passed() {
+  if (!::testing::UnitTest::GetInstance()->Passed()) return;
+  std::lock_guard lock(temp_dirs_mutex);
+  for (const std::filesystem::path& dir : temp_dirs()) {
+    std::error_code ignored;
+    std::filesystem::remove_all(dir, ignored);
+  }
+}
+
+}  // namespace
+
 std::filesystem::path fresh_temp_dir(const std::string& name) {
   // The process id keeps tests that ctest runs in parallel out of each other's folders.
   const auto dir =
       std::filesystem::temp_directory_path() / ("tubemesh_test_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
+  std::lock_guard lock(temp_dirs_mutex);
+  if (temp_dirs().empty()) std::atexit(remove_temp_dirs_if_passed);
+  temp_dirs().push_back(dir);
   return dir;
 }
 

@@ -26,7 +26,8 @@ std::vector<ManifestRow> manifest();
 /// \brief The real files the manifest expects to mesh (its `expect` column starts with "mesh").
 std::vector<std::string> real_mesh_files();
 
-/// \brief A fresh empty temporary folder for one test.
+/// \brief A fresh empty temporary folder for one test, removed when the process exits with every
+/// test passed (kept after a failure).
 std::filesystem::path fresh_temp_dir(const std::string& name);
 
 /// \brief An open cylinder of radius `radius` along z from 0 to `length`, `rings` x `segments`
