@@ -258,14 +258,16 @@ void write_flow_files(const std::filesystem::path& dir, const std::vector<FoamPa
                  number(flow.viscosity) + ";\n");
   write_file(dir / "constant" / "turbulenceProperties",
              header("dictionary", "constant", "turbulenceProperties") + "simulationType  laminar;\n");
+  // Every kWriteEvery iterations, the latest kept: a run stopped before it converges (a
+  // cluster's time limit; a million cells take about 500 iterations here) keeps its fields.
+  constexpr int kWriteEvery = 100;
   write_file(dir / "system" / "controlDict",
              header("dictionary", "system", "controlDict") +
                  "application     simpleFoam;\n\nstartFrom       startTime;\nstartTime       0;\nstopAt          "
                  "endTime;\nendTime         " +
                  std::to_string(flow.max_iterations) +
-                 ";\ndeltaT          1;\nwriteControl    timeStep;\nwriteInterval   " +
-                 std::to_string(flow.max_iterations) +
-                 ";\npurgeWrite      0;\nwriteFormat     ascii;\nwritePrecision  8;\nwriteCompression off;\n"
+                 ";\ndeltaT          1;\nwriteControl    timeStep;\nwriteInterval   " + std::to_string(kWriteEvery) +
+                 ";\npurgeWrite      1;\nwriteFormat     ascii;\nwritePrecision  8;\nwriteCompression off;\n"
                  "timeFormat      general;\ntimePrecision   6;\nrunTimeModifiable true;\n\n"
                  "// The volumetric flow through every inlet and outlet (postProcessing/).\nfunctions\n{\n" +
                  flow_rates + "}\n");
