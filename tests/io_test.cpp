@@ -325,7 +325,9 @@ TEST(WriteMesh, OpenFoamFacesAreOrientedFromTheirCellsInUpperTriangularOrder) {
   ASSERT_EQ(neighbour.size(), 12u);
   for (std::size_t f = 0; f < neighbour.size(); ++f) {
     EXPECT_LT(owner[f], neighbour[f]);
-    if (f > 0) EXPECT_LE(std::pair(owner[f - 1], neighbour[f - 1]), std::pair(owner[f], neighbour[f]));
+    if (f > 0) {
+      EXPECT_LE(std::pair(owner[f - 1], neighbour[f - 1]), std::pair(owner[f], neighbour[f]));
+    }
   }
   std::ifstream in(dir / "constant/polyMesh/boundary");
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

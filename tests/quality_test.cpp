@@ -642,7 +642,9 @@ TEST(QualityDistance, SurfaceSamplesCoverTheSurfaceOnceEach) {
     EXPECT_TRUE(samples.triangle[a] == 0 || samples.triangle[a] == 1);
     const Vec3& p = samples.points[a];
     const bool on_first = p.x() >= p.y() - 1e-12;  // triangle 0 is below the diagonal
-    if (std::abs(p.x() - p.y()) > 1e-12) EXPECT_EQ(samples.triangle[a], on_first ? 0 : 1) << p.transpose();
+    if (std::abs(p.x() - p.y()) > 1e-12) {
+      EXPECT_EQ(samples.triangle[a], on_first ? 0 : 1) << p.transpose();
+    }
     for (std::size_t b = a + 1; b < samples.points.size(); ++b)
       EXPECT_GT((samples.points[a] - samples.points[b]).norm(), 1e-9) << a << " and " << b;
   }
