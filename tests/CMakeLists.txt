@@ -67,6 +67,12 @@ add_test(NAME Formats.MeshioReadsEveryVolumeFormat
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/formats/meshio_reads.sh $<TARGET_FILE:tubemesh_cli>
                  ${CMAKE_CURRENT_BINARY_DIR}/formats/meshio)
 set_tests_properties(Formats.MeshioReadsEveryVolumeFormat PROPERTIES TIMEOUT 600)
+# A vessel whose flat cap noise hid from repair ends blind, and is not pruned (sv_demo_aorta_iliac
+# with numpy's noise; skipped without ../shared).
+add_test(NAME Centerline.AVesselWhoseFlatCapNoiseHidStaysABranch
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/centerline/hidden_caps.sh $<TARGET_FILE:tubemesh_cli>
+                 ${CMAKE_CURRENT_BINARY_DIR}/centerline/hidden_caps)
+set_tests_properties(Centerline.AVesselWhoseFlatCapNoiseHidStaysABranch PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 # The exit-code contract under random damage to real models (fuzz/pipeline_fuzz.py): jittered
 # vertices, dropped and flipped triangles; never a signal, a hang, exit 1, or exit 0 with a hex
 # that VTK finds inverted.  A short run here (skipped without ../shared); the long one is in

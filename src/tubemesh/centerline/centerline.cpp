@@ -496,8 +496,9 @@ void add_missing_domes(WorkGraph& graph, const RepairResult& surface, const Cent
 /// flow lost its speed.  Walks on along the twig's last direction while the clearance to the surface
 /// still grows, stops at its maximum (the last point within 3 % of it, so a stub's hemispherical
 /// tip gives the centre of the hemisphere), adds nodes along the way and maps each vertex of the
-/// twig to its nearest twig node.  A twig whose dome centre lies next to its junction is pruned instead.
-void extend_into_dome(WorkGraph& graph, const RepairResult& surface, int leaf) {
+/// twig to its nearest twig node.  A short twig whose dome centre lies next to its junction is
+/// pruned instead.
+void extend_into_dome(WorkGraph& graph, const RepairResult& surface, int leaf, const CenterlineOptions& options) {
   int stop = -1;
   double length = 0.0;
   std::vector<int> twig = twig_from(graph, leaf, stop, length);
@@ -528,12 +529,15 @@ void extend_into_dome(WorkGraph& graph, const RepairResult& surface, int leaf) {
   // A dome whose centre lies within half its radius of the junction it hangs from is no dome but
   // the junction's own bulge.
   // Nor is one with no wall of its own beyond its centre: a dome's cap reaches about its radius
-  // beyond it.
+  // beyond it.  Only a twig as short as a skeleton artefact (in its own radii) is such a bulge: a
+  // longer one is a vessel, whatever its end looks like (a flat cap that noise hid from repair
+  // has its rim's vertices on other nodes), and pruning it would drop the vessel.
   const Vec3 tip = graph.nodes[leaf].position + best_t * direction;
   double beyond = 0.0;
   for (int n : twig)
     for (int s : graph.nodes[n].vertices) beyond = std::max(beyond, (surface.mesh.points[s] - tip).dot(direction));
-  if (graph.degree(stop) >= 3 && ((tip - graph.nodes[stop].position).norm() < 0.5 * best || beyond < 0.5 * best)) {
+  if (graph.degree(stop) >= 3 && length < options.twig_length * best &&
+      ((tip - graph.nodes[stop].position).norm() < 0.5 * best || beyond < 0.5 * best)) {
     for (int n : twig) graph.absorb(n, stop);
     return;
   }
@@ -799,7 +803,7 @@ CenterlineResult extract_centerline(const RepairResult& surface, const Centerlin
   const int pruned_nodes = static_cast<int>(graph.nodes.size());  // extensions add leaves: not these again
   for (int v = 0; v < pruned_nodes; ++v)
     if (graph.nodes[v].alive && graph.degree(v) == 1 && graph.nodes[v].vessel_end < 0)
-      extend_into_dome(graph, surface, v);
+      extend_into_dome(graph, surface, v, options);
   merge_close_junctions(graph, surface, options.junction_merge);
   build_result(graph, surface, result);
   place_junctions_at_axis_crossings(result);

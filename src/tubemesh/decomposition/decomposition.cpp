@@ -383,7 +383,10 @@ std::vector<PlaneCut> blind_end_cuts(const Labelled& in, const CenterlineResult&
       }
     }
     if (farthest < 0)
-      throw NotMeshableError(kStage, "blind end at " + format_position(cut.point) + ": no wall beyond its centre");
+      throw NotMeshableError(kStage, "blind end at " + format_position(cut.point) +
+                                         ": no wall of its branch beyond its centre, so no dome to close it; if the "
+                                         "vessel ends in a flat cap there, repair did not find it (uneven or noisy; "
+                                         "--stop-after repair lists the caps found in report.json's input.ends)");
     cut.start = {farthest};
     cut.where = "blind end at " + format_position(cut.point);
     cut.blind = true;
