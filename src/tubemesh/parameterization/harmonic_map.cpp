@@ -350,7 +350,8 @@ CylinderMap harmonic_cylinder_map(const CylinderProblem& problem, const SeamCost
     for (int k = 0; k < 3; ++k) map.corner_v[f][k] = v[t[k]] + offset[f][k];
     const double x1 = map.corner_v[f][1] - map.corner_v[f][0], y1 = map.u[t[1]] - map.u[t[0]];
     const double x2 = map.corner_v[f][2] - map.corner_v[f][0], y2 = map.u[t[2]] - map.u[t[0]];
-    if (!problem.natural_v && x1 * y2 - x2 * y1 < 0.0) ++map.flipped_triangles;
+    if (!problem.natural_v && x1 * y2 - x2 * y1 < 0.0 && map.flipped_triangles++ == 0)
+      map.first_flipped = static_cast<int>(f);
   }
   return map;
 }

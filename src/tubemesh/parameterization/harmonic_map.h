@@ -36,6 +36,7 @@ struct CylinderMap {
   std::vector<int> seam;                        ///< vertices from seam_start to seam_end
   int clamped_weights = 0;                      ///< negative cotangent weights raised to a small positive
   int flipped_triangles = 0;                    ///< triangles reversed in the (v, u) plane (0 expected)
+  int first_flipped = -1;                       ///< the first of them, or -1
 };
 
 /// \brief The cotangent weight of every edge (half the sum of the two opposite cotangents),

@@ -426,10 +426,18 @@ BranchParameterization map_branch(BranchWork& work, const DecompositionResult& d
     (e == 0 ? problem.seam_start : problem.seam_end) = work.local.at(walk.points[seam]);
   }
   CylinderMap map = harmonic_cylinder_map(problem, seam_cost(work, decomposition.centerline, b));
-  if (map.flipped_triangles > 0)
-    throw InternalError(kStage, describe_branch(decomposition.centerline, b) + ": " +
-                                    std::to_string(map.flipped_triangles) +
-                                    " triangle(s) fold over in the parameter domain");
+  // The weights are kept positive, so what folds is a patch the input brought: triangles folded,
+  // crossing or all but degenerate (noise, a damaged wall), where the clamped weights are tiny.
+  // A refusal that says where, not an internal error.
+  if (map.flipped_triangles > 0) {
+    const auto& first = problem.triangles[static_cast<std::size_t>(map.first_flipped)];
+    const Vec3 at = (problem.points[first[0]] + problem.points[first[1]] + problem.points[first[2]]) / 3.0;
+    throw NotMeshableError(kStage, describe_branch(decomposition.centerline, b) +
+                                       ": its surface does not map onto a tube without folding (" +
+                                       std::to_string(map.flipped_triangles) + " triangle(s) fold over, the first at " +
+                                       format_position(at) +
+                                       "); the wall there is likely folded or noisy: smooth or remesh it");
+  }
   BranchParameterization result;
   result.v_intervals = V;
   result.points = work.points;
