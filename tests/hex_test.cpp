@@ -259,7 +259,9 @@ TEST(Hex, MoreLevelsComeCloserToTheLimitSurface) {
   EXPECT_EQ(second.hex.levels, 2);
   EXPECT_EQ(second.hex.mesh.hexes.size(), 8 * first.hex.mesh.hexes.size());
   EXPECT_LT(second.hex.limit_deviation, 0.5 * first.hex.limit_deviation);
-  EXPECT_LE(second.hex.distance.relative, first.hex.distance.relative);
+  // The wall's distance to the input is then the fitted surface's own (0.185 % of the diagonal
+  // at both levels): a level does not bring it farther.
+  EXPECT_LE(second.hex.distance.relative, 1.01 * first.hex.distance.relative);
   HexOptions too_many;
   too_many.levels = 2;
   too_many.max_hexes = 2 * first.hex.mesh.hexes.size();  // level 1 fits, level 2 does not

@@ -1,10 +1,14 @@
 // SPDX-License-Identifier: GPL-3.0-or-later
 // The mesh must not depend on where the model sits or on its units: a scan in scanner
 // coordinates, far from the origin, or in metres instead of millimetres, is meshed as the same
-// model at the origin.
+// model at the origin; and its size follows the vessel, not how the surface was triangulated.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
+#include <map>
+#include <random>
+#include <string>
 
 #include "test_support.h"
 #include "tubemesh/core/error.h"
@@ -102,6 +106,71 @@ TEST(Invariance, FloatCoordinatesTooCoarseForTheSurfaceAreRefusedAtRepairWithThe
     std::printf("%s\n", message.c_str());
     EXPECT_NE(message.find("repair"), std::string::npos) << message;
     EXPECT_NE(message.find("median edge"), std::string::npos) << message;
+  }
+}
+
+/// Every triangle split in four at its edges' midpoints: the same surface, four times the triangles.
+TriangleMesh split_in_four(const TriangleMesh& mesh) {
+  TriangleMesh finer;
+  finer.points = mesh.points;
+  std::map<std::pair<int, int>, int> midpoint;
+  const auto middle = [&](int a, int b) {
+    const auto key = std::minmax(a, b);
+    const auto [it, added] = midpoint.try_emplace(key, static_cast<int>(finer.points.size()));
+    if (added) finer.points.push_back(0.5 * (mesh.points[a] + mesh.points[b]));
+    return it->second;
+  };
+  for (const auto& [a, b, c] : mesh.triangles) {
+    const int ab = middle(a, b), bc = middle(b, c), ca = middle(c, a);
+    finer.triangles.push_back({a, ab, ca});
+    finer.triangles.push_back({ab, b, bc});
+    finer.triangles.push_back({ca, bc, c});
+    finer.triangles.push_back({ab, bc, ca});
+  }
+  return finer;
+}
+
+/// Every point moved by `fraction` of the median edge in a random direction (a fixed seed).
+TriangleMesh with_noise(TriangleMesh mesh, double fraction) {
+  std::vector<double> edges;
+  for (const auto& t : mesh.triangles)
+    for (int i = 0; i < 3; ++i) edges.push_back((mesh.points[t[i]] - mesh.points[t[(i + 1) % 3]]).norm());
+  std::nth_element(edges.begin(), edges.begin() + edges.size() / 2, edges.end());
+  std::mt19937 random(1);
+  std::normal_distribution<double> normal;
+  for (Vec3& p : mesh.points) {
+    const Vec3 direction = Vec3(normal(random), normal(random), normal(random)).normalized();
+    p += fraction * edges[edges.size() / 2] * direction;
+  }
+  return mesh;
+}
+
+TEST(Invariance, TheElementSizeFollowsTheVesselNotItsTriangles) {
+  // The counts come from each branch's circumference as a tube (its area over its length), which
+  // the triangles hardly move; the junctions' contours, which they do move, used to set them
+  // (sv_demo_aorta_iliac with 1 % noise: 53 % more hexes).
+  TUBEMESH_REQUIRE_REAL_DATA();
+  const std::filesystem::path dir = testing::fresh_temp_dir("invariance-size");
+  for (const std::string name : {"sv_demo_aorta_iliac", "gmsh_carotid"}) {
+    const std::filesystem::path file = testing::real_data_dir() / (name + (name[0] == 's' ? ".vtp" : ".stl"));
+    const TriangleMesh original = repair_surface(read_polygon_soup(file)).mesh;
+    write_vtp(dir / (name + ".vtp"), original);
+    write_vtp(dir / (name + "-finer.vtp"), split_in_four(original));
+    write_vtp(dir / (name + "-noisy.vtp"), with_noise(original, 0.01));
+    Progress quiet(true);
+    const PipelineResult a = run_pipeline(dir / (name + ".vtp"), dir / name, {}, quiet);
+    const PipelineResult b = run_pipeline(dir / (name + "-finer.vtp"), dir / (name + "-finer"), {}, quiet);
+    const PipelineResult c = run_pipeline(dir / (name + "-noisy.vtp"), dir / (name + "-noisy"), {}, quiet);
+    ASSERT_TRUE(a.hex && b.hex && c.hex);
+    const double hexes = static_cast<double>(a.hex->mesh.hexes.size());
+    const double finer = static_cast<double>(b.hex->mesh.hexes.size()) / hexes - 1.0;
+    const double noisy = static_cast<double>(c.hex->mesh.hexes.size()) / hexes - 1.0;
+    std::printf("%s: %.0f hexes; every triangle split in four: %+.2f %%; 1 %% of an edge's noise: %+.2f %%\n",
+                name.c_str(), hexes, 100.0 * finer, 100.0 * noisy);
+    // The aim is 3 %; the integer counts (12 or 14 around a branch is 36 % in its hexes)
+    // leave a little more on some models (the carotid split in four: 3.1 %).
+    EXPECT_LE(std::abs(finer), 0.05) << name;
+    EXPECT_LE(std::abs(noisy), 0.05) << name;
   }
 }
 

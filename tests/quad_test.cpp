@@ -4,7 +4,10 @@
 // the synthetic examples, random trees and every real model.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <set>
 
 #include "test_support.h"
@@ -168,6 +171,48 @@ TEST(Quad, DensityAndCircumferentialCountScaleTheGrid) {
   EXPECT_THROW((void)parameterize(d, bad), InvalidInputError);
   bad.density = 1000.0;  // some hundred million quads: refused before any memory is spent
   EXPECT_THROW((void)parameterize(d, bad), InvalidInputError);
+}
+
+TEST(Quad, CountsFollowEachBranchsTubeNotItsJunctionCut) {
+  // The Y's radii are 1 (parent), 0.906 and 0.634; its junction contours run obliquely over the
+  // parent's wall, 10 to 20 % longer than the tube around.
+  const QuadRun y = quads_of(testing::soup_of(synth::make_example("y").surface));
+  const double r1 = 1.0 / std::cbrt(1.343);
+  std::vector<double> radii{1.0, r1, 0.7 * r1}, tube, junction;
+  for (std::size_t b = 0; b < y.decomposition.branches.size(); ++b) {
+    tube.push_back(y.parameterization.branches[b].circumference / (2.0 * std::numbers::pi));
+    for (const Contour& contour : y.decomposition.branches[b].contours)
+      if (contour.kind == ContourKind::junction) junction.push_back(contour.length / (2.0 * std::numbers::pi));
+    std::printf("branch %zu: radius as a tube %.4f, at its junction contour %.4f\n", b, tube.back(), junction.back());
+  }
+  std::sort(tube.begin(), tube.end());
+  std::sort(junction.begin(), junction.end());
+  std::sort(radii.begin(), radii.end());
+  for (int b = 0; b < 3; ++b) {
+    EXPECT_NEAR(tube[b], radii[b], 0.04 * radii[b]) << "the tube's circumference misses the radius";
+    EXPECT_GT(junction[b], 1.05 * radii[b]) << "the junction's contour is not longer (the test shows nothing)";
+  }
+  // A branch's own density raises its counts around and along, and only where asked.
+  ParameterizationOptions one_denser;
+  one_denser.branch_density.assign(3, 1.0);
+  const int densest =
+      static_cast<int>(std::max_element(y.parameterization.branches.begin(), y.parameterization.branches.end(),
+                                        [](const auto& a, const auto& b) { return a.v_intervals < b.v_intervals; }) -
+                       y.parameterization.branches.begin());
+  one_denser.branch_density[densest] = 2.0;
+  const ParameterizationResult denser = parameterize(y.decomposition, one_denser);
+  // Its junction's segments take the mean of both sides' factors, so it gains less than 2 x.
+  const BranchParameterization &before = y.parameterization.branches[densest], &after = denser.branches[densest];
+  std::printf("branch %d at 2 x: %d x %d quads, from %d x %d\n", densest, after.u_intervals(), after.v_intervals,
+              before.u_intervals(), before.v_intervals);
+  EXPECT_GE(after.v_intervals, 1.25 * before.v_intervals);
+  EXPECT_GE(after.u_intervals(), 1.25 * before.u_intervals());
+  EXPECT_DOUBLE_EQ(denser.element_size, y.parameterization.element_size);
+  ParameterizationOptions bad;
+  bad.branch_density = {1.0, 1.0};
+  EXPECT_THROW((void)parameterize(y.decomposition, bad), InvalidInputError);
+  bad.branch_density = {1.0, 0.0, 1.0};
+  EXPECT_THROW((void)parameterize(y.decomposition, bad), InvalidInputError);
 }
 
 /// The decomposition with every length multiplied by `k`.

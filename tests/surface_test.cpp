@@ -210,10 +210,18 @@ TEST(Surface, WhereRowsDoNotReachTheTargetTheTreeIsParameterizedMoreDensely) {
   const RefinedSurface a = fit_refined_surface(decomposition, parameterization, quad, defaults, rows_only);
   const RefinedSurface b = fit_refined_surface(decomposition, parameterization, quad, defaults);
   EXPECT_EQ(a.densifications, 0);
-  EXPECT_EQ(a.density, 1.0);
+  EXPECT_EQ(a.branch_density, std::vector<double>(decomposition.branches.size(), 1.0));
   EXPECT_GT(a.max_quad_error_relative, SurfaceOptions{}.max_distance);
   ASSERT_GT(b.densifications, 0);
-  EXPECT_DOUBLE_EQ(b.density, std::pow(1.5, b.densifications));
+  // Denser where the fit was far, by 1.5 per step, and not everywhere.
+  ASSERT_EQ(b.branch_density.size(), decomposition.branches.size());
+  const double densest = *std::max_element(b.branch_density.begin(), b.branch_density.end());
+  EXPECT_GT(densest, 1.0);
+  EXPECT_LE(densest, std::pow(1.5, b.densifications) * (1.0 + 1e-12));
+  for (const double factor : b.branch_density) {
+    const double steps = std::log(factor) / std::log(1.5);
+    EXPECT_NEAR(steps, std::round(steps), 1e-9) << factor;
+  }
   EXPECT_GT(b.quad.mesh.quads.size(), a.quad.mesh.quads.size());
   EXPECT_LT(b.max_quad_error_relative, a.max_quad_error_relative);
   EXPECT_LT(b.distance.relative, 0.005);

@@ -221,14 +221,14 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
   result.diagonal = surface.fit.diagonal;
   int radial = options.radial;
   if (radial == 0) {
-    std::vector<int> around;
-    for (const BranchParameterization& branch : surface.parameterization.branches) around.push_back(branch.v_intervals);
-    std::nth_element(around.begin(), around.begin() + around.size() / 2, around.end());
-    // The ring's cells half as thick as the wall's quads are wide: the flow's gradients are
-    // steepest at the wall (Hagen-Poiseuille on the tube: -2.3 % with one layer at 12 around,
-    // -0.5 % with two).
-    radial =
-        std::max(1, static_cast<int>(std::lround(around[around.size() / 2] * (1.0 - kCoreScale) / std::numbers::pi)));
+    // The ring's cells half as thick as the median branch's wall quads are wide: the flow's
+    // gradients are steepest at the wall (Hagen-Poiseuille on the tube: -2.3 % with one layer at
+    // 12 around, -0.5 % with two).  From the sizes the counts aim at, not from the counts: the
+    // median of the integer counts moved between 14 and 16 on gmsh_cerebral remeshed, and with
+    // it the ring between 2 and 3 layers.
+    const ParameterizationResult& sizes = surface.parameterization;
+    radial = std::max(1, static_cast<int>(std::lround(sizes.median_circumference * (1.0 - kCoreScale) /
+                                                      (std::numbers::pi * sizes.element_size))));
   }
   InitialVolume volume = initial_volume(surface, decomposition, radial);
   result.core = volume.core_hexes > 0 ? "ogrid" : "fan";
@@ -296,7 +296,18 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     result.level_volume_error.push_back(volume_error);
     char text[240];
     if (level < options.min_levels) continue;
-    if (now <= options.max_distance && volume_error <= kVolumeTarget) {
+    const bool met = now <= options.max_distance && volume_error <= kVolumeTarget;
+    // The wall nears the fitted surface, not the input: 8 x the hexes for a few percent. The
+    // level before is kept unless it misses a limit this one meets; this comes before the aim,
+    // since a level that only just crosses the aim would otherwise take 8 x the hexes for it
+    // (gmsh_aorta2: 0.406 -> 0.393 %, 110k -> 880k hexes).
+    const bool stalled = level > 1 && now > 0.95 * result.level_distance[level - 2];
+    const double before = stalled ? result.level_distance[level - 2] : 0.0;
+    const double before_volume = stalled ? result.level_volume_error[level - 2] : 0.0;
+    const bool keep_before = stalled && level - 1 >= options.min_levels &&
+                             (before <= options.max_wall_distance || now > options.max_wall_distance) &&
+                             (before_volume <= kVolumeTarget || volume_error > kVolumeTarget);
+    if (met && !keep_before) {
       std::snprintf(text, sizeof text,
                     "level %d: the wall within %.3f %% of the diagonal (aim %.3f %%) and the volume within %.2f %% "
                     "(aim 1 %%)",
@@ -304,13 +315,7 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
       result.levels_stopped = text;
       break;
     }
-    if (level > 1 && now > 0.95 * result.level_distance[level - 2]) {
-      // The wall nears the fitted surface, not the input: 8 x the hexes for a few percent. The
-      // level before is kept unless it misses a limit this one meets.
-      const double before = result.level_distance[level - 2], before_volume = result.level_volume_error[level - 2];
-      const bool keep_before = level - 1 >= options.min_levels &&
-                               (before <= options.max_wall_distance || now > options.max_wall_distance) &&
-                               (before_volume <= kVolumeTarget || volume_error > kVolumeTarget);
+    if (stalled) {
       std::snprintf(text, sizeof text,
                     "level %d brought the wall less than 5 %% closer (%.3f -> %.3f %% of the diagonal): the fitted "
                     "surface is as close as it gets%s",

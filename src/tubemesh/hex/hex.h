@@ -23,8 +23,10 @@ namespace tubemesh {
 struct HexOptions {
   /// Solid subdivision steps; 0: until the wall is within `max_distance` of the input (the
   /// paper's rule) and the enclosed volume within 1 % of the input's, or a step brought the wall
-  /// less than a twentieth closer (that step is kept; the fitted surface's own distance is as
-  /// close as it gets); at least min_levels, at most max_levels.
+  /// less than a twentieth closer (the fitted surface's own distance is as close as it gets: the
+  /// level before is kept, even when only this step met the aim, unless the level before misses
+  /// `max_wall_distance` or the volume's 1 % and this one does not); at least min_levels, at
+  /// most max_levels.
   int levels = 0;
   /// The automatic levels' fewest: with one, a denser surface (--density 2) met the wall's aim a
   /// level sooner and the volume came out no finer; with two, --density refines it throughout.
@@ -39,8 +41,9 @@ struct HexOptions {
   /// to 2 million hexes (a third level of a coronary tree made 9.8 million).
   std::size_t max_hexes = 2'000'000;
   /// Hex layers of the O-grid's ring from the wall to the core's block before subdivision, at most
-  /// 64; 0: half as thick as the wall's quads are wide (round(V (1 - core scale) / pi) for the
-  /// median branch's V: 2 at 12 around).  Unused by a fan core.
+  /// 64; 0: half as thick as the median branch's wall quads are wide (round(V (1 - core scale) /
+  /// pi) for the count around it aims at, circumferential x density: 2 at 12).  Unused by a fan
+  /// core.
   int radial = 0;
   WallLayerOptions layers;          ///< graded cells against the wall, after the last level
   FlowExtensionOptions extensions;  ///< straight tubes on the vessel ends, after the layers

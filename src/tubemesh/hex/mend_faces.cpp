@@ -63,8 +63,9 @@ MendedFaces mend_solver_faces(std::vector<Vec3>& points, const std::vector<std::
             if (const int o = across[6 * local[i] + f] < 0 ? -1 : across[6 * local[i] + f] / 6;
                 o >= 0 && std::find(local.begin(), local.end(), o) == local.end())
               fixed_centre[6 * i + f] = hex_centre(mesh.points, hexes[o]);
-        // Lexicographic: fewer failures around (concave hexes, faces failing face tets) first,
-        // then the worst face-tets margin.
+        // Lexicographic: fewer failures around (concave hexes, faces failing face tets, hexes of
+        // small determinant) first, then the worst face-tets margin over kEnoughMargin or
+        // determinant over twice the threshold (1: enough), so thin slabs thicken.
         struct Score {
           int failures = 0;
           double margin = std::numeric_limits<double>::infinity();
@@ -78,6 +79,9 @@ MendedFaces mend_solver_faces(std::vector<Vec3>& points, const std::vector<std::
           for (std::size_t i = 0; i < local.size(); ++i) {
             centre[i] = hex_centre(mesh.points, hexes[local[i]]);
             result.failures += is_concave(mesh.points, hexes[local[i]]) ? 1 : 0;
+            const double d = cell_determinant(mesh.points, hexes[local[i]], &across[6 * local[i]]);
+            result.failures += d < kSmallDeterminant ? 1 : 0;
+            result.margin = std::min(result.margin, std::min(1.0, d / (2.0 * kSmallDeterminant)));
           }
           for (std::size_t i = 0; i < local.size(); ++i)
             for (int f = 0; f < 6; ++f) {
@@ -89,7 +93,7 @@ MendedFaces mend_solver_faces(std::vector<Vec3>& points, const std::vector<std::
               }
               const double m = face_tets_margin(mesh.points, hexes[local[i]], f, centre[i], other);
               result.failures += m > 0.0 ? 0 : 1;
-              result.margin = std::min(result.margin, m);
+              result.margin = std::min(result.margin, m / kEnoughMargin);
             }
           return result;
         };
@@ -99,7 +103,7 @@ MendedFaces mend_solver_faces(std::vector<Vec3>& points, const std::vector<std::
           return worst;
         };
         Score now = score();
-        if (now.failures == 0 && now.margin >= kEnoughMargin) continue;
+        if (now.failures == 0 && now.margin >= 1.0) continue;
         const double floor = std::min(least_quality(), kQualityFloor);
         double edge = 0.0;
         int edges = 0;
@@ -113,8 +117,7 @@ MendedFaces mend_solver_faces(std::vector<Vec3>& points, const std::vector<std::
         const Vec3 start = mesh.points[v];
         int steps = 0;
         for (double step = 0.2 * edge;
-             step > 1e-3 * edge && (now.failures > 0 || now.margin < kEnoughMargin) && steps < kMostSearchSteps;
-             ++steps) {
+             step > 1e-3 * edge && (now.failures > 0 || now.margin < 1.0) && steps < kMostSearchSteps; ++steps) {
           const Vec3 from = mesh.points[v];
           Vec3 best = from;
           for (int axis = 0; axis < 3; ++axis)

@@ -379,6 +379,69 @@ double cylinder_area(const DecompositionResult& decomposition, const BranchPatch
   return area;
 }
 
+/// The centroid of a contour's loop, each edge weighted by its length.
+Vec3 contour_centroid(const TriangleMesh& mesh, const Contour& contour) {
+  Vec3 sum = Vec3::Zero();
+  double length = 0.0;
+  for (std::size_t i = 0; i < contour.loop.size(); ++i) {
+    const Vec3& a = mesh.points[contour.loop[i]];
+    const Vec3& b = mesh.points[contour.loop[(i + 1) % contour.loop.size()]];
+    sum += 0.5 * (b - a).norm() * (a + b);
+    length += (b - a).norm();
+  }
+  return length > 0.0 ? Vec3(sum / length) : mesh.points[contour.loop.front()];
+}
+
+/// Arc length along the polyline `line` (cumulative arc lengths `arc`) of its point nearest `p`,
+/// the search kept to arc lengths in [from, to].
+double nearest_arc(const std::vector<Vec3>& line, const std::vector<double>& arc, const Vec3& p, double from,
+                   double to) {
+  double best = from, best_distance = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i + 1 < line.size(); ++i) {
+    const double width = arc[i + 1] - arc[i];
+    if (arc[i + 1] < from || arc[i] > to || !(width > 0.0)) continue;
+    const double t = std::clamp((p - line[i]).dot(line[i + 1] - line[i]) / (width * width),
+                                std::max(0.0, (from - arc[i]) / width), std::min(1.0, (to - arc[i]) / width));
+    const double distance = (line[i] + t * (line[i + 1] - line[i]) - p).squaredNorm();
+    if (distance < best_distance) {
+      best_distance = distance;
+      best = arc[i] + t * width;
+    }
+  }
+  return best;
+}
+
+/// Branch b's length along its centerline between its two contours (their centroids projected
+/// onto the branch's polyline, the first contour's onto its first half, the second's onto its
+/// second half, so that a loop's two ends at one junction are told apart); 0 when they project
+/// onto one point.
+double patch_length(const DecompositionResult& decomposition, int b) {
+  const CenterlineBranch& branch = decomposition.centerline.branches[b];
+  std::vector<Vec3> line;
+  std::vector<double> arc;
+  for (int n : branch.nodes) {
+    line.push_back(decomposition.centerline.graph.nodes[n].position);
+    arc.push_back(arc.empty() ? 0.0 : arc.back() + (line.back() - line[line.size() - 2]).norm());
+  }
+  if (line.size() < 2) return 0.0;
+  const BranchPatch& patch = decomposition.branches[b];
+  const double half = 0.5 * arc.back();
+  const double first = nearest_arc(line, arc, contour_centroid(decomposition.mesh, patch.contours[0]), 0.0, half);
+  const double last = nearest_arc(line, arc, contour_centroid(decomposition.mesh, patch.contours[1]), half, arc.back());
+  return std::max(0.0, last - first);
+}
+
+/// Branch b's circumference as a tube: its patch's area over its length along the centerline.
+/// The contours' lengths follow where a junction's cut runs (on gmsh_cerebral remeshed, a side
+/// branch's junction contour measured 5.9 to 13.2 against its vessel end's 3.2), so the sizes
+/// are taken from this; the mean contour length where the contours project onto one point.
+double tube_circumference(const DecompositionResult& decomposition, int b) {
+  const BranchPatch& patch = decomposition.branches[b];
+  const double length = patch_length(decomposition, b);
+  const double area = cylinder_area(decomposition, patch);
+  return length > 0.0 && area > 0.0 ? area / length : mean_contour_length(patch);
+}
+
 /// Pass 2: the harmonic map with the grid's v on both contours (piecewise linear in arc length
 /// between grid points), the seam leaving each contour at the point nearest v = 0.
 BranchParameterization map_branch(BranchWork& work, const DecompositionResult& decomposition, int b,
@@ -447,10 +510,10 @@ BranchParameterization map_branch(BranchWork& work, const DecompositionResult& d
   result.seam = std::move(map.seam);
   result.clamped_weights = map.clamped_weights;
   for (int e = 0; e < 2; ++e) result.contour_grid[e] = grids[e].id;
-  const BranchPatch& patch = decomposition.branches[b];
-  const double length = cylinder_area(decomposition, patch) / mean_contour_length(patch);
+  result.circumference = tube_circumference(decomposition, b);
   // At least two bands (three rows), so that no quad joins one contour straight to the other.
-  const int U = std::max(2, static_cast<int>(std::lround(length * V / mean_contour_length(patch))));
+  const int U = std::max(2, static_cast<int>(std::lround(cylinder_area(decomposition, decomposition.branches[b]) * V /
+                                                         std::pow(result.circumference, 2))));
   for (int i = 0; i <= U; ++i) result.rows.push_back(static_cast<double>(i) / U);
   return result;
 }
@@ -800,6 +863,14 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
     throw InvalidInputError(
         kStage, "the density must be a number above 0 and at most 1000, not " + std::to_string(options.density));
   const int branch_count = static_cast<int>(decomposition.branches.size());
+  if (!options.branch_density.empty() && static_cast<int>(options.branch_density.size()) != branch_count)
+    throw InvalidInputError(kStage, std::to_string(options.branch_density.size()) + " branch densities for " +
+                                        std::to_string(branch_count) + " branches");
+  for (std::size_t b = 0; b < options.branch_density.size(); ++b)
+    if (!(options.branch_density[b] > 0.0) || !(options.branch_density[b] <= 1000.0))
+      throw InvalidInputError(kStage, "branch " + std::to_string(b) +
+                                          "'s density must be above 0 and at most 1000, not " +
+                                          std::to_string(options.branch_density[b]));
   ensure(branch_count > 0 && decomposition.centerline.branches.size() == decomposition.branches.size(), kStage,
          std::to_string(branch_count) + " branch patches for " +
              std::to_string(decomposition.centerline.branches.size()) + " centerline branches");
@@ -807,14 +878,32 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
 
   // 1. Interval counts: the element size from the median branch's circumference.
   std::vector<double> circumference;
-  for (const BranchPatch& patch : decomposition.branches) circumference.push_back(mean_contour_length(patch));
-  std::nth_element(circumference.begin(), circumference.begin() + branch_count / 2, circumference.end());
-  result.element_size = circumference[branch_count / 2] / (options.circumferential * options.density);
+  for (int b = 0; b < branch_count; ++b) circumference.push_back(tube_circumference(decomposition, b));
+  std::vector<double> sorted = circumference;
+  std::nth_element(sorted.begin(), sorted.begin() + branch_count / 2, sorted.end());
+  result.median_circumference = sorted[branch_count / 2];
+  result.element_size = result.median_circumference / (options.circumferential * options.density);
   const SegmentTable table = distinct_segments(decomposition);
+  // A segment's target: its share of each contour it lies on times that branch's circumference
+  // as a tube (averaged over its two sides), so that a branch's counts follow its tube, not how
+  // long the junction's cut made its contour; times the branch's own density.
+  std::vector<double> target_sum(table.chain.size(), 0.0);
+  std::vector<int> sides(table.chain.size(), 0);
+  for (int b = 0; b < branch_count; ++b)
+    for (int e = 0; e < 2; ++e) {
+      const double contour_length = decomposition.branches[b].contours[e].length;
+      if (!(contour_length > 0.0)) continue;
+      for (const SegmentUse& use : table.of_branch[b][e]) {
+        target_sum[use.id] += table.length[use.id] / contour_length * circumference[b] *
+                              (options.branch_density.empty() ? 1.0 : options.branch_density[b]);
+        ++sides[use.id];
+      }
+    }
   IntervalProblem problem;
   problem.minimum = options.circumferential;
   for (std::size_t s = 0; s < table.chain.size(); ++s) {
-    problem.target.push_back(table.length[s] / result.element_size);
+    const double length = sides[s] > 0 ? target_sum[s] / sides[s] : table.length[s];
+    problem.target.push_back(length / result.element_size);
     problem.even.push_back(false);
   }
   for (int b = 0; b < branch_count; ++b) {
@@ -911,9 +1000,8 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
   for (int b = 0; b < branch_count; ++b) {
     double around = 0.0;
     for (const SegmentUse& use : table.of_branch[b][0]) around += count[use.id];
-    const BranchPatch& patch = decomposition.branches[b];
-    quads +=
-        around * std::max(2.0, cylinder_area(decomposition, patch) / std::pow(mean_contour_length(patch), 2) * around);
+    quads += around * std::max(2.0, cylinder_area(decomposition, decomposition.branches[b]) /
+                                        std::pow(tube_circumference(decomposition, b), 2) * around);
   }
   if (quads > kMostQuads)
     throw InvalidInputError(kStage, "the density asks for about " + std::to_string(static_cast<long long>(quads)) +

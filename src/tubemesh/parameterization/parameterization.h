@@ -17,6 +17,9 @@ struct ParameterizationOptions {
   /// Scales the number of intervals in both directions (above the minimum), and so the hex
   /// volume's ring across (HexOptions::radial's default follows the count around).
   double density = 1.0;
+  /// Per branch (by BranchId), a further factor on the counts' targets around and so along; empty:
+  /// 1 everywhere.  The surface stage raises it on the branches where its fit stays far or folds.
+  std::vector<double> branch_density;
   /// Lay the counts out for an O-grid core (a block in every cross-section, cut across at each
   /// junction by a spine its branches share) where the tree allows it; else the paper's fan.
   bool block_core = true;
@@ -29,6 +32,7 @@ struct BranchParameterization {
   std::vector<double> rows;
   [[nodiscard]] int u_intervals() const { return static_cast<int>(rows.size()) - 1; }  ///< U
   int v_intervals = 0;                          ///< V: around it, on both contours
+  double circumference = 0.0;                   ///< as a tube's: the patch's area over its length along the centerline
   std::vector<int> points;                      ///< local vertex -> DecompositionResult::mesh point
   std::vector<std::array<int, 3>> triangles;    ///< the cylinder in local vertices
   std::vector<double> u;                        ///< per local vertex: 0 on the first contour, 1 on the second
@@ -49,7 +53,8 @@ struct BranchParameterization {
 struct ParameterizationResult {
   std::vector<Vec3> contour_points;              ///< the contours' grid points, each once
   std::vector<BranchParameterization> branches;  ///< indexed by BranchId
-  double element_size = 0.0;           ///< target quad edge length (median contour / circumferential / density)
+  double median_circumference = 0.0;             ///< the median branch's circumference as a tube (area / length)
+  double element_size = 0.0;           ///< target quad edge length (median_circumference / circumferential / density)
   std::vector<int> segment_intervals;  ///< per distinct contour segment (twins counted once)
   /// Per centerline node, the O-grid core's spine count at a junction of parallel spines (0 at
   /// crossing spines, whose blocks give their halves, and elsewhere); empty when the cores are
@@ -73,7 +78,9 @@ struct ParameterizationResult {
 /// v (natural boundary conditions) puts them, and the v = 0 points of the two contours lie on one
 /// iso-line of it, so the grid does not twist, unless a branch between two junctions must turn to
 /// bring its O-grid block's corners together (by the fewest intervals).
-/// U = the branch's length over its mean circumference x V, so quads are about square.
+/// U = the branch's length along the centerline between its contours over its circumference as
+/// a tube (its area over that length) x V, so quads are about square; the element size is the
+/// median branch's such circumference over circumferential x density.
 /// \throw InvalidInputError for options out of range; NotMeshableError when the interval
 /// program is infeasible (naming the branch) or a branch has no room for a seam
 [[nodiscard]] ParameterizationResult parameterize(const DecompositionResult& decomposition,

@@ -128,11 +128,17 @@ void check_tubular(const RepairResult& repaired) {
 /// The surface stage's notes and warnings: densifications, rows added, a fit left far.
 void report_surface(const RefinedSurface& surface, const SurfaceOptions& options, Progress& progress) {
   if (surface.densifications > 0) {
-    char message[160];
-    std::snprintf(message, sizeof message,
-                  "surface: parameterized %d more time(s), to density %.3g, where rows left the fit far",
-                  surface.densifications, surface.density);
-    progress.note(message);
+    std::string branches;
+    double most = 1.0;
+    for (std::size_t b = 0; b < surface.branch_density.size(); ++b)
+      if (surface.branch_density[b] > 1.0) {
+        branches += (branches.empty() ? "" : ", ") + std::to_string(b);
+        most = std::max(most, surface.branch_density[b]);
+      }
+    char message[120];
+    std::snprintf(message, sizeof message, "surface: parameterized %d more time(s), up to %.3g x denser on branch(es) ",
+                  surface.densifications, most);
+    progress.note(message + branches + ", where rows left the fit far");
   }
   if (!surface.densification_stopped.empty())
     progress.warning("surface: a denser parameterization failed, the fit stays as it was: " +

@@ -115,6 +115,7 @@ nlohmann::json parameterization_report(const ParameterizationResult& parameteriz
   for (const BranchParameterization& branch : parameterization.branches) {
     branches.push_back({{"u_intervals", branch.u_intervals()},
                         {"v_intervals", branch.v_intervals},
+                        {"circumference", branch.circumference},
                         {"block", {branch.block_side, branch.v_intervals / 2 - branch.block_side}},
                         {"twist", branch.twist}});
     clamped += branch.clamped_weights;
@@ -155,7 +156,7 @@ nlohmann::json surface_report(const RefinedSurface& surface, const SurfaceOption
             {"rounds", surface.rounds},
             {"inserted_rows", surface.inserted_rows},
             {"densifications", surface.densifications},
-            {"density", surface.density},
+            {"branch_density", surface.branch_density},
             {"max_quad_error_relative", surface.max_quad_error_relative}}},
           {"levels", options.levels},
           {"iterations", fit.iterations},

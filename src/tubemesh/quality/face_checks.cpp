@@ -266,6 +266,13 @@ Vec3 hex_centre(const std::vector<Vec3>& points, const std::array<int, 8>& hex) 
   return centre_of(hex_faces_of(points, hex));
 }
 
+double cell_determinant(const std::vector<Vec3>& points, const std::array<int, 8>& hex, const int* across) {
+  const HexFaces faces = hex_faces_of(points, hex);
+  std::array<Vec3, 6> areas;
+  for (int f = 0; f < 6; ++f) areas[f] = faces[f].area;
+  return determinant(areas, across);
+}
+
 double face_tets_margin(const std::vector<Vec3>& points, const std::array<int, 8>& hex, int face, const Vec3& centre,
                         const Vec3* other_centre) {
   const std::array<Vec3, 4> p = face_points(points, hex, face);
@@ -396,7 +403,7 @@ FaceChecks check_faces(const HexMesh& mesh, std::vector<int>* across) {
   checks.first_small_determinant_at = first_centre(small_determinant);
   checks.failing_hexes = tally.failing;
   for (std::size_t h = 0; h < hexes.size(); ++h)
-    if (concave[h]) checks.failing_hexes.push_back(static_cast<int>(h));
+    if (concave[h] || small_determinant[h]) checks.failing_hexes.push_back(static_cast<int>(h));
   std::sort(checks.failing_hexes.begin(), checks.failing_hexes.end());
   checks.failing_hexes.erase(std::unique(checks.failing_hexes.begin(), checks.failing_hexes.end()),
                              checks.failing_hexes.end());

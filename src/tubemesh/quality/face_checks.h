@@ -40,7 +40,8 @@ struct FaceChecks {
   /// under kSmallDeterminant): a thin slab across the vessel with its wall face the only other.
   std::size_t small_determinant_cells = 0;
   Vec3 first_small_determinant_at = Vec3::Zero();
-  /// The hexes on either side of the faces failing face tets, and the concave ones: sorted, once each.
+  /// The hexes on either side of the faces failing face tets, the concave ones and those of small
+  /// determinant: sorted, once each.
   std::vector<int> failing_hexes;
 };
 
@@ -57,6 +58,12 @@ struct FaceChecks {
 
 /// checkMesh's threshold of the cell determinant (primitiveMesh::checkCellDeterminant).
 inline constexpr double kSmallDeterminant = 1e-3;
+
+/// \brief checkMesh's cell determinant of `hex`: of the sum of the outer products of its internal
+/// faces' area vectors (face f is internal when `across[f]` >= 0, as check_faces' `across` says),
+/// each over their mean area, over a cube's; under kSmallDeterminant it fails.
+[[nodiscard]] double cell_determinant(const std::vector<Vec3>& points, const std::array<int, 8>& hex,
+                                      const int* across);
 
 /// \brief checkMesh's concave cell (using face planes): another face's centre not behind the
 /// plane of one of the hex's faces.

@@ -18,15 +18,27 @@ constexpr int kNeighbours = 1;
 /// Each densification scales the parameterization's density by this much.
 constexpr double kDensityStep = 1.5;
 
+/// A grid quad's length along its branch over its length around (quad.cpp's corner order).
+double along_over_around(const QuadMesh& mesh, const std::array<int, 4>& q) {
+  const auto length = [&](int a, int b) { return (mesh.points[q[a]] - mesh.points[q[b]]).norm(); };
+  const double around = length(0, 1) + length(2, 3);
+  return around > 0.0 ? (length(1, 2) + length(3, 0)) / around : 1.0;
+}
+
 /// Splits every row band of `parameterization` (and its neighbours) that holds a grid quad
-/// farther than `limit` from the input or folded in the fit; returns the number of rows inserted.
+/// farther than `limit` from the input or folded in the fit, unless that quad is already less
+/// than half as long as it is wide: the harmonic u crowds its rows beside an oblique junction
+/// contour (vampy_artery_tiny: quads 5 x wider than long there), and splitting such a band made
+/// slabs that checkMesh fails (small determinant) without bringing the fit closer. Returns the
+/// number of rows inserted.
 int split_far_bands(const QuadResult& quad, const SurfaceResult& fit, double limit,
                     ParameterizationResult& parameterization) {
   std::vector<std::vector<bool>> split(parameterization.branches.size());
   for (std::size_t b = 0; b < split.size(); ++b)
     split[b].assign(static_cast<std::size_t>(parameterization.branches[b].u_intervals()), false);
   for (std::size_t q = 0; q < fit.quad_error.size(); ++q)
-    if ((fit.quad_error[q] > limit || fit.quad_min_jacobian[q] <= 0.0) && quad.quad_row[q] >= 0) {
+    if ((fit.quad_error[q] > limit || fit.quad_min_jacobian[q] <= 0.0) && quad.quad_row[q] >= 0 &&
+        along_over_around(quad.mesh, quad.mesh.quads[q]) >= 0.5) {
       std::vector<bool>& bands = split[quad.quad_branch[q]];
       const int row = quad.quad_row[q], last = static_cast<int>(bands.size()) - 1;
       for (int i = std::max(0, row - kNeighbours); i <= std::min(last, row + kNeighbours); ++i) bands[i] = true;
@@ -141,15 +153,23 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
   const double limit = std::max(options.max_distance, 2.0 * options.tolerance) * diagonal;
   RefinedSurface result =
       refine_rows(decomposition, parameterization, std::move(quad), estimating, limit, *trimmed_input);
-  result.density = parameterized_with.density;
   // Rows refine along the branches only; where that leaves the fit far (around a junction's
-  // crotch, on a coarse input's facets), the whole tree is parameterized again more densely
-  // (both ways), each step kept when it fits better than the best so far.
+  // crotch, on a coarse input's facets), the tree is parameterized again with the branches that
+  // hold such quads denser (both ways), each step kept when it fits better than the best so far.
+  // Only those branches: densifying the whole tree for one folded quad made 2 to 4 x the hexes,
+  // and whether a quad folded turned on how the input happened to be triangulated.
   ParameterizationOptions denser = parameterized_with;
+  if (denser.branch_density.empty()) denser.branch_density.assign(parameterization.branches.size(), 1.0);
+  result.branch_density = denser.branch_density;
   for (int k = 1; k <= options.max_densifications && options.max_distance > 0.0; ++k) {
     const auto now = score(result.fit);
     if (now.first == 0 && now.second <= limit) break;
-    denser.density *= kDensityStep;
+    std::vector<bool> far(denser.branch_density.size(), false);
+    for (std::size_t q = 0; q < result.fit.quad_error.size(); ++q)
+      if (result.fit.quad_error[q] > limit || result.fit.quad_min_jacobian[q] <= 0.0)
+        far[result.quad.quad_branch[q]] = true;
+    for (std::size_t b = 0; b < far.size(); ++b)
+      if (far[b]) denser.branch_density[b] *= kDensityStep;
     RefinedSurface candidate;
     try {
       const ParameterizationResult again = parameterize(decomposition, denser);
@@ -166,7 +186,7 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
     if (!(score(candidate.fit) < now)) continue;
     result = std::move(candidate);
     result.densifications = k;
-    result.density = denser.density;
+    result.branch_density = denser.branch_density;
   }
   if (estimating.levels != options.levels) result.fit = fit_surface(result.quad, trimmed, options, trimmed_input);
   result.distance = result.fit.distance;

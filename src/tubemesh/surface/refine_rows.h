@@ -25,8 +25,9 @@ struct RefinedSurface {
   double max_quad_error_relative = 0.0;
   /// The parameterization fitted: the rows inserted, and denser after densifications.
   ParameterizationResult parameterization;
-  int densifications = 0;             ///< times the tree was parameterized again, more densely
-  double density = 1.0;               ///< the parameterization's density in the end
+  int densifications = 0;  ///< times the tree was parameterized again, denser where the fit was far
+  /// Per branch, the factor on the parameterization's density in the end (1 where not densified).
+  std::vector<double> branch_density;
   std::string densification_stopped;  ///< why a denser parameterization failed, if one did
 };
 
@@ -35,9 +36,10 @@ struct RefinedSurface {
 /// (a row inserted halfway in u), the quad mesh rebuilt and fitted again, up to
 /// options.max_refinements rounds, while each round folds no more and brings the error down by a
 /// tenth at least; the best round is kept.  Where rows leave the fit far, or folded, the tree is
-/// parameterized again with 1.5 x the density (`parameterized_with` are the options the given
-/// parameterization was made with) and refined by rows again, up to options.max_densifications
-/// times, while that fits better.  The symmetric Hausdorff distance is measured once, at the end.
+/// parameterized again with 1.5 x the density on the branches holding such quads
+/// (`parameterized_with` are the options the given parameterization was made with) and refined
+/// by rows again, up to options.max_densifications times, each kept when it fits better.  The symmetric Hausdorff
+/// distance is measured once, at the end.
 ///
 /// Why rows first: the quads are about square at the branch's circumference / V, so an axial
 /// feature shorter than that (a stenosis, a cone's shoulder, an aneurysm's neck, the saddle next
