@@ -337,13 +337,22 @@ TEST(HexOGrid, APentafurcationGetsALadder) {
   // through 3 inner nodes, each crossed by a spine between two neighbours of the path.
   const HexRun run = meshed(testing::soup_of(synth::make_example("pentafurcation").surface));
   expect_block_core(run, 16, "pentafurcation");
-  // Its wall's third level comes less than 5 % closer to the input than its second (the fitted
-  // surface is as close as it gets): the second is kept, with an eighth of the hexes.
-  ASSERT_EQ(run.hex.level_distance.size(), static_cast<std::size_t>(run.hex.levels) + 1);
-  EXPECT_GT(run.hex.level_distance.back(), 0.95 * run.hex.level_distance[run.hex.levels - 1]);
+}
+
+TEST(Hex, ALevelThatBringsTheWallNoCloserIsUndone) {
+  // Asked for a wall closer than the fitted surface itself lies to the input, the third level
+  // comes less than 5 % closer than the second: the second is kept, with an eighth of the hexes.
+  HexOptions options;
+  options.max_distance = 1e-5;
+  const HexRun run = meshed(testing::soup_of(synth::make_example("cylinder").surface), options);
+  EXPECT_EQ(run.hex.levels, 2);
+  ASSERT_EQ(run.hex.level_distance.size(), 3u);
+  EXPECT_GT(run.hex.level_distance[2], 0.95 * run.hex.level_distance[1]);
   EXPECT_NE(run.hex.levels_stopped.find("level before kept"), std::string::npos) << run.hex.levels_stopped;
+  ASSERT_EQ(run.hex.initial_prisms, 0);
+  EXPECT_EQ(run.hex.mesh.hexes.size(), 64 * static_cast<std::size_t>(run.hex.initial_hexes));
   EXPECT_LE(run.hex.distance.relative, HexOptions{}.max_wall_distance);
-  std::printf("pentafurcation: %d levels kept of %zu made, %zu hexes, the wall %.3f %% off\n", run.hex.levels,
+  std::printf("cylinder, aim 1e-5: %d levels kept of %zu made, %zu hexes, the wall %.4f %% off\n", run.hex.levels,
               run.hex.level_distance.size(), run.hex.mesh.hexes.size(), 100.0 * run.hex.distance.relative);
 }
 
@@ -763,13 +772,15 @@ TEST(HexVesselWall, TheWallIsSweptFromTheLumensWallToTheThicknessAsked) {
   for (const char* name : {"y", "stub"}) {
     SCOPED_TRACE(name);
     const HexRun run = meshed(testing::soup_of(synth::make_example(name).surface));
+    // A tenth of the radius: at 0.15 the y's crotch, as tight as its quads resolve it, brings a
+    // wall hex under 0.3 and the wall thins there (ATooThickWall... below).
     VesselWallOptions relative;
-    relative.thickness_radius = 0.15;
+    relative.thickness_radius = 0.1;
     const VesselWallResult by_radius = build_vessel_wall(run.hex, run.decomposition.centerline.graph, relative);
     expect_wall_as_asked(run.hex, by_radius, relative.layers, name);
     // The y's children are narrower than its parent (radius 1): so is their wall.
-    EXPECT_LT(by_radius.requested_min, 0.15 * 0.9);
-    EXPECT_GT(by_radius.requested_max, 0.15 * 0.9);
+    EXPECT_LT(by_radius.requested_min, 0.1 * 0.9);
+    EXPECT_GT(by_radius.requested_max, 0.1 * 0.9);
   }
 }
 

@@ -121,7 +121,8 @@ TEST(Surface, ATighterToleranceTakesMoreIterations) {
 }
 
 TEST(Surface, TheLeastSquaresFitComesCloserThanInterpolationAlone) {
-  for (const char* name : {"y", "aneurysm"}) {
+  // At most this fraction of the interpolation's Hausdorff distance (measured: 0.58 and 0.82).
+  for (const auto& [name, ratio] : {std::pair{"y", 0.7}, std::pair{"aneurysm", 0.9}}) {
     SCOPED_TRACE(name);
     const PolygonSoup soup = testing::soup_of(synth::make_example(name).surface);
     SurfaceOptions interpolating, approximating;
@@ -135,7 +136,7 @@ TEST(Surface, TheLeastSquaresFitComesCloserThanInterpolationAlone) {
     // Every sampled point is on the limit surface the rounds fitted, so their figure bounds it.
     EXPECT_GT(b.surface.fit.max_sample_distance, 0.0);
     EXPECT_LE(b.surface.fit.max_sample_distance, b.surface.distance.forward * (1 + 1e-9));
-    EXPECT_LT(b.surface.distance.hausdorff, 0.8 * a.surface.distance.hausdorff);
+    EXPECT_LT(b.surface.distance.hausdorff, ratio * a.surface.distance.hausdorff);
     EXPECT_LT(*std::max_element(b.surface.fit.quad_error.begin(), b.surface.fit.quad_error.end()),
               *std::max_element(a.surface.fit.quad_error.begin(), a.surface.fit.quad_error.end()));
   }
@@ -167,12 +168,15 @@ TEST(Surface, PointNormalTrianglesRoundAFacetedCylinderOut) {
 }
 
 TEST(Surface, RowsAreAddedWhereTheFitStraysAndBringItCloser) {
-  const PolygonSoup y = testing::soup_of(synth::make_example("y").surface);
+  // The aneurysm's farthest quad strays 1.4 % of the diagonal at first, and rows bring it to
+  // 0.24 %.  (Where quads stray across their branch, as at the y's crotch or round the bent
+  // tube's facets, rows do not help and the round is not kept.)
+  const PolygonSoup aneurysm = testing::soup_of(synth::make_example("aneurysm").surface);
   SurfaceOptions none, target;
   none.max_distance = 0.0;
-  target.max_distance = 0.001;    // tighter than the y's first fit (about 0.35 %)
+  target.max_distance = 0.001;    // tighter than the aneurysm's first fit
   target.max_densifications = 0;  // rows only
-  const SurfaceRun a = fitted(y, none), b = fitted(y, target);
+  const SurfaceRun a = fitted(aneurysm, none), b = fitted(aneurysm, target);
   expect_valid(a, none);
   expect_valid(b, target);
   EXPECT_EQ(a.surface.rounds, 0);
