@@ -531,6 +531,14 @@ TEST(Cli, AnOGridThatFoldsIsBuiltAgainWithTheFanCore) {
       << report["hex"]["fan_reason"];
   EXPECT_EQ(report["hex"]["inverted"], 0);
   EXPECT_EQ(report["hex"]["faces"]["negative_face_tets"], 0);
+  // The fan is made at the O-grid's levels ("hex: N hexes, L level(s): ..." for each core).
+  std::vector<int> levels;
+  for (std::size_t at = 0; (at = r.stderr_text.find(" hexes, ", at)) != std::string::npos; at += 8)
+    levels.push_back(std::stoi(r.stderr_text.substr(at + 8)));
+  ASSERT_EQ(levels.size(), 2u) << r.stderr_text;
+  EXPECT_EQ(levels[1], levels[0]);
+  EXPECT_EQ(report["hex"]["levels"], levels[0]);
+  EXPECT_EQ(report["hex"]["levels_stopped"], "the O-grid core's levels, which the fan core was made at");
   // The files are the fan's: hex.vtu holds as many hexes as the report counts.
   vtkNew<vtkXMLUnstructuredGridReader> reader;
   reader->SetFileName((dir / "out" / "hex.vtu").c_str());

@@ -288,7 +288,8 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
   // its largest branch finishes.
   std::optional<SurfaceLocator> trimmed_input;
   // Parameterization to hex, run again with the fan core where the O-grid's volume folds.
-  const auto volume_stages = [&](const ParameterizationOptions& parameterization_options) {
+  const auto volume_stages = [&](const ParameterizationOptions& parameterization_options,
+                                 const HexOptions& hex_options) {
     if (last >= Stage::parameterization) {
       run_alongside(
           [&] {
@@ -328,7 +329,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     if (last >= Stage::hex) {
       // The files are written while the wall's distance is measured (their time is the stage's).
       result.hex = timed("hex", progress, timings, [&] {
-        return build_hex_mesh(*result.surface, *result.decomposition, options.hex, &*trimmed_input,
+        return build_hex_mesh(*result.surface, *result.decomposition, hex_options, &*trimmed_input,
                               [&](const HexResult& hex) { write_hex_files(staging, hex, options.output, origin); });
       });
       const HexResult& hex = *result.hex;
@@ -340,7 +341,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     }
   };
 
-  volume_stages(options.parameterization);
+  volume_stages(options.parameterization, options.hex);
 
   if (last >= Stage::hex && result.hex->core == "ogrid" && folds(*result.hex)) {
     // An O-grid core can fold where a junction's branches differ much in size; the fan, whose
@@ -351,15 +352,21 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
                     std::move(result.hex), result.report};
     ParameterizationOptions fan = options.parameterization;
     fan.block_core = false;
+    // At the O-grid's levels: the folds are counted against its, and a fan whose wall stays far
+    // would otherwise take a level more, 8 x the work (a noisy gmsh_cerebral: 65 s for 1.46M
+    // hexes that folded more).
+    HexOptions fan_hex = options.hex;
+    fan_hex.levels = ogrid.hex->levels;
     bool fan_is_better = false;
     try {
-      volume_stages(fan);
+      volume_stages(fan, fan_hex);
       fan_is_better = fold_count(*result.hex) < fold_count(*ogrid.hex);
     } catch (const Error& error) {
       progress.warning(std::string("hex: the fan core failed too: ") + error.what());
     }
     if (fan_is_better) {
       result.hex->fan_reason = "the O-grid core's volume folded: " + folded;
+      result.hex->levels_stopped = "the O-grid core's levels, which the fan core was made at";
       result.report["hex"] = hex_report(*result.hex, options.hex, patch_names(result.hex->ends, options.output.inlet));
     } else {
       result.parameterization = std::move(ogrid.parameterization);
