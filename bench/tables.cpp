@@ -91,6 +91,7 @@ void print_scaling(const fs::path& real, const fs::path& work) {
     options.parameterization.circumferential = 10;
     options.parameterization.density = density;
     options.hex.levels = 2;
+    options.hex.max_hexes = 5'000'000;  // the densest row is about 2.9M hexes, past the default cap
     char name[64];
     std::snprintf(name, sizeof name, "scaling_%.2f", density);
     const bench::ChildRun run = bench::run_pipeline_child(input, work / name, options);
@@ -103,7 +104,8 @@ void print_scaling(const fs::path& real, const fs::path& work) {
   const char* stages[] = {"repair", "centerline", "decomposition", "parameterization",
                           "quad",   "surface",    "hex",           "total"};
   std::printf(
-      "\nScaling: gmsh_cerebral.stl, --circumferential 10 --levels 2, three densities; seconds per stage, and "
+      "\nScaling: gmsh_cerebral.stl, --circumferential 10 --levels 2 --max-hexes 5000000, three densities; seconds "
+      "per stage, and "
       "in brackets each one's growth over the first row's against the hexes' (below 1: slower than linear)\n\n"
       "| density | quads | hexes | hexes x |");
   for (const char* stage : stages) std::printf(" %s s |", stage);
