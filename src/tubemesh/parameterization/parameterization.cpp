@@ -431,21 +431,33 @@ double patch_length(const DecompositionResult& decomposition, int b) {
   return std::max(0.0, last - first);
 }
 
-/// Branch b's circumference as a tube: its patch's area over its length along the centerline.
-/// The contours' lengths follow where a junction's cut runs (on gmsh_cerebral remeshed, a side
-/// branch's junction contour measured 5.9 to 13.2 against its vessel end's 3.2), so the sizes
-/// are taken from this; the mean contour length where the contours project onto one point.
-double tube_circumference(const DecompositionResult& decomposition, int b) {
+/// A branch's patch seen as a tube: its area, and its circumference (the area over its length
+/// along the centerline).
+struct TubeSize {
+  double area = 0.0;
+  double circumference = 0.0;
+
+  /// The intervals along for quads about square with `around` intervals around.
+  [[nodiscard]] double along(double around) const { return area * around / (circumference * circumference); }
+};
+
+/// Branch b's patch as a tube. The contours' lengths follow where a junction's cut runs (on
+/// gmsh_cerebral remeshed, a side branch's junction contour measured 5.9 to 13.2 against its
+/// vessel end's 3.2), so the sizes are taken from this; the circumference is the mean contour
+/// length where the contours project onto one point.
+TubeSize tube_size(const DecompositionResult& decomposition, int b) {
   const BranchPatch& patch = decomposition.branches[b];
   const double length = patch_length(decomposition, b);
-  const double area = cylinder_area(decomposition, patch);
-  return length > 0.0 && area > 0.0 ? area / length : mean_contour_length(patch);
+  TubeSize tube;
+  tube.area = cylinder_area(decomposition, patch);
+  tube.circumference = length > 0.0 && tube.area > 0.0 ? tube.area / length : mean_contour_length(patch);
+  return tube;
 }
 
 /// Pass 2: the harmonic map with the grid's v on both contours (piecewise linear in arc length
 /// between grid points), the seam leaving each contour at the point nearest v = 0.
 BranchParameterization map_branch(BranchWork& work, const DecompositionResult& decomposition, int b,
-                                  const std::array<ContourGrid, 2>& grids) {
+                                  const std::array<ContourGrid, 2>& grids, const TubeSize& tube) {
   const int V = static_cast<int>(grids[0].id.size());
   CylinderProblem& problem = work.problem;
   problem.boundary_v.assign(problem.points.size(), 0.0);
@@ -510,10 +522,9 @@ BranchParameterization map_branch(BranchWork& work, const DecompositionResult& d
   result.seam = std::move(map.seam);
   result.clamped_weights = map.clamped_weights;
   for (int e = 0; e < 2; ++e) result.contour_grid[e] = grids[e].id;
-  result.circumference = tube_circumference(decomposition, b);
+  result.circumference = tube.circumference;
   // At least two bands (three rows), so that no quad joins one contour straight to the other.
-  const int U = std::max(2, static_cast<int>(std::lround(cylinder_area(decomposition, decomposition.branches[b]) * V /
-                                                         std::pow(result.circumference, 2))));
+  const int U = std::max(2, static_cast<int>(std::lround(tube.along(V))));
   for (int i = 0; i <= U; ++i) result.rows.push_back(static_cast<double>(i) / U);
   return result;
 }
@@ -877,9 +888,12 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
   ParameterizationResult result;
 
   // 1. Interval counts: the element size from the median branch's circumference.
-  std::vector<double> circumference;
-  for (int b = 0; b < branch_count; ++b) circumference.push_back(tube_circumference(decomposition, b));
-  std::vector<double> sorted = circumference;
+  std::vector<TubeSize> tube;
+  std::vector<double> sorted;
+  for (int b = 0; b < branch_count; ++b) {
+    tube.push_back(tube_size(decomposition, b));
+    sorted.push_back(tube.back().circumference);
+  }
   std::nth_element(sorted.begin(), sorted.begin() + branch_count / 2, sorted.end());
   result.median_circumference = sorted[branch_count / 2];
   result.element_size = result.median_circumference / (options.circumferential * options.density);
@@ -894,7 +908,7 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
       const double contour_length = decomposition.branches[b].contours[e].length;
       if (!(contour_length > 0.0)) continue;
       for (const SegmentUse& use : table.of_branch[b][e]) {
-        target_sum[use.id] += table.length[use.id] / contour_length * circumference[b] *
+        target_sum[use.id] += table.length[use.id] / contour_length * tube[b].circumference *
                               (options.branch_density.empty() ? 1.0 : options.branch_density[b]);
         ++sides[use.id];
       }
@@ -1000,8 +1014,7 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
   for (int b = 0; b < branch_count; ++b) {
     double around = 0.0;
     for (const SegmentUse& use : table.of_branch[b][0]) around += count[use.id];
-    quads += around * std::max(2.0, cylinder_area(decomposition, decomposition.branches[b]) /
-                                        std::pow(tube_circumference(decomposition, b), 2) * around);
+    quads += around * std::max(2.0, tube[b].along(around));
   }
   if (quads > kMostQuads)
     throw InvalidInputError(kStage, "the density asks for about " + std::to_string(static_cast<long long>(quads)) +
@@ -1129,7 +1142,7 @@ ParameterizationResult parameterize(const DecompositionResult& decomposition, co
   }
   result.branches.resize(branch_count);
   for_each_branch(branch_count, [&](int b) {
-    result.branches[b] = map_branch(work[b], decomposition, b, branch_grids[b]);
+    result.branches[b] = map_branch(work[b], decomposition, b, branch_grids[b], tube[b]);
     result.branches[b].block_corner = block[b][0];
     result.branches[b].block_side = block[b][1];
     result.branches[b].twist = twist[b];

@@ -25,6 +25,11 @@ double along_over_around(const QuadMesh& mesh, const std::array<int, 4>& q) {
   return around > 0.0 ? (length(1, 2) + length(3, 0)) / around : 1.0;
 }
 
+/// Whether grid quad `q` of `fit` lies farther than `limit` from the input or folded.
+bool strays(const SurfaceResult& fit, std::size_t q, double limit) {
+  return fit.quad_error[q] > limit || fit.quad_min_jacobian[q] <= 0.0;
+}
+
 /// Splits every row band of `parameterization` (and its neighbours) that holds a grid quad
 /// farther than `limit` from the input or folded in the fit, unless that quad is already less
 /// than half as long as it is wide: the harmonic u crowds its rows beside an oblique junction
@@ -37,8 +42,7 @@ int split_far_bands(const QuadResult& quad, const SurfaceResult& fit, double lim
   for (std::size_t b = 0; b < split.size(); ++b)
     split[b].assign(static_cast<std::size_t>(parameterization.branches[b].u_intervals()), false);
   for (std::size_t q = 0; q < fit.quad_error.size(); ++q)
-    if ((fit.quad_error[q] > limit || fit.quad_min_jacobian[q] <= 0.0) && quad.quad_row[q] >= 0 &&
-        along_over_around(quad.mesh, quad.mesh.quads[q]) >= 0.5) {
+    if (strays(fit, q, limit) && quad.quad_row[q] >= 0 && along_over_around(quad.mesh, quad.mesh.quads[q]) >= 0.5) {
       std::vector<bool>& bands = split[quad.quad_branch[q]];
       const int row = quad.quad_row[q], last = static_cast<int>(bands.size()) - 1;
       for (int i = std::max(0, row - kNeighbours); i <= std::min(last, row + kNeighbours); ++i) bands[i] = true;
@@ -166,8 +170,7 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
     if (now.first == 0 && now.second <= limit) break;
     std::vector<bool> far(denser.branch_density.size(), false);
     for (std::size_t q = 0; q < result.fit.quad_error.size(); ++q)
-      if (result.fit.quad_error[q] > limit || result.fit.quad_min_jacobian[q] <= 0.0)
-        far[result.quad.quad_branch[q]] = true;
+      if (strays(result.fit, q, limit)) far[result.quad.quad_branch[q]] = true;
     for (std::size_t b = 0; b < far.size(); ++b)
       if (far[b]) denser.branch_density[b] *= kDensityStep;
     RefinedSurface candidate;
