@@ -81,6 +81,13 @@ int relax_branch_grid(const DecompositionResult& decomposition, const BranchPara
   auto worst_around = [&](int i, int j) {
     return std::min({quality(i - 1, j - 1), quality(i - 1, j), quality(i, j - 1), quality(i, j)});
   };
+  // A point stays within 0.45 of the spacing of its home (rows[i], j / V) in u and in v: one
+  // that wandered onto its neighbour would make a quad with a vanishing edge, whose scaled
+  // Jacobian is the round-off's direction of that edge, not a measure of the quad.
+  auto near_home = [&](int i, int j, double u, double v) {
+    return std::abs(u - rows[i]) <= 0.45 * std::min(rows[i + 1] - rows[i], rows[i] - rows[i - 1]) &&
+           std::abs(v - static_cast<double>(j) / V) * V <= 0.45;
+  };
   const ParameterLocator locator(decomposition, branch);
   std::vector<std::array<double, 2>> parameter(grid.size());  // (u, v) of inner points
   for (int i = 1; i < U; ++i)
@@ -106,7 +113,7 @@ int relax_branch_grid(const DecompositionResult& decomposition, const BranchPara
             const double angle = d * std::numbers::pi / 4.0;
             const double u = from[0] + step * std::cos(angle) * row_spacing(i),
                          v = from[1] + step * std::sin(angle) / V;
-            if (u <= 0.0 || u >= 1.0) continue;
+            if (u <= 0.0 || u >= 1.0 || !near_home(i, j, u, v)) continue;
             const auto lifted = locator.lift(u, v);
             if (!lifted) continue;
             const Vec3 kept = point;
