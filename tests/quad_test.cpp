@@ -173,6 +173,29 @@ TEST(Quad, DensityAndCircumferentialCountScaleTheGrid) {
   EXPECT_THROW((void)parameterize(d, bad), InvalidInputError);
 }
 
+TEST(Quad, APatchWhoseMapFoldsIsRefusedWithWhereItFolds) {
+  // The weights are kept positive, so a map folds only where the input brought it: one triangle
+  // of the cylinder's wall turned over (its corners in the other order) is reversed in the map,
+  // and the parameterization refuses with its position, not an internal error.
+  QuadRun tube = quads_of(testing::soup_of(synth::make_example("cylinder").surface));
+  DecompositionResult& d = tube.decomposition;
+  const std::size_t turned = d.mesh.triangles.size() / 2;
+  ASSERT_EQ(d.triangle_branch[turned], 0);
+  std::swap(d.mesh.triangles[turned][1], d.mesh.triangles[turned][2]);
+  const auto& t = d.mesh.triangles[turned];
+  const Vec3 at = (d.mesh.points[t[0]] + d.mesh.points[t[1]] + d.mesh.points[t[2]]) / 3.0;
+  try {
+    (void)parameterize(d);
+    FAIL() << "a patch with a triangle turned over was parameterized";
+  } catch (const NotMeshableError& error) {
+    const std::string message = error.what();
+    std::printf("%s\n", message.c_str());
+    EXPECT_NE(message.find("parameterization"), std::string::npos) << message;
+    EXPECT_NE(message.find("1 triangle(s) fold over"), std::string::npos) << message;
+    EXPECT_NE(message.find(format_position(at)), std::string::npos) << message;
+  }
+}
+
 TEST(Quad, CountsFollowEachBranchsTubeNotItsJunctionCut) {
   // The Y's radii are 1 (parent), 0.906 and 0.634; its junction contours run obliquely over the
   // parent's wall, 10 to 20 % longer than the tube around.
