@@ -297,14 +297,16 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
     char text[240];
     if (level < options.min_levels) continue;
     const bool met = now <= options.max_distance && volume_error <= kVolumeTarget;
-    // The wall nears the fitted surface, not the input: 8 x the hexes for a few percent. The
-    // level before is kept unless it misses a limit this one meets; this comes before the aim,
-    // since a level that only just crosses the aim would otherwise take 8 x the hexes for it
-    // (gmsh_aorta2: 0.406 -> 0.393 %, 110k -> 880k hexes).
+    // The wall nears the fitted surface, not the input: a level takes 8 x the hexes for a wall a
+    // few percent closer.  The level before is kept unless this one meets a limit it missed: when
+    // this one brings the wall less than 5 % closer (this comes before the aim, since a level
+    // that only just crosses the aim would otherwise take 8 x the hexes for it), and when this
+    // one is the last and still misses the aim (gmsh_aorta2: 0.441 -> 0.409 %, aim 0.4 %).
     const bool stalled = level > 1 && now > 0.95 * result.level_distance[level - 2];
-    const double before = stalled ? result.level_distance[level - 2] : 0.0;
-    const double before_volume = stalled ? result.level_volume_error[level - 2] : 0.0;
-    const bool keep_before = stalled && level - 1 >= options.min_levels &&
+    const bool missed_at_last = level == wanted && !met;
+    const double before = level > 1 ? result.level_distance[level - 2] : 0.0;
+    const double before_volume = level > 1 ? result.level_volume_error[level - 2] : 0.0;
+    const bool keep_before = (stalled || missed_at_last) && level - 1 >= options.min_levels &&
                              (before <= options.max_wall_distance || now > options.max_wall_distance) &&
                              (before_volume <= kVolumeTarget || volume_error > kVolumeTarget);
     if (met && !keep_before) {
@@ -315,11 +317,18 @@ HexResult build_hex_mesh(const RefinedSurface& surface, const DecompositionResul
       result.levels_stopped = text;
       break;
     }
-    if (stalled) {
-      std::snprintf(text, sizeof text,
-                    "level %d brought the wall less than 5 %% closer (%.3f -> %.3f %% of the diagonal): the fitted "
-                    "surface is as close as it gets%s",
-                    level, 100.0 * before, 100.0 * now, keep_before ? "; level before kept" : "");
+    if (stalled || keep_before) {
+      if (stalled)
+        std::snprintf(text, sizeof text,
+                      "level %d brought the wall less than 5 %% closer (%.3f -> %.3f %% of the diagonal): the fitted "
+                      "surface is as close as it gets%s",
+                      level, 100.0 * before, 100.0 * now, keep_before ? "; level before kept" : "");
+      else
+        std::snprintf(text, sizeof text,
+                      "level %d, the most, misses the aim too (the wall %.3f -> %.3f %% of the diagonal, aim %.3f %%; "
+                      "the volume %.2f -> %.2f %% off): level before kept",
+                      level, 100.0 * before, 100.0 * now, 100.0 * options.max_distance, 100.0 * before_volume,
+                      100.0 * volume_error);
       result.levels_stopped = text;
       if (keep_before) {
         mesh = std::move(coarser);

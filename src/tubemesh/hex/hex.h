@@ -23,10 +23,11 @@ namespace tubemesh {
 struct HexOptions {
   /// Solid subdivision steps; 0: until the wall is within `max_distance` of the input (the
   /// paper's rule) and the enclosed volume within 1 % of the input's, or a step brought the wall
-  /// less than a twentieth closer (the fitted surface's own distance is as close as it gets: the
-  /// level before is kept, even when only this step met the aim, unless the level before misses
-  /// `max_wall_distance` or the volume's 1 % and this one does not); at least min_levels, at
-  /// most max_levels.
+  /// less than a twentieth closer (the fitted surface's own distance is as close as it gets), at
+  /// least min_levels, at most max_levels.  The level before is kept, for 8 x fewer hexes, when
+  /// the last step brought the wall less than a twentieth closer (even when only it met the
+  /// aim) or when the last allowed step misses the aim too, unless the level before misses
+  /// `max_wall_distance` or the volume's 1 % and this one does not.
   int levels = 0;
   /// The automatic levels' fewest: with one, a denser surface (--density 2) met the wall's aim a
   /// level sooner and the volume came out no finer; with two, --density refines it throughout.
