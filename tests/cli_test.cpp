@@ -19,6 +19,7 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <regex>
 #include <set>
 #include <sstream>
 
@@ -512,11 +513,11 @@ TEST(Cli, AMeshWithDefectsIsWrittenButExitsWithFourAndOneLineEvenWhenQuiet) {
 }
 
 TEST(Cli, AnOGridThatFoldsIsBuiltAgainWithTheFanCore) {
-  // An 8-branch tree with a 5-way split whose O-grid core folds at its root junction (9
-  // inverted hexes, 32 faces with negative tetrahedra); its fan core does not.
+  // An 8-branch tree with a 5-way split whose O-grid core folds (2 inverted hexes, 15 faces with
+  // negative tetrahedra); its fan core does not.
   const auto dir = fresh_temp_dir("cli_fan_again");
   const auto input = dir / "tree.stl";
-  ASSERT_EQ(run_cli("example random --seed 2 --branches 8 --max-furcation 5 --loops 0 --aneurysms 0 -o " +
+  ASSERT_EQ(run_cli("example random --seed 3 --branches 8 --max-furcation 5 --loops 0 --aneurysms 0 -o " +
                     quoted(input) + " -q")
                 .exit_code,
             0);
@@ -533,8 +534,10 @@ TEST(Cli, AnOGridThatFoldsIsBuiltAgainWithTheFanCore) {
   EXPECT_EQ(report["hex"]["faces"]["negative_face_tets"], 0);
   // The fan is made at the O-grid's levels ("hex: N hexes, L level(s): ..." for each core).
   std::vector<int> levels;
-  for (std::size_t at = 0; (at = r.stderr_text.find(" hexes, ", at)) != std::string::npos; at += 8)
-    levels.push_back(std::stoi(r.stderr_text.substr(at + 8)));
+  const std::regex summary(R"(hex: \d+ hexes, (\d+) level\(s\))");
+  for (auto m = std::sregex_iterator(r.stderr_text.begin(), r.stderr_text.end(), summary); m != std::sregex_iterator();
+       ++m)
+    levels.push_back(std::stoi((*m)[1].str()));
   ASSERT_EQ(levels.size(), 2u) << r.stderr_text;
   EXPECT_EQ(levels[1], levels[0]);
   EXPECT_EQ(report["hex"]["levels"], levels[0]);

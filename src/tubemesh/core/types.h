@@ -11,6 +11,7 @@
 namespace tubemesh {
 
 using Vec3 = Eigen::Vector3d;
+using Mat3 = Eigen::Matrix3d;
 
 /// \brief A named per-point or per-cell array, written to files under exactly this name.
 struct Field {
@@ -44,28 +45,50 @@ BoundingBox bounding_box(const std::vector<Vec3>& points);
 /// \brief The centre of the points' bounding box, rounded to a multiple of the spacing of the
 /// doubles at the largest coordinate: for a model far from the origin, subtracting it and adding
 /// it back give the same numbers again (Sterbenz), and elsewhere lose at most that last bit.
-/// \details The pipeline works in a frame with this origin: a scan in scanner coordinates, far
-/// from the origin, then keeps as many digits in differences of positions (volumes, planes, small
-/// moves) as one around it.
 [[nodiscard]] Vec3 centring_origin(const std::vector<Vec3>& points);
 
-/// \brief While one lives, positions shown to the user (format_position, report.json) are
-/// moved by `origin`: back from the pipeline's working frame into the input's.
-/// \details One at a time per process (it restores the previous origin when it dies); the
+/// \brief The frame the stages work in: the input's moved to `origin` and turned to `axes`
+/// (columns: the working frame's x, y and z in the input's).
+struct WorkingFrame {
+  Vec3 origin = Vec3::Zero();
+  Mat3 axes = Mat3::Identity();
+  [[nodiscard]] Vec3 to_working(const Vec3& input) const { return axes.transpose() * (input - origin); }
+  [[nodiscard]] Vec3 to_input(const Vec3& working) const { return axes * working + origin; }
+  [[nodiscard]] Vec3 direction_to_input(const Vec3& working) const { return axes * working; }
+};
+
+/// \brief The frame a surface is meshed in, so that the mesh does not depend on where the model
+/// sits nor on how it is turned: the origin at its bounding box's centre (centring_origin: a scan
+/// far from the origin keeps as many digits in differences of positions as one around it), the
+/// axes its principal axes (the second moments of its area, the largest first), each pointing to
+/// the side where the area's third moment along it is positive.
+/// \details A turned copy of the surface gets the same working coordinates up to round-off.
+/// Where the axes are not set by the surface up to round-off (two moments, or a third moment,
+/// equal within 1e-9: a model symmetric by construction), the input's axes are kept.  Polygons
+/// with an index out of range are skipped (the repair refuses them).
+[[nodiscard]] WorkingFrame working_frame(const std::vector<Vec3>& points,
+                                         const std::vector<std::vector<int>>& polygons);
+
+/// \brief While one lives, positions and directions shown to the user (format_position,
+/// report.json) are taken by `frame` back from the pipeline's working frame into the input's.
+/// \details One at a time per process (it restores the previous frame when it dies); the
 /// stages' threads read it, so it is set before they start.
 class ShownFrame {
  public:
-  explicit ShownFrame(const Vec3& origin);
+  explicit ShownFrame(const WorkingFrame& frame);
   ~ShownFrame();
   ShownFrame(const ShownFrame&) = delete;
   ShownFrame& operator=(const ShownFrame&) = delete;
 
  private:
-  Vec3 previous_;
+  WorkingFrame previous_;
 };
 
 /// \brief `p` in the frame positions are shown in (see ShownFrame).
 [[nodiscard]] Vec3 shown_position(const Vec3& p);
+
+/// \brief The direction `d` in the frame positions are shown in (see ShownFrame).
+[[nodiscard]] Vec3 shown_direction(const Vec3& d);
 
 /// \brief "(x, y, z)" of shown_position(p), with enough digits to find the place again.
 std::string format_position(const Vec3& p);

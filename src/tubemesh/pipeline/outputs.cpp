@@ -50,17 +50,18 @@ std::vector<std::string> patch_names(const std::vector<EndPatch>& ends, int inle
   return names;
 }
 
-CenterlineGraph moved_by(CenterlineGraph graph, const Vec3& origin) {
-  for (CenterlineNode& node : graph.nodes) node.position += origin;
+CenterlineGraph in_input_frame(CenterlineGraph graph, const WorkingFrame& frame) {
+  for (CenterlineNode& node : graph.nodes) node.position = frame.to_input(node.position);
   return graph;
 }
 
-void write_hex_files(OutputStaging& staging, const HexResult& hex, const OutputOptions& options, const Vec3& origin) {
+void write_hex_files(OutputStaging& staging, const HexResult& hex, const OutputOptions& options,
+                     const WorkingFrame& frame) {
   const std::vector<std::string> names = patch_names(hex.ends, options.inlet);
-  const HexMesh mesh = moved_by(hex.mesh, origin);
+  const HexMesh mesh = in_input_frame(hex.mesh, frame);
   if (options.vtu) {
     write_vtu(staging.file("hex.vtu"), mesh);
-    write_vtp(staging.file("boundary.vtp"), moved_by(compact_boundary(hex), origin));
+    write_vtp(staging.file("boundary.vtp"), in_input_frame(compact_boundary(hex), frame));
   }
   if (options.msh) write_msh(staging.file("hex.msh"), mesh, hex.boundary, names);
   if (options.inp) write_inp(staging.file("hex.inp"), mesh, hex.boundary, names);
@@ -88,9 +89,9 @@ void write_hex_files(OutputStaging& staging, const HexResult& hex, const OutputO
 }
 
 void write_wall_files(OutputStaging& staging, const VesselWallResult& wall, const std::vector<std::string>& lumen_names,
-                      const OutputOptions& options, const Vec3& origin) {
+                      const OutputOptions& options, const WorkingFrame& frame) {
   const std::vector<std::string> names = wall_patch_names(lumen_names);
-  const HexMesh mesh = moved_by(wall.mesh, origin);
+  const HexMesh mesh = in_input_frame(wall.mesh, frame);
   if (options.vtu) write_vtu(staging.file("wall.vtu"), mesh);
   if (options.msh) write_msh(staging.file("wall.msh"), mesh, wall.boundary, names);
   if (options.inp) write_inp(staging.file("wall.inp"), mesh, wall.boundary, names);

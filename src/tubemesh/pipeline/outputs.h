@@ -32,23 +32,24 @@ struct OutputOptions {
 /// options: what the next run removes first.
 [[nodiscard]] const std::vector<std::string>& result_names();
 
-/// \brief `mesh` (a mesh with `points`) moved by `origin`: from the pipeline's working frame back
-/// into the input's (PipelineResult::origin), as every file holds it.
+/// \brief `mesh` (a mesh with `points`) taken by `frame` from the pipeline's working frame back
+/// into the input's (PipelineResult::frame), as every file holds it.
 template <typename Mesh>
-[[nodiscard]] Mesh moved_by(Mesh mesh, const Vec3& origin) {
-  for (Vec3& p : mesh.points) p += origin;
+[[nodiscard]] Mesh in_input_frame(Mesh mesh, const WorkingFrame& frame) {
+  for (Vec3& p : mesh.points) p = frame.to_input(p);
   return mesh;
 }
-[[nodiscard]] CenterlineGraph moved_by(CenterlineGraph graph, const Vec3& origin);
+[[nodiscard]] CenterlineGraph in_input_frame(CenterlineGraph graph, const WorkingFrame& frame);
 
 /// \brief Writes the hex mesh's files that `options` asks for into the staging folder, its points
-/// moved by `origin`.
-void write_hex_files(OutputStaging& staging, const HexResult& hex, const OutputOptions& options, const Vec3& origin);
+/// in the input's frame.
+void write_hex_files(OutputStaging& staging, const HexResult& hex, const OutputOptions& options,
+                     const WorkingFrame& frame);
 
 /// \brief Writes the vessel wall's files that `options` asks for (wall.vtu, wall.msh, wall.inp,
 /// wall.exo; OpenFOAM's case is the lumen's only), its patches named by wall_patch_names, its
-/// points moved by `origin`.
+/// points in the input's frame.
 void write_wall_files(OutputStaging& staging, const VesselWallResult& wall, const std::vector<std::string>& lumen_names,
-                      const OutputOptions& options, const Vec3& origin);
+                      const OutputOptions& options, const WorkingFrame& frame);
 
 }  // namespace tubemesh

@@ -31,8 +31,8 @@ const std::vector<std::pair<Stage, std::string>>& stage_names() {
 }
 
 /// The repaired surface with cell data `VesselEndId`: 0 on the wall, k on the triangles of cap k.
-TriangleMesh labelled_surface(const RepairResult& repaired, const Vec3& origin) {
-  TriangleMesh mesh = moved_by(repaired.mesh, origin);
+TriangleMesh labelled_surface(const RepairResult& repaired, const WorkingFrame& frame) {
+  TriangleMesh mesh = in_input_frame(repaired.mesh, frame);
   std::vector<std::int32_t> end_id(mesh.triangles.size(), 0);
   for (std::size_t k = 0; k < repaired.ends.size(); ++k)
     for (int f : repaired.ends[k].cap_triangles) end_id[f] = static_cast<std::int32_t>(k + 1);
@@ -41,8 +41,8 @@ TriangleMesh labelled_surface(const RepairResult& repaired, const Vec3& origin) 
 }
 
 /// The decomposed surface with cell data `BranchId` (and `BlindCap`: 1 on a blind end's disk).
-TriangleMesh branch_surface(const DecompositionResult& decomposition, const Vec3& origin) {
-  TriangleMesh mesh = moved_by(decomposition.mesh, origin);
+TriangleMesh branch_surface(const DecompositionResult& decomposition, const WorkingFrame& frame) {
+  TriangleMesh mesh = in_input_frame(decomposition.mesh, frame);
   std::vector<std::int32_t> branch(decomposition.triangle_branch.begin(), decomposition.triangle_branch.end());
   std::vector<std::int32_t> cap(decomposition.triangle_is_cap.begin(), decomposition.triangle_is_cap.end());
   mesh.attributes.cell_data = {{"BranchId", branch}, {"BlindCap", cap}};
@@ -51,7 +51,8 @@ TriangleMesh branch_surface(const DecompositionResult& decomposition, const Vec3
 
 /// Every contour edge as a line, cell data `BranchId` (the patch it bounds) and `NeighbourId`
 /// (the branch across it; -1 at an open end).
-void write_contours(const std::filesystem::path& path, const DecompositionResult& decomposition, const Vec3& origin) {
+void write_contours(const std::filesystem::path& path, const DecompositionResult& decomposition,
+                    const WorkingFrame& frame) {
   std::vector<Vec3> points;
   std::vector<std::array<int, 2>> segments;
   std::vector<std::int32_t> branch;
@@ -59,7 +60,7 @@ void write_contours(const std::filesystem::path& path, const DecompositionResult
   std::map<int, int> index;
   auto point = [&](int v) {
     const auto [it, added] = index.emplace(v, static_cast<int>(points.size()));
-    if (added) points.push_back(decomposition.mesh.points[v] + origin);
+    if (added) points.push_back(frame.to_input(decomposition.mesh.points[v]));
     return it->second;
   };
   for (int b = 0; b < static_cast<int>(decomposition.branches.size()); ++b)
@@ -228,15 +229,16 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
   PipelineResult result;
   Timings timings;
 
-  // The stages work in a frame centred on the model (a scan far from the origin keeps its digits);
-  // the files, the report and the messages are in the input's.
-  Vec3& origin = result.origin;
+  // The stages work in the model's own frame (working_frame: centred, turned to its principal
+  // axes), so that where it sits and how it is turned do not change the mesh; the files, the
+  // report and the messages are in the input's.
+  WorkingFrame& frame = result.frame;
   std::optional<ShownFrame> shown;
   result.repaired = timed("repair", progress, timings, [&] {
     PolygonSoup soup = read_polygon_soup(input);
-    origin = centring_origin(soup.points);
-    for (Vec3& p : soup.points) p -= origin;
-    shown.emplace(origin);
+    frame = working_frame(soup.points, soup.polygons);
+    for (Vec3& p : soup.points) p = frame.to_working(p);
+    shown.emplace(frame);
     return repair_surface(soup, options.repair);
   });
   report_repairs(result.repaired, progress);
@@ -248,14 +250,14 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
                                         " vessel end(s), numbered from 1 as in report.json's input.ends");
   options.hex.extensions.validate(result.repaired.ends.size());
   options.wall.validate();
-  write_vtp(staging.file("repaired.vtp"), labelled_surface(result.repaired, origin));
+  write_vtp(staging.file("repaired.vtp"), labelled_surface(result.repaired, frame));
   result.report = {
       {"version", TUBEMESH_VERSION}, {"stop_after", stage_name(last)}, {"input", input_report(input, result.repaired)}};
 
   if (last >= Stage::centerline) {
     result.centerline =
         timed("centerline", progress, timings, [&] { return extract_centerline(result.repaired, options.centerline); });
-    write_vtp(staging.file("centerline.vtp"), moved_by(result.centerline->graph, origin));
+    write_vtp(staging.file("centerline.vtp"), in_input_frame(result.centerline->graph, frame));
     result.report["centerline"] = centerline_report(*result.centerline);
     progress.note("centerline: " + result.report["centerline"].dump());
   }
@@ -267,7 +269,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     if (decomposition.merged_junctions > 0 || decomposition.reattached_branches > 0) {
       // The branches now follow the edited centerline.
       result.centerline = decomposition.centerline;
-      write_vtp(staging.file("centerline.vtp"), moved_by(result.centerline->graph, origin));
+      write_vtp(staging.file("centerline.vtp"), in_input_frame(result.centerline->graph, frame));
       result.report["centerline"] = centerline_report(*result.centerline);
     }
     if (decomposition.merged_junctions > 0)
@@ -276,8 +278,8 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     if (decomposition.reattached_branches > 0)
       progress.warning("decomposition: " + std::to_string(decomposition.reattached_branches) +
                        " side branch(es) moved from a junction onto the branch they open from");
-    write_vtp(staging.file("branches.vtp"), branch_surface(*result.decomposition, origin));
-    write_contours(staging.file("contours.vtp"), *result.decomposition, origin);
+    write_vtp(staging.file("branches.vtp"), branch_surface(*result.decomposition, frame));
+    write_contours(staging.file("contours.vtp"), *result.decomposition, frame);
     result.report["decomposition"] = decomposition_report(*result.decomposition);
     progress.note("decomposition: " + std::to_string(result.decomposition->branches.size()) + " branch patches, " +
                   std::to_string(result.decomposition->mesh.triangles.size()) + " triangles");
@@ -306,7 +308,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     if (last >= Stage::quad) {
       result.quad = timed("quad", progress, timings,
                           [&] { return build_quad_mesh(*result.decomposition, *result.parameterization); });
-      write_vtp(staging.file("quad_initial.vtp"), moved_by(result.quad->mesh, origin));
+      write_vtp(staging.file("quad_initial.vtp"), in_input_frame(result.quad->mesh, frame));
       result.report["quad"] = quad_report(*result.quad);
       // Every quad point is meant to lie on the (trimmed) input: say how far the farthest is.
       result.report["quad"]["max_point_distance_relative"] =
@@ -320,7 +322,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
         return fit_refined_surface(*result.decomposition, *result.parameterization, *result.quad,
                                    parameterization_options, options.surface, &*trimmed_input);
       });
-      write_vtp(staging.file("surface.vtp"), moved_by(result.surface->fit.sampled, origin));
+      write_vtp(staging.file("surface.vtp"), in_input_frame(result.surface->fit.sampled, frame));
       report_surface(*result.surface, options.surface, progress);
       result.report["surface"] = surface_report(*result.surface, options.surface);
       progress.note("surface: " + result.report["surface"].dump());
@@ -330,7 +332,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
       // The files are written while the wall's distance is measured (their time is the stage's).
       result.hex = timed("hex", progress, timings, [&] {
         return build_hex_mesh(*result.surface, *result.decomposition, hex_options, &*trimmed_input,
-                              [&](const HexResult& hex) { write_hex_files(staging, hex, options.output, origin); });
+                              [&](const HexResult& hex) { write_hex_files(staging, hex, options.output, frame); });
       });
       const HexResult& hex = *result.hex;
       for (const std::string& warning : hex.warnings) progress.warning("hex: " + warning);
@@ -374,9 +376,9 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
       result.surface = std::move(ogrid.surface);
       result.hex = std::move(ogrid.hex);
       result.report = std::move(ogrid.report);
-      write_vtp(staging.file("quad_initial.vtp"), moved_by(result.quad->mesh, origin));
-      write_vtp(staging.file("surface.vtp"), moved_by(result.surface->fit.sampled, origin));
-      write_hex_files(staging, *result.hex, options.output, origin);
+      write_vtp(staging.file("quad_initial.vtp"), in_input_frame(result.quad->mesh, frame));
+      write_vtp(staging.file("surface.vtp"), in_input_frame(result.surface->fit.sampled, frame));
+      write_hex_files(staging, *result.hex, options.output, frame);
     }
     progress.warning(std::string("hex: kept the ") + (fan_is_better ? "fan" : "O-grid") + " core's volume (" +
                      (fan_is_better ? folding(*result.hex) : "the fan's folds as much or more, or failed") + ")");
@@ -385,7 +387,7 @@ PipelineResult run_pipeline(const std::filesystem::path& input, const std::files
     const std::vector<std::string> names = patch_names(result.hex->ends, options.output.inlet);
     result.wall = timed("wall", progress, timings, [&] {
       VesselWallResult wall = build_vessel_wall(*result.hex, result.decomposition->centerline.graph, options.wall);
-      write_wall_files(staging, wall, names, options.output, origin);
+      write_wall_files(staging, wall, names, options.output, frame);
       return wall;
     });
     for (const std::string& warning : result.wall->warnings) progress.warning("wall: " + warning);

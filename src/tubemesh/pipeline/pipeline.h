@@ -41,10 +41,10 @@ struct PipelineOptions {
   std::optional<Stage> stop_after;  ///< default: the last available stage
 };
 
-/// The meshes in here are in the working frame, the input's less `origin`; the files, the report
-/// and the messages are in the input's.
+/// The meshes in here are in the working frame (`frame`); the files, the report and the messages
+/// are in the input's.
 struct PipelineResult {
-  Vec3 origin = Vec3::Zero();  ///< centring_origin of the input's points
+  WorkingFrame frame;  ///< working_frame of the input
   RepairResult repaired;
   std::optional<CenterlineResult> centerline;
   std::optional<DecompositionResult> decomposition;

@@ -44,7 +44,7 @@ nlohmann::json input_report(const std::filesystem::path& input, const RepairResu
     (is_open ? open : caps)++;
     ends.push_back({{"kind", is_open ? "open" : "cap"},
                     {"centre", position_json(end.centre)},
-                    {"normal", vector_json(end.normal)},
+                    {"normal", vector_json(shown_direction(end.normal))},
                     {"radius", end.radius},
                     {"wall_reach", is_open ? nlohmann::json(end.wall_reach) : nlohmann::json()},
                     {"rim_vertices", end.rim.size()},
@@ -222,7 +222,7 @@ nlohmann::json hex_report(const HexResult& hex, const HexOptions& options,
                     {"quads", end.quads},
                     {"area", end.area},
                     {"centre", position_json(end.centre)},
-                    {"normal", vector_json(end.normal)},
+                    {"normal", vector_json(shown_direction(end.normal))},
                     {"extension", extension}});
   }
   return {{"count", hex.mesh.hexes.size()},
