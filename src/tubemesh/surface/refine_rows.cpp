@@ -67,11 +67,25 @@ double max_of(const std::vector<double>& values) {
   return values.empty() ? 0.0 : *std::max_element(values.begin(), values.end());
 }
 
-/// The quads holding a fold, then the largest error: the order of preference between fits.
-std::pair<std::ptrdiff_t, double> score(const SurfaceResult& fit) {
-  const auto folded =
-      std::count_if(fit.quad_min_jacobian.begin(), fit.quad_min_jacobian.end(), [](double j) { return j <= 0.0; });
-  return {folded, max_of(fit.quad_error)};
+/// How good a fit is: the quads holding a fold, then the largest quad error.
+struct FitScore {
+  std::ptrdiff_t folded = 0;
+  double error = 0.0;
+};
+
+FitScore score(const SurfaceResult& fit) {
+  return {std::count_if(fit.quad_min_jacobian.begin(), fit.quad_min_jacobian.end(), [](double j) { return j <= 0.0; }),
+          max_of(fit.quad_error)};
+}
+
+/// Whether `a` is a better fit than `b`: fewer quads holding a fold, or as many and a largest
+/// error smaller by more than a millionth.  A fit with more quads must earn them: the largest
+/// error often sits on a quad that neither fit changed, elsewhere in the tree, and then only
+/// round-off told them apart (gmsh_cerebral moved 1e4 diagonals took a densification that the
+/// original did not, for an error 4e-14 smaller).
+bool better(const FitScore& a, const FitScore& b) {
+  if (a.folded != b.folded) return a.folded < b.folded;
+  return a.error < (1.0 - 1e-6) * b.error;
 }
 
 /// The row refinement on one parameterization; `estimating` samples at two levels at least.
@@ -84,7 +98,8 @@ RefinedSurface refine_rows(const DecompositionResult& decomposition, const Param
   result.parameterization = parameterization;
   ParameterizationResult refined = parameterization;  // only the rows change
   if (estimating.max_distance > 0.0) {
-    // The result is the round with the fewest quads holding a fold, then the smallest error:
+    // The result is the best round (better: the fewest quads holding a fold, then the smallest
+    // error):
     // rows much closer than the contour's spacing can make the fit ripple where the input is
     // coarsely faceted, and then a coarser fit is the better result.  A round that folds more
     // than the one before, or brings the error down by less than a tenth, ends the search (what
@@ -94,7 +109,7 @@ RefinedSurface refine_rows(const DecompositionResult& decomposition, const Param
     SurfaceResult candidate;
     QuadResult candidate_quad = quad;
     int inserted_rows = 0;
-    for (int round = 1; round <= estimating.max_refinements && (last.first > 0 || last.second > limit); ++round) {
+    for (int round = 1; round <= estimating.max_refinements && (last.folded > 0 || last.error > limit); ++round) {
       const int inserted = split_far_bands(candidate_quad, *latest, limit, refined);
       if (inserted == 0) break;  // what is left lies on caps
       inserted_rows += inserted;
@@ -102,10 +117,10 @@ RefinedSurface refine_rows(const DecompositionResult& decomposition, const Param
       candidate = fit_surface(candidate_quad, trimmed, estimating, &trimmed_input);
       latest = &candidate;
       const auto score_now = score(candidate);
-      if (score_now.first > last.first) break;
-      const bool progressed = score_now.first < last.first || score_now.second < 0.9 * last.second;
+      if (score_now.folded > last.folded) break;
+      const bool progressed = score_now.folded < last.folded || score_now.error < 0.9 * last.error;
       last = score_now;
-      if (score_now < best) {
+      if (better(score_now, best)) {
         best = score_now;
         quad = candidate_quad;
         result.fit = candidate;
@@ -167,7 +182,7 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
   result.branch_density = denser.branch_density;
   for (int k = 1; k <= options.max_densifications && options.max_distance > 0.0; ++k) {
     const auto now = score(result.fit);
-    if (now.first == 0 && now.second <= limit) break;
+    if (now.folded == 0 && now.error <= limit) break;
     std::vector<bool> far(denser.branch_density.size(), false);
     for (std::size_t q = 0; q < result.fit.quad_error.size(); ++q)
       if (strays(result.fit, q, limit)) far[result.quad.quad_branch[q]] = true;
@@ -186,7 +201,7 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
     }
     // On a faceted input the fit's error is not monotonic in the density: a denser step that
     // fits worse does not end the search (vampy_artery_tiny: 1.5 x worse, 2.25 x within target).
-    if (!(score(candidate.fit) < now)) continue;
+    if (!better(score(candidate.fit), now)) continue;
     result = std::move(candidate);
     result.densifications = k;
     result.branch_density = denser.branch_density;
