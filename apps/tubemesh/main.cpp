@@ -308,7 +308,8 @@ int main(int argc, char** argv) {
       ->add_option("--levels", mesh.options.hex.levels,
                    "Catmull-Clark solid subdivision steps of the hex mesh, each 8 x the hexes (0: until the "
                    "wall is within --max-distance of the input and the volume within 1 %, or a step gains "
-                   "less than 5 %; at least 2, so that --density refines the volume too; at most 3)")
+                   "less than 5 %; at least 2, so that --density refines the volume too; at most 3, kept only "
+                   "where it meets the aim)")
       ->capture_default_str()
       ->check(CLI::Range(0, 5));
   mesh_cmd
