@@ -63,9 +63,10 @@ struct WorkingFrame {
 /// axes its principal axes (the second moments of its area, the largest first), each pointing to
 /// the side where the area's third moment along it is positive.
 /// \details A turned copy of the surface gets the same working coordinates up to round-off.
-/// Where the axes are not set by the surface up to round-off (two moments, or a third moment,
-/// equal within 1e-9: a model symmetric by construction), the input's axes are kept.  Polygons
-/// with an index out of range are skipped (the repair refuses them).
+/// Where the axes are not set by the surface beyond round-off (two moments, or a third moment,
+/// equal within 1e-9 of the largest: a model whose coordinates are exactly symmetric), the
+/// input's axes are kept.  Polygons with an index out of range are skipped (the repair refuses
+/// them).
 [[nodiscard]] WorkingFrame working_frame(const std::vector<Vec3>& points,
                                          const std::vector<std::vector<int>>& polygons);
 
