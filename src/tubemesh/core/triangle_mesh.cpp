@@ -103,6 +103,18 @@ Vec3 triangle_area_normal(const TriangleMesh& mesh, int f) {
   return (b - a).cross(c - a);
 }
 
+Vec3 loop_centroid(const TriangleMesh& mesh, const std::vector<int>& loop) {
+  Vec3 sum = Vec3::Zero();
+  double length = 0.0;
+  for (std::size_t i = 0; i < loop.size(); ++i) {
+    const Vec3& a = mesh.points[loop[i]];
+    const Vec3& b = mesh.points[loop[(i + 1) % loop.size()]];
+    sum += 0.5 * (b - a).norm() * (a + b);
+    length += (b - a).norm();
+  }
+  return length > 0.0 ? Vec3(sum / length) : mesh.points[loop.front()];
+}
+
 double surface_area(const TriangleMesh& mesh) {
   double area = 0.0;
   for (int f = 0; f < static_cast<int>(mesh.triangles.size()); ++f) area += 0.5 * triangle_area_normal(mesh, f).norm();

@@ -54,6 +54,10 @@ int triangle_components(const TriangleMesh& mesh, const TriangleAdjacency& adjac
 /// \brief Area-weighted unit normal of triangle `f` scaled by twice its area.
 [[nodiscard]] Vec3 triangle_area_normal(const TriangleMesh& mesh, int f);
 
+/// \brief The centroid of the closed vertex loop `loop`, each edge weighted by its length (the
+/// loop's first point when its length is 0).
+[[nodiscard]] Vec3 loop_centroid(const TriangleMesh& mesh, const std::vector<int>& loop);
+
 /// \brief Total surface area.
 [[nodiscard]] double surface_area(const TriangleMesh& mesh);
 

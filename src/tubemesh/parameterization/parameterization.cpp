@@ -379,19 +379,6 @@ double cylinder_area(const DecompositionResult& decomposition, const BranchPatch
   return area;
 }
 
-/// The centroid of a contour's loop, each edge weighted by its length.
-Vec3 contour_centroid(const TriangleMesh& mesh, const Contour& contour) {
-  Vec3 sum = Vec3::Zero();
-  double length = 0.0;
-  for (std::size_t i = 0; i < contour.loop.size(); ++i) {
-    const Vec3& a = mesh.points[contour.loop[i]];
-    const Vec3& b = mesh.points[contour.loop[(i + 1) % contour.loop.size()]];
-    sum += 0.5 * (b - a).norm() * (a + b);
-    length += (b - a).norm();
-  }
-  return length > 0.0 ? Vec3(sum / length) : mesh.points[contour.loop.front()];
-}
-
 /// Arc length along the polyline `line` (cumulative arc lengths `arc`) of its point nearest `p`,
 /// the search kept to arc lengths in [from, to].
 double nearest_arc(const std::vector<Vec3>& line, const std::vector<double>& arc, const Vec3& p, double from,
@@ -426,8 +413,9 @@ double patch_length(const DecompositionResult& decomposition, int b) {
   if (line.size() < 2) return 0.0;
   const BranchPatch& patch = decomposition.branches[b];
   const double half = 0.5 * arc.back();
-  const double first = nearest_arc(line, arc, contour_centroid(decomposition.mesh, patch.contours[0]), 0.0, half);
-  const double last = nearest_arc(line, arc, contour_centroid(decomposition.mesh, patch.contours[1]), half, arc.back());
+  const double first = nearest_arc(line, arc, loop_centroid(decomposition.mesh, patch.contours[0].loop), 0.0, half);
+  const double last =
+      nearest_arc(line, arc, loop_centroid(decomposition.mesh, patch.contours[1].loop), half, arc.back());
   return std::max(0.0, last - first);
 }
 

@@ -79,14 +79,7 @@ VesselEnd open_end(const TriangleMesh& mesh, const std::vector<int>& loop, const
   VesselEnd end;
   end.kind = VesselEnd::Kind::open;
   end.rim = loop;
-  double perimeter = 0.0;
-  for (std::size_t i = 0; i < loop.size(); ++i) {
-    const Vec3& a = mesh.points[loop[i]];
-    const Vec3& b = mesh.points[loop[(i + 1) % loop.size()]];
-    end.centre += 0.5 * (a + b) * (b - a).norm();
-    perimeter += (b - a).norm();
-  }
-  end.centre /= perimeter;
+  end.centre = loop_centroid(mesh, loop);
   Vec3 vector_area = Vec3::Zero();
   for (std::size_t i = 0; i < loop.size(); ++i)
     vector_area +=
