@@ -1,7 +1,21 @@
 # SPDX-License-Identifier: GPL-3.0-or-later
 #
-# Sourced by the tests' shell scripts (tests/openfoam, tests/calculix, tests/formats), after they
-# set `script` to the name their lines start with.
+# Sourced by the tests' shell scripts (tests/openfoam, tests/calculix, tests/formats, tests/cli,
+# tests/centerline), which then call begin_test_script.
+
+# begin_test_script NAME USAGE FEWEST MOST ARGS...: sets `script` to NAME (the name the script's
+# lines start with); unless it got FEWEST to MOST arguments (MOST "any": no limit), prints
+# "usage: <script path> USAGE" and exits 2; then take_binary_and_work with its first two.
+begin_test_script() {
+  script=$1
+  local usage=$2 fewest=$3 most=$4
+  shift 4
+  if (($# < fewest)) || { [[ $most != any ]] && (($# > most)); }; then
+    echo "usage: $0 $usage" >&2
+    exit 2
+  fi
+  take_binary_and_work "$1" "$2"
+}
 
 # fail MESSAGE...: "<script>: FAIL: MESSAGE" on stderr, exit 1.
 fail() {

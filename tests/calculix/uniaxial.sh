@@ -13,14 +13,9 @@
 # Exit: 0 pass; 1 failure; 2 bad usage.
 set -euo pipefail
 
-if [[ $# -lt 2 ]]; then
-  echo "usage: $0 TUBEMESH_BINARY WORKDIR [extra tubemesh mesh options...]" >&2
-  exit 2
-fi
-script=uniaxial
 # shellcheck source=../script_support.sh
 source "$(dirname "${BASH_SOURCE[0]}")/../script_support.sh"
-take_binary_and_work "$1" "$2"
+begin_test_script uniaxial "TUBEMESH_BINARY WORKDIR [extra tubemesh mesh options...]" 2 any "$@"
 shift 2
 extra=("$@")
 command -v ccx >/dev/null || fail "CalculiX's ccx is not on PATH (Debian package calculix-ccx)"

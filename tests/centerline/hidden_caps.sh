@@ -11,14 +11,9 @@
 # Usage: hidden_caps.sh TUBEMESH_BINARY WORKDIR
 # Exit: 0 pass; 1 failure; 2 bad usage; 77 skipped (no ../shared/data/real).
 set -euo pipefail
-if [[ $# -ne 2 ]]; then
-  echo "usage: $0 TUBEMESH_BINARY WORKDIR" >&2
-  exit 2
-fi
-script=hidden_caps
 # shellcheck source=../script_support.sh
 source "$(dirname "${BASH_SOURCE[0]}")/../script_support.sh"
-take_binary_and_work "$1" "$2"
+begin_test_script hidden_caps "TUBEMESH_BINARY WORKDIR" 2 2 "$@"
 model="$(dirname "${BASH_SOURCE[0]}")/../../../shared/data/real/sv_demo_aorta_iliac.vtp"
 if [[ ! -f $model ]]; then
   echo "$script: SKIP: $model is absent" >&2

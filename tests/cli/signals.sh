@@ -8,14 +8,9 @@
 # Usage: signals.sh TUBEMESH_BINARY WORKDIR
 # Exit: 0 pass; 1 failure; 2 bad usage.
 set -euo pipefail
-if [[ $# -ne 2 ]]; then
-  echo "usage: $0 TUBEMESH_BINARY WORKDIR" >&2
-  exit 2
-fi
-script=signals
 # shellcheck source=../script_support.sh
 source "$(dirname "${BASH_SOURCE[0]}")/../script_support.sh"
-take_binary_and_work "$1" "$2"
+begin_test_script signals "TUBEMESH_BINARY WORKDIR" 2 2 "$@"
 
 # A tree that takes some seconds, meshed once so that OUTDIR holds an earlier result.
 "$tubemesh" example random --branches 30 --seed 3 -o "$work/tree.stl" -q || fail "tubemesh example failed"

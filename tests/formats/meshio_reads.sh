@@ -12,14 +12,9 @@
 # Usage: meshio_reads.sh TUBEMESH_BINARY WORKDIR
 # Exit: 0 pass; 1 failure; 2 bad usage.
 set -euo pipefail
-if [[ $# -ne 2 ]]; then
-  echo "usage: $0 TUBEMESH_BINARY WORKDIR" >&2
-  exit 2
-fi
-script=meshio_reads
 # shellcheck source=../script_support.sh
 source "$(dirname "${BASH_SOURCE[0]}")/../script_support.sh"
-take_binary_and_work "$1" "$2"
+begin_test_script meshio_reads "TUBEMESH_BINARY WORKDIR" 2 2 "$@"
 # Debian's Python, where python3-meshio installs (a python3 earlier on PATH may lack it).
 python=${TUBEMESH_PYTHON:-/usr/bin/python3}
 "$python" -c "import meshio" 2>/dev/null || fail "python3-meshio is not installed for $python"

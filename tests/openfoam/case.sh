@@ -14,14 +14,9 @@
 # Exit: 0 pass; 1 failure; 2 bad usage.
 set -euo pipefail
 
-if [[ $# -lt 2 ]]; then
-  echo "usage: $0 TUBEMESH_BINARY WORKDIR [extra tubemesh mesh options...]" >&2
-  exit 2
-fi
-script=case
 # shellcheck source=../script_support.sh
 source "$(dirname "${BASH_SOURCE[0]}")/../script_support.sh"
-take_binary_and_work "$1" "$2"
+begin_test_script case "TUBEMESH_BINARY WORKDIR [extra tubemesh mesh options...]" 2 any "$@"
 shift 2
 extra=("$@")
 use_openfoam checkMesh simpleFoam foamDictionary

@@ -10,14 +10,9 @@
 # Exit: 0 pass or skipped; 1 failure; 2 bad usage.
 set -euo pipefail
 
-if [[ $# -lt 3 ]]; then
-  echo "usage: $0 TUBEMESH_BINARY WORKDIR REAL_DATA_DIR [extra tubemesh mesh options...]" >&2
-  exit 2
-fi
-script=check_real
 # shellcheck source=../script_support.sh
 source "$(dirname "${BASH_SOURCE[0]}")/../script_support.sh"
-take_binary_and_work "$1" "$2"
+begin_test_script check_real "TUBEMESH_BINARY WORKDIR REAL_DATA_DIR [extra tubemesh mesh options...]" 3 any "$@"
 data=$3
 shift 3
 extra=("$@")

@@ -18,14 +18,9 @@
 # shellcheck disable=SC2154  # the helpers' variables come from eval of their output
 set -euo pipefail
 
-if [[ $# -lt 2 ]]; then
-  echo "usage: $0 TUBEMESH_BINARY WORKDIR [extra tubemesh mesh options...]" >&2
-  exit 2
-fi
-script=poiseuille
 # shellcheck source=../script_support.sh
 source "$(dirname "${BASH_SOURCE[0]}")/../script_support.sh"
-take_binary_and_work "$1" "$2"
+begin_test_script poiseuille "TUBEMESH_BINARY WORKDIR [extra tubemesh mesh options...]" 2 any "$@"
 shift 2
 extra=("$@")
 max_iterations=${POISEUILLE_MAX_ITERATIONS:-1000}
