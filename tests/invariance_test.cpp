@@ -120,7 +120,7 @@ TEST(Invariance, TheWorkingFrameTurnsWithTheModelAndKeepsASymmetricOnesAxes) {
   }
   const WorkingFrame c = working_frame(prism.points, polygons_of(prism));
   EXPECT_EQ(c.axes, Eigen::Matrix3d::Identity());
-  EXPECT_EQ(c.origin, centring_origin(prism.points));
+  EXPECT_EQ(c.origin, centring_origin(bounding_box(prism.points)));
   // Polygons naming no point are skipped, and an empty input keeps the input's frame.
   EXPECT_EQ(working_frame(y.points, {{0, 1, static_cast<int>(y.points.size())}}).axes, Eigen::Matrix3d::Identity());
   EXPECT_EQ(working_frame({}, {}).origin, Vec3::Zero());

@@ -45,14 +45,14 @@ Vec3 rounded_at(const Vec3& p, double largest) {
 
 }  // namespace
 
-Vec3 centring_origin(const std::vector<Vec3>& points) {
-  const BoundingBox box = bounding_box(points);
+Vec3 centring_origin(const BoundingBox& box) {
   return rounded_at(0.5 * (box.min + box.max), largest_coordinate(box));
 }
 
 WorkingFrame working_frame(const std::vector<Vec3>& points, const std::vector<std::vector<int>>& polygons) {
   WorkingFrame frame;
-  frame.origin = centring_origin(points);
+  const BoundingBox input_box = bounding_box(points);
+  frame.origin = centring_origin(input_box);
   // The polygons' triangle fans as area-weighted shells, visited once per moment (a copy of the
   // triangles would cost more memory than the input on a fine segmentation).
   const auto for_each_triangle = [&](const auto& visit) {
@@ -111,8 +111,7 @@ WorkingFrame working_frame(const std::vector<Vec3>& points, const std::vector<st
     box.min = box.min.cwiseMin(turned);
     box.max = box.max.cwiseMax(turned);
   }
-  frame.origin =
-      rounded_at(frame.origin + axes * (0.5 * (box.min + box.max)), largest_coordinate(bounding_box(points)));
+  frame.origin = rounded_at(frame.origin + axes * (0.5 * (box.min + box.max)), largest_coordinate(input_box));
   frame.axes = axes;
   return frame;
 }

@@ -42,10 +42,10 @@ BoundingBox bounding_box(const std::vector<Vec3>& points);
 /// `magnitude`: the step in which a coordinate that large is resolved (0 for a magnitude of 0).
 [[nodiscard]] double number_spacing(double magnitude, int significant_bits);
 
-/// \brief The centre of the points' bounding box, rounded to a multiple of the spacing of the
-/// doubles at the largest coordinate: for a model far from the origin, subtracting it and adding
-/// it back give the same numbers again (Sterbenz), and elsewhere lose at most that last bit.
-[[nodiscard]] Vec3 centring_origin(const std::vector<Vec3>& points);
+/// \brief The centre of a bounding box, rounded to a multiple of the spacing of the doubles at
+/// its largest coordinate: for a model far from the origin, subtracting it and adding it back
+/// give the same numbers again (Sterbenz), and elsewhere lose at most that last bit.
+[[nodiscard]] Vec3 centring_origin(const BoundingBox& box);
 
 /// \brief The frame the stages work in: the input's moved to `origin` and turned to `axes`
 /// (columns: the working frame's x, y and z in the input's).
