@@ -164,6 +164,7 @@ void expect_meets_the_issue(const HexResult& hex, std::size_t ends, const char* 
       "hex %-38s %8zu hexes, %d levels, Hausdorff %.3f %%, volume %+.2f %%, scaled Jacobian %.3f / %.3f / %.3f\n", name,
       hex.mesh.hexes.size(), hex.levels, 100.0 * hex.distance.relative, 100.0 * (hex.volume / hex.input_volume - 1.0),
       hex.quality.min, hex.quality.median, hex.quality.max);
+  std::printf("    levels: %s\n", hex.levels_stopped.c_str());
 }
 
 struct HexRun {

@@ -214,9 +214,12 @@ TEST(Surface, WhereRowsDoNotReachTheTargetTheTreeIsParameterizedMoreDensely) {
   const RefinedSurface a = fit_refined_surface(decomposition, parameterization, quad, defaults, rows_only);
   const RefinedSurface b = fit_refined_surface(decomposition, parameterization, quad, defaults);
   EXPECT_EQ(a.densifications, 0);
+  EXPECT_EQ(a.densifications_tried, 0);
   EXPECT_EQ(a.branch_density, std::vector<double>(decomposition.branches.size(), 1.0));
   EXPECT_GT(a.max_quad_error_relative, SurfaceOptions{}.max_distance);
   ASSERT_GT(b.densifications, 0);
+  EXPECT_GE(b.densifications_tried, b.densifications);
+  EXPECT_LE(b.densifications_tried, SurfaceOptions{}.max_densifications);
   // Denser where the fit was far, by 1.5 per step, and not everywhere.
   ASSERT_EQ(b.branch_density.size(), decomposition.branches.size());
   const double densest = *std::max_element(b.branch_density.begin(), b.branch_density.end());

@@ -156,6 +156,7 @@ nlohmann::json surface_report(const RefinedSurface& surface, const SurfaceOption
             {"rounds", surface.rounds},
             {"inserted_rows", surface.inserted_rows},
             {"densifications", surface.densifications},
+            {"densifications_tried", surface.densifications_tried},
             {"branch_density", surface.branch_density},
             {"max_quad_error_relative", surface.max_quad_error_relative}}},
           {"levels", options.levels},

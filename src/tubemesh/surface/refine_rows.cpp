@@ -189,6 +189,7 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
     for (std::size_t b = 0; b < far.size(); ++b)
       if (far[b]) denser.branch_density[b] *= kDensityStep;
     RefinedSurface candidate;
+    ++result.densifications_tried;
     try {
       const ParameterizationResult again = parameterize(decomposition, denser);
       candidate =
@@ -202,6 +203,7 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
     // On a faceted input the fit's error is not monotonic in the density: a denser step that
     // fits worse does not end the search (vampy_artery_tiny: 1.5 x worse, 2.25 x within target).
     if (!better(score(candidate.fit), now)) continue;
+    candidate.densifications_tried = result.densifications_tried;
     result = std::move(candidate);
     result.densifications = k;
     result.branch_density = denser.branch_density;

@@ -25,7 +25,8 @@ struct RefinedSurface {
   double max_quad_error_relative = 0.0;
   /// The parameterization fitted: the rows inserted, and denser after densifications.
   ParameterizationResult parameterization;
-  int densifications = 0;  ///< times the tree was parameterized again, denser where the fit was far
+  int densifications = 0;        ///< times the tree was parameterized again, denser where the fit was far
+  int densifications_tried = 0;  ///< denser parameterizations tried, kept or not (one that failed too)
   /// Per branch, the factor on the parameterization's density in the end (1 where not densified).
   std::vector<double> branch_density;
   std::string densification_stopped;  ///< why a denser parameterization failed, if one did
