@@ -2,6 +2,7 @@
 #include "tubemesh/core/types.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -92,15 +93,17 @@ WorkingFrame working_frame(const std::vector<Vec3>& points, const std::vector<st
     return frame;
   Mat3 axes;
   for (int k = 0; k < 3; ++k) axes.col(k) = solver.eigenvectors().col(2 - k);
-  for (int k = 0; k < 2; ++k) {
-    double third = 0.0;  // of the triangles' centroids: enough to tell the sides apart
-    for_each_triangle([&](const Vec3& a, const Vec3& b, const Vec3& c, double triangle_area) {
+  std::array<double, 2> third{0.0, 0.0};  // of the triangles' centroids: enough to tell the sides apart
+  for_each_triangle([&](const Vec3& a, const Vec3& b, const Vec3& c, double triangle_area) {
+    for (int k = 0; k < 2; ++k) {
       const double x = ((a + b + c) / 3.0 - centroid).dot(axes.col(k));
-      third += triangle_area * x * x * x;
-    });
+      third[k] += triangle_area * x * x * x;
+    }
+  });
+  for (int k = 0; k < 2; ++k) {
     const double spread = std::sqrt(moments[2 - k] / area);  // the standard deviation along the axis
-    if (!(std::abs(third) > kTie * area * spread * spread * spread)) return frame;
-    if (third < 0.0) axes.col(k) = -axes.col(k);
+    if (!(std::abs(third[k]) > kTie * area * spread * spread * spread)) return frame;
+    if (third[k] < 0.0) axes.col(k) = -axes.col(k);
   }
   axes.col(2) = axes.col(0).cross(axes.col(1));
   // Centred on the bounding box in the turned frame, which a turned copy shares.

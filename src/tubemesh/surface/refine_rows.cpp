@@ -99,9 +99,8 @@ RefinedSurface refine_rows(const DecompositionResult& decomposition, const Param
   ParameterizationResult refined = parameterization;  // only the rows change
   if (estimating.max_distance > 0.0) {
     // The result is the best round (better: the fewest quads holding a fold, then the smallest
-    // error):
-    // rows much closer than the contour's spacing can make the fit ripple where the input is
-    // coarsely faceted, and then a coarser fit is the better result.  A round that folds more
+    // error): rows much closer than the contour's spacing can make the fit ripple where the input
+    // is coarsely faceted, and then a coarser fit is the better result.  A round that folds more
     // than the one before, or brings the error down by less than a tenth, ends the search (what
     // rows cannot cure, more rows would only multiply).
     auto best = score(result.fit), last = best;
@@ -180,6 +179,7 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
   ParameterizationOptions denser = parameterized_with;
   if (denser.branch_density.empty()) denser.branch_density.assign(parameterization.branches.size(), 1.0);
   result.branch_density = denser.branch_density;
+  int tried = 0;
   for (int k = 1; k <= options.max_densifications && options.max_distance > 0.0; ++k) {
     const auto now = score(result.fit);
     if (now.folded == 0 && now.error <= limit) break;
@@ -189,7 +189,7 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
     for (std::size_t b = 0; b < far.size(); ++b)
       if (far[b]) denser.branch_density[b] *= kDensityStep;
     RefinedSurface candidate;
-    ++result.densifications_tried;
+    ++tried;
     try {
       const ParameterizationResult again = parameterize(decomposition, denser);
       candidate =
@@ -203,11 +203,11 @@ RefinedSurface fit_refined_surface(const DecompositionResult& decomposition,
     // On a faceted input the fit's error is not monotonic in the density: a denser step that
     // fits worse does not end the search (vampy_artery_tiny: 1.5 x worse, 2.25 x within target).
     if (!better(score(candidate.fit), now)) continue;
-    candidate.densifications_tried = result.densifications_tried;
     result = std::move(candidate);
     result.densifications = k;
     result.branch_density = denser.branch_density;
   }
+  result.densifications_tried = tried;
   if (estimating.levels != options.levels) result.fit = fit_surface(result.quad, trimmed, options, trimmed_input);
   result.distance = result.fit.distance;
   return result;
